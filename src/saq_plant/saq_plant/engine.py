@@ -1,0 +1,830 @@
+"""Event-accurate, piecewise-exact integrator for the quarter car with SA damping.
+
+Between two discontinuities every force in SAQ (linear or bilinear dampers, the SA
+laws of Table 2.1, Coulomb guide friction of Eqs. 5.2-5.4) is affine in the state,
+and the base input x3 = A sin(wt) is harmonic.  With the augmented state
+
+    y = [x1, x1', x2, x2', sin wt, cos wt, 1, u]
+
+(``u`` is a held command value -- the demanded force of a force-commanded damper in
+the plant node, constant over a control period; zero in the ideal engine)
+
+each *mode* (one branch of every discontinuous force) is the autonomous linear ODE
+y' = M y, solved exactly by y(t + h) = expm(M h) y(t).  The engine
+
+* steps a grid aligned to the excitation period with precomputed powers of expm(M h);
+* watches *guards* -- linear forms g . y: the factors of the condition function Phi,
+  damper break velocities, sliding-exit conditions -- for sign changes;
+* locates each zero crossing inside a step on the step's Taylor polynomial
+  (``exact``: Newton/bisection to ~1e-13 s), or as the thesis did with one secant
+  step on Phi (``secant``, Eq. 2.14), or not at all (``none``: the force changes at
+  the end of the step, as in Figs. 3.19-3.24);
+* treats a crossing where the force jumps and both sides push back onto the surface
+  as a Filippov *sliding mode*: for vr = 0 under a continuous law this is the
+  lock-up of §2.5 (the damper holds the masses together with the force Eq. 2.16
+  requires, until that force leaves the range the law can produce -- breakaway); for
+  x' = 0 under guide friction it is stick (Eq. 5.2); for an on-off law it can only be
+  realised by infinitely fast switching and is reported as chattering.
+
+The engine returns the state after one excitation period together with the period
+map's Jacobian (segment transition matrices and saltation matrices), which the
+steady-state solver uses for Newton shooting.
+
+Pure numerics: no rclpy, no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from scipy.linalg import expm
+
+from .params import QuarterCarParams
+
+__all__ = [
+    "X1", "V1", "X2", "V2", "S", "C", "ONE", "U", "NSTATE",
+    "ZERO_FINDERS",
+    "LawLike",
+    "QuarterCarSystem",
+    "Simulator",
+    "PeriodResult",
+    "Segment",
+    "ChatteringError",
+]
+
+X1, V1, X2, V2, S, C, ONE, U = range(8)
+NSTATE = 8
+ZERO_FINDERS = ("exact", "secant", "none")
+
+_TAYLOR_TERMS = 26
+_ROOT_TOL_S = 1e-13
+
+
+class ChatteringError(RuntimeError):
+    """Events accumulate (Zeno behaviour): too many switchings in one period."""
+
+
+class LawLike(Protocol):
+    """What the engine needs of a control law (see ``saq_controller.laws``)."""
+
+    name: str
+    kind: str
+    factors: tuple[str, ...]
+    phi_sign: float
+
+    def force_spec(self, on: bool) -> Any: ...
+
+
+def _unit(i: int) -> np.ndarray:
+    v = np.zeros(NSTATE)
+    v[i] = 1.0
+    return v
+
+
+# ----------------------------------------------------------------------------- channels
+
+
+class _Channel:
+    """A discontinuous force acting along ``beta`` (dy/dt += beta * F)."""
+
+    kind: str = "damper"
+    beta: np.ndarray
+    surfaces: list[np.ndarray]
+
+    def force_form(self, signs: Sequence[int]) -> np.ndarray:  # pragma: no cover
+        raise NotImplementedError
+
+
+class _LawChannel(_Channel):
+    """The SA damper: condition-function factors plus damper break velocities."""
+
+    def __init__(self, law: LawLike, signal_forms: dict[str, np.ndarray], beta: np.ndarray) -> None:
+        self.law = law
+        self.kind = law.kind
+        self.beta = beta
+        self.signal_forms = signal_forms
+        self.n_factors = len(law.factors)
+        self.factor_forms = [signal_forms[f] for f in law.factors]
+        self.on_spec = law.force_spec(True)
+        self.off_spec = law.force_spec(False)
+        breaks: set[float] = set()
+        for spec in (self.on_spec, self.off_spec):
+            if spec.damper is not None:
+                breaks.update(spec.damper.breakpoints_m_s())
+        self.breakpoints = sorted(breaks)
+        vr = signal_forms["vr"]
+        self.break_forms = [vr - b * _unit(ONE) for b in self.breakpoints]
+        self.surfaces = self.factor_forms + self.break_forms
+        self._cache: dict[tuple[int, ...], np.ndarray] = {}
+
+    def is_on(self, signs: Sequence[int]) -> bool:
+        if self.n_factors == 0:
+            return True
+        prod = self.law.phi_sign
+        for s in signs[: self.n_factors]:
+            prod *= s
+        return prod > 0
+
+    def _spec_form(self, spec: Any, signs: Sequence[int]) -> np.ndarray:
+        form = np.zeros(NSTATE)
+        for name, coeff in spec.linear.items():
+            form += coeff * self.signal_forms[name]
+        if spec.damper is not None:
+            v_signs = signs[self.n_factors :]
+            # Region among this damper's own breakpoints, from the global break signs.
+            own = spec.damper.breakpoints_m_s()
+            region = 0
+            for b, s in zip(self.breakpoints, v_signs):
+                if b in own and s > 0:
+                    region += 1
+            slope, intercept = spec.damper.piece(region)
+            form += slope * self.signal_forms["vr"] + intercept * _unit(ONE)
+        return form
+
+    def force_form(self, signs: Sequence[int]) -> np.ndarray:
+        key = tuple(signs)
+        form = self._cache.get(key)
+        if form is None:
+            spec = self.on_spec if self.is_on(signs) else self.off_spec
+            form = self._spec_form(spec, signs)
+            self._cache[key] = form
+        return form
+
+    def reference_form(self, signs: Sequence[int]) -> np.ndarray:
+        return self._spec_form(self.law.reference_force_spec(), signs)
+
+    def condition_phi(self, y: np.ndarray) -> float:
+        phi = self.law.phi_sign
+        for f in self.factor_forms:
+            phi *= float(f @ y)
+        return phi
+
+
+class _FrictionChannel(_Channel):
+    """Coulomb guide friction on one mass, F_f/2 against its velocity (Eqs. 5.3-5.4)."""
+
+    kind = "friction"
+
+    def __init__(self, velocity_index: int, mass_kg: float, level_N: float) -> None:
+        self.beta = -_unit(velocity_index) / mass_kg
+        self.level = level_N
+        self.surfaces = [_unit(velocity_index)]
+
+    def force_form(self, signs: Sequence[int]) -> np.ndarray:
+        return self.level * signs[0] * _unit(ONE)
+
+
+# ----------------------------------------------------------------------------- system
+
+
+@dataclass(frozen=True)
+class _Mode:
+    """One branch of every discontinuous force, with its precomputed propagators."""
+
+    key: tuple[int, ...]
+    M: np.ndarray
+    powers: np.ndarray  # (n+1, 7, 7): expm(M h)^k, k = 0..n
+    taylor: np.ndarray  # (K, 7, 7): M^k / k!
+    forces: tuple[np.ndarray, ...]  # per channel force form
+    guards: np.ndarray  # (n_guards, 7)
+    guard_ids: tuple[tuple[str, int, int], ...]  # ("surface", j, 0) or ("exit", channel, +-1)
+    sliding: tuple[int, ...]  # indices of channels in a sliding mode
+
+
+class QuarterCarSystem:
+    """Eqs. 2.7-2.8 (+ Eqs. 5.3-5.4) under harmonic base motion, for one (w, A)."""
+
+    def __init__(
+        self,
+        params: QuarterCarParams,
+        law: LawLike,
+        omega_rad_s: float,
+        amplitude_m: float,
+        *,
+        steps_per_period: int | None = None,
+        min_steps_per_period: int = 64,
+        step_s: float | None = None,
+    ) -> None:
+        if not (math.isfinite(omega_rad_s) and omega_rad_s > 0):
+            raise ValueError(f"omega_rad_s must be > 0 (got {omega_rad_s!r})")
+        if not (math.isfinite(amplitude_m) and amplitude_m > 0):
+            raise ValueError(f"amplitude_m must be > 0 (got {amplitude_m!r})")
+        self.params = params
+        self.law = law
+        self.omega = float(omega_rad_s)
+        self.amplitude = float(amplitude_m)
+        self.period = 2.0 * math.pi / self.omega
+        m1, m2, k1, k2 = params.m1_kg, params.m2_kg, params.k1_N_m, params.k2_N_m
+        A, w = self.amplitude, self.omega
+
+        M0 = np.zeros((NSTATE, NSTATE))
+        M0[X1, V1] = 1.0
+        M0[V1, X1] = -k1 / m1
+        M0[V1, X2] = k1 / m1
+        M0[X2, V2] = 1.0
+        M0[V2, X1] = k1 / m2
+        M0[V2, X2] = -(k1 + k2) / m2
+        M0[V2, S] = k2 * A / m2
+        M0[S, C] = w
+        M0[C, S] = -w
+        self.M0 = M0
+
+        self.signal_forms: dict[str, np.ndarray] = {
+            "z": _unit(X1) - _unit(X2),
+            "vr": _unit(V1) - _unit(V2),
+            "v1": _unit(V1),
+            "v2": _unit(V2),
+            "u": _unit(U),
+        }
+        self.x3_form = A * _unit(S)
+        self.v3_form = A * w * _unit(C)
+        self.tire_form = _unit(X2) - self.x3_form
+        damper_beta = np.zeros(NSTATE)
+        damper_beta[V1] = -1.0 / m1
+        damper_beta[V2] = 1.0 / m2
+
+        self.law_channel = _LawChannel(law, self.signal_forms, damper_beta)
+        self.channels: list[_Channel] = [self.law_channel]
+        if params.friction_N > 0.0:
+            if "v1" in law.factors:
+                raise ValueError(
+                    f"friction_N: Coulomb guide friction is not supported with law {law.name!r} "
+                    "(its switching surface x1' = 0 coincides with the friction surface)"
+                )
+            half = 0.5 * params.friction_N
+            self.channels.append(_FrictionChannel(V1, m1, half))
+            self.channels.append(_FrictionChannel(V2, m2, half))
+        self.surface_owner: list[tuple[int, int]] = []
+        self.surface_forms: list[np.ndarray] = []
+        for ci, ch in enumerate(self.channels):
+            for li, form in enumerate(ch.surfaces):
+                self.surface_owner.append((ci, li))
+                self.surface_forms.append(form)
+        self.n_surfaces = len(self.surface_forms)
+        self._channel_offsets = []
+        off = 0
+        for ch in self.channels:
+            self._channel_offsets.append(off)
+            off += len(ch.surfaces)
+
+        # Grid: aligned to the period; fine enough for the Taylor series (scaled norm).
+        self._scale = np.array([1.0, max(w, params.omega2_rad_s), 1.0, max(w, params.omega2_rad_s), 1.0, 1.0, 1.0, 1.0])
+        rate = self._scaled_norm(self._probe_matrix())
+        if step_s is not None:
+            # Fixed external step (plant node): split it until the Taylor series is accurate.
+            sub = max(1, int(math.ceil(step_s * rate / 0.5)))
+            self.n_steps = sub
+            self.h = step_s / sub
+        else:
+            n = max(min_steps_per_period, int(math.ceil(self.period * rate / 0.5)))
+            if steps_per_period is not None:
+                n = max(n, int(steps_per_period))
+            self.n_steps = n
+            self.h = self.period / n
+        self._modes: dict[tuple[int, ...], _Mode] = {}
+
+    # -- helpers -------------------------------------------------------------------------
+
+    def _scaled_norm(self, M: np.ndarray) -> float:
+        d = self._scale
+        Ms = (M * d[None, :]) / d[:, None]
+        return float(np.max(np.sum(np.abs(Ms), axis=1)))
+
+    def _probe_matrix(self) -> np.ndarray:
+        """A matrix as 'fast' as the fastest mode: M0 plus the largest damper/law gains."""
+        M = self.M0.copy()
+        ch = self.law_channel
+        worst = np.zeros(NSTATE)
+        for spec in (ch.on_spec, ch.off_spec):
+            for signs in self._all_break_regions():
+                form = ch._spec_form(spec, signs)
+                if np.abs(form[:4]).sum() > np.abs(worst[:4]).sum():
+                    worst = form
+        M += np.outer(ch.beta, worst)
+        return M
+
+    def _all_break_regions(self) -> list[tuple[int, ...]]:
+        ch = self.law_channel
+        nb = len(ch.breakpoints)
+        out = []
+        for r in range(nb + 1):
+            out.append(tuple([1] * ch.n_factors + [1] * r + [-1] * (nb - r)))
+        return out
+
+    def channel_signs(self, signs: Sequence[int], ci: int) -> tuple[int, ...]:
+        off = self._channel_offsets[ci]
+        return tuple(signs[off : off + len(self.channels[ci].surfaces)])
+
+    def initial_signs(self, y: np.ndarray) -> tuple[int, ...]:
+        """Signs of every surface at ``y``; an exact zero is resolved by its derivative."""
+        out = []
+        for form in self.surface_forms:
+            v = float(form @ y)
+            if v == 0.0:
+                v = float(form @ (self.M0 @ y))
+            out.append(1 if v >= 0.0 else -1)
+        return tuple(out)
+
+    # -- modes -------------------------------------------------------------------------
+
+    def _forces_for(self, signs: Sequence[int]) -> list[np.ndarray | None]:
+        forces: list[np.ndarray | None] = []
+        for ci, ch in enumerate(self.channels):
+            cs = self.channel_signs(signs, ci)
+            if 0 in cs:
+                forces.append(None)  # sliding: equivalent force solved below
+            else:
+                forces.append(ch.force_form(cs))
+        return forces
+
+    def side_forms(self, signs: Sequence[int], ci: int) -> tuple[np.ndarray, np.ndarray]:
+        """Force forms of channel ``ci`` on the + and - side of its sliding surface."""
+        cs = list(self.channel_signs(signs, ci))
+        j = cs.index(0)
+        plus = list(cs)
+        plus[j] = 1
+        minus = list(cs)
+        minus[j] = -1
+        ch = self.channels[ci]
+        return ch.force_form(plus), ch.force_form(minus)
+
+    def equivalent_forces(self, signs: Sequence[int]) -> tuple[list[np.ndarray], list[int]]:
+        """Force forms of every channel; sliding ones by equivalent control."""
+        forces = self._forces_for(signs)
+        sliding = [ci for ci, f in enumerate(forces) if f is None]
+        if not sliding:
+            return [f for f in forces if f is not None], []
+        M_rest = self.M0.copy()
+        for ci, f in enumerate(forces):
+            if f is not None:
+                M_rest += np.outer(self.channels[ci].beta, f)
+        # sigma_j . (M_rest y + sum_k beta_k F_k) = 0 for each sliding surface j.
+        sig = []
+        for ci in sliding:
+            cs = self.channel_signs(signs, ci)
+            j = cs.index(0)
+            sig.append(self.channels[ci].surfaces[j])
+        Sg = np.array(sig)  # (m, 7)
+        B = np.array([self.channels[ci].beta for ci in sliding]).T  # (7, m)
+        K = Sg @ B
+        rhs = -(Sg @ M_rest)  # (m, 7)
+        sol = np.linalg.solve(K, rhs)  # (m, 7): F_k = sol[k] . y
+        for k, ci in enumerate(sliding):
+            forces[ci] = sol[k]
+        return [f for f in forces if f is not None], sliding  # type: ignore[misc]
+
+    def mode(self, signs: tuple[int, ...]) -> _Mode:
+        cached = self._modes.get(signs)
+        if cached is not None:
+            return cached
+        forces, sliding = self.equivalent_forces(signs)
+        M = self.M0.copy()
+        for ch, f in zip(self.channels, forces):
+            M += np.outer(ch.beta, f)
+        E = expm(M * self.h)
+        powers = np.empty((self.n_steps + 1, NSTATE, NSTATE))
+        powers[0] = np.eye(NSTATE)
+        powers[1] = E
+        filled = 1  # powers[0..filled] hold E^0..E^filled; double until n
+        while filled < self.n_steps:
+            m = min(filled, self.n_steps - filled)
+            powers[filled + 1 : filled + 1 + m] = powers[1 : m + 1] @ powers[filled]
+            filled += m
+        taylor = np.empty((_TAYLOR_TERMS, NSTATE, NSTATE))
+        taylor[0] = np.eye(NSTATE)
+        for i in range(1, _TAYLOR_TERMS):
+            taylor[i] = taylor[i - 1] @ M / i
+        guards = []
+        ids: list[tuple[str, int, int]] = []
+        for j, form in enumerate(self.surface_forms):
+            if signs[j] != 0:
+                guards.append(form)
+                ids.append(("surface", j, 0))
+        for ci in sliding:
+            plus, minus = self.side_forms(signs, ci)
+            guards.append(forces[ci] - plus)
+            ids.append(("exit", ci, 1))
+            guards.append(forces[ci] - minus)
+            ids.append(("exit", ci, -1))
+        mode = _Mode(
+            key=signs,
+            M=M,
+            powers=powers,
+            taylor=taylor,
+            forces=tuple(forces),
+            guards=np.array(guards).reshape(len(guards), NSTATE),
+            guard_ids=tuple(ids),
+            sliding=tuple(sliding),
+        )
+        self._modes[signs] = mode
+        return mode
+
+    def sliding_consistent(self, signs: tuple[int, ...], y: np.ndarray) -> tuple[bool, list[tuple[int, int]]]:
+        """Whether each sliding channel's equivalent force lies strictly inside its range.
+
+        Returns (ok, violations) with violations [(channel, side)], side the bound crossed.
+        """
+        forces, sliding = self.equivalent_forces(signs)
+        bad = []
+        for ci in sliding:
+            feq = float(forces[ci] @ y)
+            plus, minus = self.side_forms(signs, ci)
+            fp, fm = float(plus @ y), float(minus @ y)
+            lo, hi = min(fp, fm), max(fp, fm)
+            tol = 1e-12 * max(1.0, abs(fp), abs(fm))
+            if not (lo + tol < feq < hi - tol):
+                # Which side does the flow leave to: the bound it is beyond (or nearer).
+                side = 1 if abs(feq - fp) <= abs(feq - fm) else -1
+                bad.append((ci, side))
+        return (not bad), bad
+
+
+# ----------------------------------------------------------------------------- simulator
+
+
+@dataclass
+class Segment:
+    """A piece of trajectory in one mode: grid samples plus exact end points."""
+
+    mode: _Mode
+    t0: float
+    y0: np.ndarray
+    times: np.ndarray  # sample times (start, grid points inside, end)
+    states: np.ndarray  # (len(times), 7)
+
+
+@dataclass
+class PeriodResult:
+    y_end: np.ndarray
+    signs_end: tuple[int, ...]
+    jacobian: np.ndarray
+    segments: list[Segment]
+    n_events: int
+    sliding_time: dict[str, float] = field(default_factory=dict)
+
+
+def _poly_eval(coeffs: np.ndarray, tau: float) -> float:
+    acc = 0.0
+    for c in coeffs[::-1]:
+        acc = acc * tau + c
+    return acc
+
+
+def _poly_root(coeffs: np.ndarray, a: float, b: float, fa: float, fb: float) -> float:
+    """Root of the Taylor polynomial in [a, b] with fa*fb <= 0: Newton safeguarded by bisection."""
+    dcoeffs = coeffs[1:] * np.arange(1, len(coeffs))
+    x = a + (b - a) * abs(fa) / (abs(fa) + abs(fb)) if fa != fb else 0.5 * (a + b)
+    lo, hi, flo = a, b, fa
+    for _ in range(100):
+        fx = _poly_eval(coeffs, x)
+        if fx == 0.0:
+            return x
+        if (fx > 0) == (flo > 0):
+            lo, flo = x, fx
+        else:
+            hi = x
+        d = _poly_eval(dcoeffs, x)
+        xn = x - fx / d if d != 0.0 else 0.5 * (lo + hi)
+        if not (lo < xn < hi):
+            xn = 0.5 * (lo + hi)
+        if abs(xn - x) < _ROOT_TOL_S or hi - lo < _ROOT_TOL_S:
+            return xn
+        x = xn
+    return x
+
+
+class Simulator:
+    """Integrates one ``QuarterCarSystem`` period by period."""
+
+    def __init__(self, system: QuarterCarSystem, zero_finder: str = "exact", max_events_per_period: int = 400) -> None:
+        if zero_finder not in ZERO_FINDERS:
+            raise ValueError(f"zero_finder must be one of {', '.join(ZERO_FINDERS)} (got {zero_finder!r})")
+        self.sys = system
+        self.zero_finder = zero_finder
+        self.max_events = max_events_per_period
+
+    # Taylor-series propagation inside one grid step ----------------------------------
+
+    @staticmethod
+    def _taylor_stack(mode: _Mode, y: np.ndarray) -> np.ndarray:
+        return mode.taylor @ y  # (K, 7): y(tau) = sum tau^k W_k
+
+    @staticmethod
+    def _eval_stack(W: np.ndarray, tau: float) -> np.ndarray:
+        p = tau ** np.arange(W.shape[0])
+        return p @ W
+
+    @staticmethod
+    def _taylor_matrix(mode: _Mode, tau: float) -> np.ndarray:
+        p = tau ** np.arange(mode.taylor.shape[0])
+        return np.tensordot(p, mode.taylor, axes=1)
+
+    def _after_event(
+        self, signs: tuple[int, ...], guard: tuple[str, int, int], y: np.ndarray, mode: _Mode
+    ) -> tuple[int, ...]:
+        """New signs after the guard ``guard`` of ``mode`` fired at state ``y``."""
+        sysm = self.sys
+        new = list(signs)
+        kind, idx, side = guard
+        if kind == "surface":
+            j = idx
+            ci, _ = sysm.surface_owner[j]
+            flipped = list(signs)
+            flipped[j] = -signs[j]
+            # Does the force of the owning channel jump across this surface?
+            before = sysm.channels[ci].force_form(sysm.channel_signs(signs, ci)) if 0 not in sysm.channel_signs(signs, ci) else None
+            after_cs = sysm.channel_signs(flipped, ci)
+            if before is not None and 0 not in after_cs:
+                after = sysm.channels[ci].force_form(after_cs)
+                jump = abs(float((after - before) @ y))
+                scale = max(abs(float(after @ y)), abs(float(before @ y)), 1e-300)
+                if jump > 1e-9 * scale and jump > 0.0:
+                    candidate = list(signs)
+                    candidate[j] = 0
+                    cand = tuple(candidate)
+                    try:
+                        ok, _ = sysm.sliding_consistent(cand, y)
+                    except np.linalg.LinAlgError:
+                        ok = False
+                    if ok:
+                        return cand
+            new = flipped
+            # A crossing is real only if the new side's field carries the state into the
+            # new side.  If it pushes back (and no sliding mode exists: the old side's field
+            # does not point at the surface either), the trajectory merely touched the
+            # surface (grazing): keep the old side instead of flipping back and forth.
+            sigma = sysm.surface_forms[j]
+            cand_new = tuple(new)
+            if 0 not in sysm.channel_signs(cand_new, ci):
+                rate_new = float(sigma @ (sysm.mode(cand_new).M @ y)) * cand_new[j]
+                if rate_new < 0.0:
+                    rate_old = float(sigma @ (mode.M @ y)) * signs[j]
+                    if rate_old >= -1e-12 * max(1.0, abs(rate_new)):
+                        return tuple(signs)
+        else:  # sliding exit of channel idx towards ``side``
+            ci = idx
+            cs = sysm.channel_signs(signs, ci)
+            j = sysm._channel_offsets[ci] + cs.index(0)
+            new[j] = side
+        # Remaining sliding channels must stay consistent; release the ones that are not.
+        for _ in range(len(sysm.channels)):
+            cand = tuple(new)
+            if 0 not in cand:
+                break
+            ok, bad = sysm.sliding_consistent(cand, y)
+            if ok:
+                break
+            for ci, s in bad:
+                cs = sysm.channel_signs(cand, ci)
+                j = sysm._channel_offsets[ci] + cs.index(0)
+                new[j] = s
+        return tuple(new)
+
+    def run_period(
+        self,
+        y0: np.ndarray,
+        signs: tuple[int, ...],
+        *,
+        record: bool = False,
+        want_jacobian: bool = True,
+    ) -> PeriodResult:
+        """Integrate exactly one excitation period from t = 0 (mod T)."""
+        res = self.run_steps(y0, signs, record=record, want_jacobian=want_jacobian)
+        # Re-anchor the harmonic clock exactly (one period): removes round-off drift.
+        res.y_end[S], res.y_end[C], res.y_end[ONE] = y0[S], y0[C], 1.0
+        return res
+
+    def run_steps(
+        self,
+        y0: np.ndarray,
+        signs: tuple[int, ...],
+        *,
+        record: bool = False,
+        want_jacobian: bool = True,
+    ) -> PeriodResult:
+        """Integrate ``system.n_steps`` grid steps (one period, or one plant step)."""
+        sysm = self.sys
+        n, h = sysm.n_steps, sysm.h
+        y = np.array(y0, dtype=float)
+        J = np.eye(NSTATE) if want_jacobian else np.empty(0)
+        k = 0  # grid index of the current step start
+        tau0 = 0.0  # offset inside step k where the current segment starts
+        segments: list[Segment] = []
+        n_events = 0
+        sliding_time: dict[str, float] = {}
+        skip_guard: int | None = None  # guard row index just fired (same row in new mode unknown)
+        skip_surface: int | None = None
+        while True:
+            mode = sysm.mode(signs)
+            seg_t0 = k * h + tau0
+            seg_y0 = y.copy()
+            # 1) finish the partial step we are in (after an event) with the Taylor series.
+            if tau0 > 0.0:
+                W = self._taylor_stack(mode, y)
+                rem = h - tau0
+                y_end = self._eval_stack(W, rem)
+                ev = self._find_event(mode, W, 0.0, rem, y, y_end, signs, skip_surface, partial=True)
+                if ev is None:
+                    if want_jacobian:
+                        J = self._taylor_matrix(mode, rem) @ J
+                    if record:
+                        segments.append(Segment(mode, seg_t0, seg_y0, np.array([seg_t0, (k + 1) * h]), np.array([seg_y0, y_end])))
+                    self._account_sliding(mode, rem, sliding_time)
+                    y = y_end
+                    k += 1
+                    tau0 = 0.0
+                    skip_surface = None
+                    if k >= n:
+                        break
+                    continue
+                tau_ev, gi, y_ev = ev
+                if want_jacobian:
+                    J = self._taylor_matrix(mode, tau_ev) @ J
+                if record:
+                    segments.append(Segment(mode, seg_t0, seg_y0, np.array([seg_t0, seg_t0 + tau_ev]), np.array([seg_y0, y_ev])))
+                self._account_sliding(mode, tau_ev, sliding_time)
+                tau0 = tau0 + tau_ev
+                signs, J, skip_surface = self._handle_event(mode, signs, gi, y_ev, J, want_jacobian)
+                y = y_ev
+                n_events += 1
+                if n_events > self.max_events:
+                    raise ChatteringError(f"more than {self.max_events} switchings in one period")
+                if tau0 >= h * (1.0 - 1e-12):
+                    k += 1
+                    tau0 = 0.0
+                    if k >= n:
+                        break
+                continue
+            # 2) whole grid steps with the precomputed powers.
+            remaining = n - k
+            Y = mode.powers[1 : remaining + 1] @ y  # states at grid k+1 .. n
+            G = Y @ mode.guards.T if mode.guards.size else np.zeros((remaining, 0))
+            g_start = mode.guards @ y if mode.guards.size else np.zeros(0)
+            expected = self._expected_signs(mode, signs, g_start, skip_surface)
+            if G.shape[1]:
+                viol = (G * expected[None, :]) < 0.0
+                rows = np.nonzero(viol.any(axis=1))[0]
+            else:
+                rows = np.zeros(0, dtype=int)
+            if rows.size == 0:
+                if want_jacobian:
+                    J = mode.powers[remaining] @ J
+                if record:
+                    times = seg_t0 + h * np.arange(0, remaining + 1)
+                    segments.append(Segment(mode, seg_t0, seg_y0, times, np.vstack([y[None, :], Y])))
+                self._account_sliding(mode, remaining * h, sliding_time)
+                y = Y[-1]
+                k = n
+                break
+            r = int(rows[0])  # first grid step (k + r -> k + r + 1) containing a crossing
+            y_a = y if r == 0 else Y[r - 1]
+            if want_jacobian and r > 0:
+                J = mode.powers[r] @ J
+            if record and r > 0:
+                times = seg_t0 + h * np.arange(0, r + 1)
+                segments.append(Segment(mode, seg_t0, seg_y0, times, np.vstack([y[None, :], Y[:r]])))
+            self._account_sliding(mode, r * h, sliding_time)
+            k += r
+            y = y_a
+            W = self._taylor_stack(mode, y)
+            ev = self._find_event(mode, W, 0.0, h, y, Y[r], signs, skip_surface if r == 0 else None, partial=False)
+            skip_surface = None if r > 0 else skip_surface
+            if ev is None:
+                # Crossing lost in refinement (grazing): take the step and carry on.
+                if want_jacobian:
+                    J = mode.powers[1] @ J
+                y = Y[r]
+                k += 1
+                skip_surface = None
+                if k >= n:
+                    break
+                continue
+            tau_ev, gi, y_ev = ev
+            if want_jacobian:
+                J = self._taylor_matrix(mode, tau_ev) @ J
+            if record:
+                segments.append(Segment(mode, k * h, y.copy(), np.array([k * h, k * h + tau_ev]), np.array([y, y_ev])))
+            self._account_sliding(mode, tau_ev, sliding_time)
+            tau0 = tau_ev
+            signs, J, skip_surface = self._handle_event(mode, signs, gi, y_ev, J, want_jacobian)
+            y = y_ev
+            n_events += 1
+            if n_events > self.max_events:
+                raise ChatteringError(f"more than {self.max_events} switchings in one period")
+            if tau0 >= h * (1.0 - 1e-12):
+                k += 1
+                tau0 = 0.0
+                if k >= n:
+                    break
+        return PeriodResult(y.copy(), signs, J, segments, n_events, sliding_time)
+
+    def _account_sliding(self, mode: _Mode, dt: float, acc: dict[str, float]) -> None:
+        for ci in mode.sliding:
+            kind = self.sys.channels[ci].kind
+            acc[kind] = acc.get(kind, 0.0) + dt
+
+    def _expected_signs(
+        self, mode: _Mode, signs: tuple[int, ...], g_start: np.ndarray, skip_surface: int | None
+    ) -> np.ndarray:
+        exp = np.empty(len(mode.guard_ids))
+        for i, (kind, idx, side) in enumerate(mode.guard_ids):
+            if kind == "surface":
+                exp[i] = signs[idx]
+            else:
+                # exit guard g = F_eq - F_side: its sign at entry (strictly inside the range)
+                exp[i] = 1.0 if g_start[i] > 0 else -1.0
+                if g_start[i] == 0.0:
+                    exp[i] = -side
+        return exp
+
+    def _find_event(
+        self,
+        mode: _Mode,
+        W: np.ndarray,
+        a: float,
+        b: float,
+        y_a: np.ndarray,
+        y_b: np.ndarray,
+        signs: tuple[int, ...],
+        skip_surface: int | None,
+        partial: bool,
+    ) -> tuple[float, int, np.ndarray] | None:
+        """First guard crossing in (a, b] of a step; returns (tau, guard row, state)."""
+        if not mode.guards.size:
+            return None
+        g_a = mode.guards @ y_a
+        g_b = mode.guards @ y_b
+        expected = self._expected_signs(mode, signs, g_a, skip_surface)
+        best: tuple[float, int] | None = None
+        coeff_all = W @ mode.guards.T  # (K, n_guards): Taylor coefficients of each guard
+        for i, (kind, idx, side) in enumerate(mode.guard_ids):
+            e = expected[i]
+            fa = float(g_a[i]) * e
+            fb = float(g_b[i]) * e
+            just_crossed = kind == "surface" and idx == skip_surface
+            coeffs = coeff_all[:, i] * e
+            if just_crossed:
+                # The step starts on this surface (round-off may put it a hair on the old
+                # side): a new crossing needs the guard to go positive and then negative.
+                ts = np.linspace(a, b, 17)[1:]
+                vals = [_poly_eval(coeffs, t) for t in ts]
+                first_pos = next((q for q, v in enumerate(vals) if v > 0.0), None)
+                if first_pos is None:
+                    continue
+                first_neg = next((q for q in range(first_pos + 1, len(vals)) if vals[q] < 0.0), None)
+                if first_neg is None:
+                    continue
+                tau = _poly_root(coeffs, float(ts[first_neg - 1]), float(ts[first_neg]), vals[first_neg - 1], vals[first_neg])
+            elif fb >= 0.0:
+                continue
+            elif self.zero_finder == "exact" or kind == "exit":
+                tau = _poly_root(coeffs, a, b, max(fa, 0.0), fb)
+            else:
+                tau = self._approximate_time(mode, W, a, b, y_a, y_b)
+            if best is None or tau < best[0]:
+                best = (tau, i)
+        if best is None:
+            return None
+        tau, i = best
+        return tau, i, self._eval_stack(W, tau)
+
+    def _approximate_time(self, mode: _Mode, W: np.ndarray, a: float, b: float, y_a: np.ndarray, y_b: np.ndarray) -> float:
+        """Thesis-style switching time: secant on Phi (Eq. 2.14), or the step end ('none')."""
+        if self.zero_finder == "none":
+            return b
+        phi_a = self.sys.law_channel.condition_phi(y_a)
+        phi_b = self.sys.law_channel.condition_phi(y_b)
+        denom = abs(phi_a) + abs(phi_b)
+        if denom == 0.0:
+            return b
+        return a + abs(phi_a) / denom * (b - a)
+
+    def _handle_event(
+        self,
+        mode: _Mode,
+        signs: tuple[int, ...],
+        gi: int,
+        y_ev: np.ndarray,
+        J: np.ndarray,
+        want_jacobian: bool,
+    ) -> tuple[tuple[int, ...], np.ndarray, int | None]:
+        guard = mode.guard_ids[gi]
+        new_signs = self._after_event(signs, guard, y_ev, mode)
+        if want_jacobian:
+            new_mode = self.sys.mode(new_signs)
+            f_a = mode.M @ y_ev
+            f_b = new_mode.M @ y_ev
+            g = mode.guards[gi]
+            denom = float(g @ f_a)
+            if denom != 0.0 and self.zero_finder == "exact":
+                J = (np.eye(NSTATE) + np.outer(f_b - f_a, g) / denom) @ J
+        skip = guard[1] if guard[0] == "surface" else None
+        if guard[0] == "exit":
+            ci = guard[1]
+            cs = self.sys.channel_signs(signs, ci)
+            skip = self.sys._channel_offsets[ci] + cs.index(0)
+        return new_signs, J, skip

@@ -1,0 +1,177 @@
+"""Plant-side integration over one control period, for the plant node (and tests).
+
+The plant does not know the control law: it receives a *damper command* every control
+period and realises it with the physical device model:
+
+* ``viscous``: the orifice gives F = c (x1' - x2') (on-off laws, passive);
+* ``setting``: a Table A.4 characteristic (firm / normal / soft) at a capacity scale;
+* ``force``: a continuously controlled valve asked for the force F* (types 1 and 3).
+  A semi-active device can only dissipate: it delivers F* while F* (x1' - x2') > 0 and
+  nothing otherwise; at x1' - x2' = 0 it holds the masses together with whatever force
+  between 0 and F* that takes -- the lock-up of §2.5 with the breakaway of Eq. 2.16,
+  handled by the engine as a sliding mode.
+
+The command is held over the control period (zero-order hold; F* is the state
+component ``u``), and the engine's event handling resolves every discontinuity inside
+the period exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .dampers import damper_model
+from .engine import C, NSTATE, ONE, S, U, V1, V2, X1, X2, QuarterCarSystem, Simulator
+from .params import QuarterCarParams
+
+__all__ = ["DamperCommand", "PlantStepper", "StepOutput", "FAILSAFE_KINDS"]
+
+COMMAND_KINDS = ("viscous", "setting", "force")
+FAILSAFE_KINDS = ("soft", "normal", "firm", "passive")
+
+
+@dataclass(frozen=True)
+class DamperCommand:
+    """What the controller asks of the damper for one control period."""
+
+    kind: str = "viscous"
+    coefficient_Ns_m: float = 0.0
+    setting: str = ""
+    force_N: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in COMMAND_KINDS:
+            raise ValueError(f"command kind must be one of {COMMAND_KINDS} (got {self.kind!r})")
+        if not math.isfinite(self.coefficient_Ns_m) or self.coefficient_Ns_m < 0.0:
+            raise ValueError(f"coefficient_Ns_m must be >= 0 (got {self.coefficient_Ns_m!r})")
+        if not math.isfinite(self.force_N):
+            raise ValueError(f"force_N must be finite (got {self.force_N!r})")
+
+
+@dataclass(frozen=True)
+class _Spec:
+    linear: dict[str, float] = field(default_factory=dict)
+    damper: Any = None
+
+
+@dataclass(frozen=True)
+class _ViscousDevice:
+    c_Ns_m: float = 0.0
+    damper: Any = None
+    name: str = "device"
+    kind: str = "passive"
+    factors: tuple[str, ...] = ()
+    phi_sign: float = 1.0
+
+    def force_spec(self, on: bool) -> _Spec:
+        if self.damper is not None:
+            return _Spec({}, self.damper)
+        return _Spec({"vr": self.c_Ns_m})
+
+    def reference_force_spec(self) -> _Spec:
+        return self.force_spec(True)
+
+
+@dataclass(frozen=True)
+class _ForceDevice:
+    """F = u when u * vr > 0, else 0: Phi = sign(u) * vr."""
+
+    phi_sign: float = 1.0
+    name: str = "force-device"
+    kind: str = "continuous"
+    factors: tuple[str, ...] = ("vr",)
+
+    def force_spec(self, on: bool) -> _Spec:
+        return _Spec({"u": 1.0}) if on else _Spec({})
+
+    def reference_force_spec(self) -> _Spec:
+        return _Spec({"u": 1.0})
+
+
+@dataclass(frozen=True)
+class StepOutput:
+    """State after a control period and what the sensors of §4.2 read at its end."""
+
+    y: np.ndarray
+    damper_force_N: float
+    x1ddot_m_s2: float
+    locked: bool
+    n_events: int
+
+
+class PlantStepper:
+    """Advances the quarter car one control period at a time under a held command."""
+
+    def __init__(self, params: QuarterCarParams, step_s: float, *, capacity: float = 1.0) -> None:
+        if not (math.isfinite(step_s) and step_s > 0):
+            raise ValueError(f"step_s must be > 0 (got {step_s!r})")
+        self.params = params
+        self.step_s = float(step_s)
+        self.capacity = capacity
+        self.omega = 0.0
+        self.amplitude = 0.0
+        self._systems: dict[Any, tuple[QuarterCarSystem, Simulator]] = {}
+        self._device_key: Any = None
+        self._signs: tuple[int, ...] | None = None
+
+    def set_excitation(self, omega_rad_s: float, amplitude_m: float) -> None:
+        """New base harmonic (drops cached propagators); phase restarts at 0 in the state."""
+        if (omega_rad_s, amplitude_m) != (self.omega, self.amplitude):
+            self._systems.clear()
+            self._device_key = None
+            self._signs = None
+        self.omega = float(omega_rad_s)
+        self.amplitude = float(amplitude_m)
+
+    @staticmethod
+    def initial_state(phase_rad: float = 0.0) -> np.ndarray:
+        y = np.zeros(NSTATE)
+        y[S], y[C], y[ONE] = math.sin(phase_rad), math.cos(phase_rad), 1.0
+        return y
+
+    def _device(self, cmd: DamperCommand) -> tuple[Any, Any]:
+        if cmd.kind == "viscous":
+            return ("viscous", cmd.coefficient_Ns_m), _ViscousDevice(c_Ns_m=cmd.coefficient_Ns_m)
+        if cmd.kind == "setting":
+            return ("setting", cmd.setting), _ViscousDevice(damper=damper_model(cmd.setting, self.capacity))
+        sign = 1.0 if cmd.force_N >= 0.0 else -1.0
+        return ("force", sign), _ForceDevice(phi_sign=sign)
+
+    def _system(self, key: Any, device: Any) -> tuple[QuarterCarSystem, Simulator]:
+        pair = self._systems.get(key)
+        if pair is None:
+            omega = self.omega if self.omega > 0 else 1.0
+            system = QuarterCarSystem(self.params, device, omega, self.amplitude if self.amplitude > 0 else 1e-3, step_s=self.step_s)
+            if self.amplitude <= 0:
+                system.M0[V2, S] = 0.0  # no excitation: base at rest
+            pair = (system, Simulator(system, "exact", max_events_per_period=200))
+            self._systems[key] = pair
+        return pair
+
+    def step(self, y: np.ndarray, cmd: DamperCommand) -> StepOutput:
+        """Integrate one control period from state ``y`` under command ``cmd``."""
+        key, device = self._device(cmd)
+        system, sim = self._system(key, device)
+        y_in = np.array(y, dtype=float)
+        y_in[U] = cmd.force_N if cmd.kind == "force" else 0.0
+        if key != self._device_key or self._signs is None:
+            signs = system.initial_signs(y_in)
+        else:
+            signs = self._signs
+        res = sim.run_steps(y_in, signs, want_jacobian=False)
+        self._device_key = key
+        self._signs = res.signs_end
+        mode = system.mode(res.signs_end)
+        y_out = res.y_end
+        # Keep the harmonic clock on the unit circle (round-off over many steps).
+        r = math.hypot(y_out[S], y_out[C])
+        if r > 0:
+            y_out[S] /= r
+            y_out[C] /= r
+        force = float(mode.forces[0] @ y_out)
+        acc = float(mode.M[V1] @ y_out)
+        return StepOutput(y_out, force, acc, bool(mode.sliding), res.n_events)

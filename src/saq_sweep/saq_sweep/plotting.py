@@ -1,0 +1,79 @@
+"""Plots (matplotlib, Agg): computing is elsewhere; these functions only draw data objects."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["plot_transmissibility", "save_figure_atomic"]
+
+PANELS = (
+    ("T_acc", r"$|\ddot x_1 / \dot x_3|$  [1/s]", "sprung mass acceleration"),
+    ("T_susp", r"$|(x_1 - x_2) / \dot x_3|$  [s]", "suspension deflection"),
+    ("T_tire", r"$|(x_2 - x_3) / \dot x_3|$  [s]", "tire deflection"),
+)
+
+
+def save_figure_atomic(fig: "object", path: Path, dpi: int = 120) -> Path:
+    """Save a matplotlib figure through a temporary file and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=dpi)  # type: ignore[attr-defined]
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def plot_transmissibility(
+    runs: Sequence["object"],
+    path: Path,
+    *,
+    natural_frequencies_rad_s: Sequence[float] = (),
+    title: str = "",
+    panels: Sequence[str] = ("T_acc", "T_susp", "T_tire"),
+) -> Path:
+    """The thesis' transmissibility panels (Fig. 3.2 style), log-log, one line per run.
+
+    ``runs`` are ``Transmissibility`` objects; their ``label`` names law and gains.
+    Points whose status is not ``converged`` are left out (drawn as gaps) and marked.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    chosen = [p for p in PANELS if p[0] in panels]
+    fig, axes = plt.subplots(len(chosen), 1, figsize=(7.0, 3.0 * len(chosen)), sharex=True, squeeze=False)
+    for ax, (attr, ylabel, name) in zip(axes[:, 0], chosen):
+        for run in runs:
+            w = np.asarray(run.omega_rad_s)  # type: ignore[attr-defined]
+            y = np.asarray(getattr(run, attr), dtype=float)
+            ok = np.array([s == "converged" for s in run.status])  # type: ignore[attr-defined]
+            y_plot = np.where(ok, y, np.nan)
+            (line,) = ax.loglog(w, y_plot, label=run.label)  # type: ignore[attr-defined]
+            if (~ok).any():
+                ax.plot(w[~ok], np.full((~ok).sum(), np.nanmin(y_plot) if np.isfinite(y_plot).any() else 1.0),
+                        "x", color=line.get_color(), label=f"{run.label}: not converged")  # type: ignore[attr-defined]
+        for wn in natural_frequencies_rad_s:
+            ax.axvline(wn, color="0.6", ls=":", lw=1)
+        ax.set_ylabel(ylabel)
+        ax.set_title(name, fontsize=9, loc="left")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[-1, 0].set_xlabel(r"excitation frequency $\omega$  [rad/s]")
+    axes[0, 0].legend(fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    out = save_figure_atomic(fig, path)
+    plt.close(fig)
+    return out

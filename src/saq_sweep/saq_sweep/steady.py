@@ -1,0 +1,431 @@
+"""Periodic steady state under harmonic base input and the transmissibility sweep.
+
+For each excitation frequency w the quarter car is integrated period by period
+(``saq_plant.engine``) until two successive periods agree: the relative change of the
+three peaks max|x1''|, max|x1 - x2|, max|x2 - x3| is below ``tol`` (1e-6) and the state
+at the period boundaries repeats.  Newton shooting on the period map (its Jacobian
+comes from the engine) restarts the integration close to the periodic orbit, so
+lightly damped cases need a handful of periods instead of thousands; the convergence
+test is always made on periods that were actually integrated one after the other.
+
+Transmissibilities are those of §3.2 / Fig. 3.2 (ratios to the input velocity A w):
+
+    T_acc = max|x1''| / (A w),   T_susp = max|x1 - x2| / (A w),   T_tire = max|x2 - x3| / (A w)
+
+with maxima of the continuous response (local extrema refined on the exact solution,
+one-sided limits at switching instants included), not of samples.
+
+A run that does not settle reports its status instead of numbers:
+``not_converged`` (bounded, periods still differ after ``max_periods``),
+``diverged`` (the response grows without bound or becomes non-finite), or
+``chattering`` (the on-off law needs infinitely fast switching: a sliding mode of an
+on-off damper, or more switchings per period than the engine allows -- Zeno).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from saq_plant.engine import (
+    C, NSTATE, ONE, S, V1, X1, X2,
+    ChatteringError, PeriodResult, QuarterCarSystem, Segment, Simulator,
+)
+from saq_plant.params import QuarterCarParams
+
+__all__ = [
+    "STATUSES",
+    "SteadyState",
+    "TimeHistory",
+    "steady_state",
+    "sweep",
+    "Transmissibility",
+    "log_omegas",
+]
+
+STATUSES = ("converged", "not_converged", "diverged", "chattering")
+
+
+@dataclass(frozen=True)
+class TimeHistory:
+    """One steady-state period (Figs. 3.3-3.5); every array has the length of ``t_s``."""
+
+    omega_rad_s: float
+    t_s: np.ndarray
+    x1_m: np.ndarray
+    x2_m: np.ndarray
+    x3_m: np.ndarray
+    x1dot_m_s: np.ndarray
+    x2dot_m_s: np.ndarray
+    x1ddot_m_s2: np.ndarray
+    z_m: np.ndarray  # x1 - x2
+    vr_m_s: np.ndarray  # x1' - x2'
+    phi: np.ndarray  # condition function, Table 2.1
+    fd_N: np.ndarray  # damper force F_d
+    fd_ref_N: np.ndarray  # active reference force F_d* (the law's "on" force)
+    rf_N: np.ndarray  # resultant of inertia and spring force on m1: m1 x1'' + K1 (x1 - x2)
+    locked: np.ndarray  # bool: the damper holds vr = 0 (lock-up, §2.5)
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    omega_rad_s: float
+    amplitude_m: float
+    status: str
+    periods: int
+    T_acc: float
+    T_susp: float
+    T_tire: float
+    reason: str = ""
+    switches_per_period: float = math.nan
+    lockup_fraction: float = 0.0
+    peaks: tuple[float, float, float] = (math.nan, math.nan, math.nan)
+    history: TimeHistory | None = None
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+
+def _segment_quantities(seg: Segment) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x1'', z, tire deflection at the samples of one segment."""
+    Y = seg.states
+    acc = Y @ seg.mode.M[V1]
+    z = Y[:, X1] - Y[:, X2]
+    return acc, z, None  # type: ignore[return-value]
+
+
+def _quantity_forms(system: QuarterCarSystem, seg: Segment) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    z = system.signal_forms["z"]
+    return seg.mode.M[V1].copy(), z, system.tire_form
+
+
+def _sample_peaks(system: QuarterCarSystem, segments: Sequence[Segment]) -> np.ndarray:
+    peaks = np.zeros(3)
+    for seg in segments:
+        forms = _quantity_forms(system, seg)
+        for q, form in enumerate(forms):
+            vals = np.abs(seg.states @ form)
+            if vals.size:
+                peaks[q] = max(peaks[q], float(vals.max()))
+    return peaks
+
+
+def _poly(coeffs: np.ndarray, t: float) -> float:
+    acc = 0.0
+    for c in coeffs[::-1]:
+        acc = acc * t + c
+    return acc
+
+
+def _refine_extremum(seg: Segment, i: int, form: np.ndarray) -> float:
+    """Largest |q| on the sample intervals around sample ``i`` of ``seg`` (exact solution)."""
+    best = abs(float(seg.states[i] @ form))
+    dform = form @ seg.mode.M
+    for a in (i - 1, i):
+        if a < 0 or a + 1 >= len(seg.times):
+            continue
+        dt = float(seg.times[a + 1] - seg.times[a])
+        if dt <= 0.0:
+            continue
+        W = seg.mode.taylor @ seg.states[a]
+        cq = W @ form
+        cd = W @ dform
+        d0, d1 = _poly(cd, 0.0), _poly(cd, dt)
+        if d0 == 0.0 or (d0 > 0) == (d1 > 0):
+            continue
+        lo, hi, flo = 0.0, dt, d0
+        for _ in range(80):
+            mid = 0.5 * (lo + hi)
+            fm = _poly(cd, mid)
+            if (fm > 0) == (flo > 0):
+                lo, flo = mid, fm
+            else:
+                hi = mid
+            if hi - lo < 1e-14 * max(1.0, dt):
+                break
+        best = max(best, abs(_poly(cq, 0.5 * (lo + hi))))
+    return best
+
+
+def _continuous_peaks(system: QuarterCarSystem, segments: Sequence[Segment]) -> np.ndarray:
+    """Peaks of |x1''|, |z|, |x2 - x3| over a period, refined around the largest samples."""
+    peaks = np.zeros(3)
+    for q in range(3):
+        cands: list[tuple[float, int, int]] = []
+        for si, seg in enumerate(segments):
+            form = _quantity_forms(system, seg)[q]
+            vals = np.abs(seg.states @ form)
+            for i in np.argsort(vals)[-3:]:
+                cands.append((float(vals[i]), si, int(i)))
+        cands.sort(reverse=True)
+        best = 0.0
+        for _, si, i in cands[:6]:
+            seg = segments[si]
+            best = max(best, _refine_extremum(seg, i, _quantity_forms(system, seg)[q]))
+        peaks[q] = best
+    return peaks
+
+
+def _history(system: QuarterCarSystem, segments: Sequence[Segment], t_offset: float) -> TimeHistory:
+    law_ch = system.law_channel
+    p = system.params
+    rows_t, rows_y, rows_fd, rows_ref, rows_acc, rows_lock = [], [], [], [], [], []
+    for seg in segments:
+        fd_form = seg.mode.forces[0]
+        cs = system.channel_signs(seg.mode.key, 0)
+        locked = 0 in cs and law_ch.kind == "continuous"
+        ref_signs = tuple(1 if s == 0 else s for s in cs)
+        ref_form = law_ch.reference_form(ref_signs)
+        for t, y in zip(seg.times, seg.states):
+            rows_t.append(t - t_offset)
+            rows_y.append(y)
+            rows_fd.append(float(fd_form @ y))
+            rows_ref.append(float(ref_form @ y))
+            rows_acc.append(float(seg.mode.M[V1] @ y))
+            rows_lock.append(locked)
+    Y = np.array(rows_y)
+    t = np.array(rows_t)
+    x3 = system.amplitude * Y[:, S]
+    z = Y[:, X1] - Y[:, X2]
+    vr = Y[:, V1] - Y[:, 3]
+    phi = np.array([law_ch.condition_phi(y) for y in Y]) if law_ch.n_factors else np.ones(len(t))
+    acc = np.array(rows_acc)
+    return TimeHistory(
+        omega_rad_s=system.omega,
+        t_s=t,
+        x1_m=Y[:, X1],
+        x2_m=Y[:, X2],
+        x3_m=x3,
+        x1dot_m_s=Y[:, V1],
+        x2dot_m_s=Y[:, 3],
+        x1ddot_m_s2=acc,
+        z_m=z,
+        vr_m_s=vr,
+        phi=phi,
+        fd_N=np.array(rows_fd),
+        fd_ref_N=np.array(rows_ref),
+        rf_N=p.m1_kg * acc + p.k1_N_m * z,
+        locked=np.array(rows_lock, dtype=bool),
+    )
+
+
+def _passive_guess(system: QuarterCarSystem) -> np.ndarray:
+    """Linear steady state with the law's 'on' force frozen -- a starting point only."""
+    M = system.mode(tuple(1 for _ in range(system.n_surfaces))).M
+    w = system.omega
+    # y4(t) = P sin + Q cos: solve (M4 - derivative) for the forced response.
+    A4 = M[:4, :4]
+    bs, bc, b1 = M[:4, S], M[:4, C], M[:4, ONE]
+    # d/dt (P s + Q c) = w (P c - Q s) = A4 (P s + Q c) + bs s + bc c + b1
+    n = 4
+    big = np.zeros((2 * n, 2 * n))
+    big[:n, :n] = A4
+    big[:n, n:] = w * np.eye(n)
+    big[n:, n:] = A4
+    big[n:, :n] = -w * np.eye(n)
+    rhs = -np.concatenate([bs, bc])
+    y = np.zeros(NSTATE)
+    y[S], y[C], y[ONE] = 0.0, 1.0, 1.0
+    try:
+        sol = np.linalg.solve(big, rhs)
+        y[:4] = sol[n:]  # value at t = 0: Q (cos term)
+        if np.any(np.abs(b1) > 0):
+            y[:4] += np.linalg.lstsq(A4, -b1, rcond=None)[0]
+    except np.linalg.LinAlgError:
+        pass
+    if not np.all(np.isfinite(y)):
+        y[:4] = 0.0
+    return y
+
+
+def steady_state(
+    params: QuarterCarParams,
+    law: object,
+    omega_rad_s: float,
+    amplitude_m: float,
+    *,
+    zero_finder: str = "exact",
+    tol: float = 1e-6,
+    max_periods: int = 400,
+    steps_per_period: int | None = None,
+    newton: bool = True,
+    history: bool = False,
+) -> SteadyState:
+    """Periodic steady state at one frequency; see the module docstring."""
+    system = QuarterCarSystem(params, law, omega_rad_s, amplitude_m, steps_per_period=steps_per_period)  # type: ignore[arg-type]
+    sim = Simulator(system, zero_finder)
+    y = _passive_guess(system)
+    signs = system.initial_signs(y)
+    prev_peaks: np.ndarray | None = None
+    prev_end: np.ndarray | None = None
+    scale = amplitude_m
+    nan3 = (math.nan, math.nan, math.nan)
+    last: PeriodResult | None = None
+    newton_ok = newton
+    periods = 0
+    status = "not_converged"
+    reason = f"periods still differ after {max_periods} periods"
+    while periods < max_periods:
+        try:
+            res = sim.run_period(y, signs, record=True, want_jacobian=newton_ok)
+        except ChatteringError as exc:
+            return SteadyState(omega_rad_s, amplitude_m, "chattering", periods + 1, *nan3, reason=f"Zeno: {exc}")
+        periods += 1
+        if not np.all(np.isfinite(res.y_end)) or np.max(np.abs(res.y_end[:4])) > 1e6 * scale * max(1.0, omega_rad_s):
+            return SteadyState(omega_rad_s, amplitude_m, "diverged", periods, *nan3, reason="response grows without bound")
+        peaks = _sample_peaks(system, res.segments)
+        resid = res.y_end[:4] - y[:4]
+        state_scale = np.maximum(np.abs(res.y_end[:4]), 1e-300)
+        state_scale = np.max(np.abs(res.y_end[:4])) + 1e-300
+        if prev_peaks is not None and prev_end is not None:
+            rel = np.max(np.abs(peaks - prev_peaks) / np.maximum(np.abs(prev_peaks), 1e-300))
+            rel_state = float(np.max(np.abs(resid)) / state_scale)
+            if rel < tol and rel_state < tol:
+                last = res
+                status = "converged"
+                reason = ""
+                break
+        last = res
+        # Newton shooting: restart from the fixed point of the (locally affine) period map.
+        jumped = False
+        if newton_ok and float(np.max(np.abs(resid))) > 1e-9 * state_scale:
+            J4 = res.jacobian[:4, :4]
+            try:
+                delta = np.linalg.solve(np.eye(4) - J4, resid)
+            except np.linalg.LinAlgError:
+                delta = None
+            if delta is not None and np.all(np.isfinite(delta)) and np.max(np.abs(delta)) < 1e3 * state_scale:
+                y_new = res.y_end.copy()
+                y_new[:4] = y[:4] + delta
+                y = y_new
+                signs = system.initial_signs(y)
+                jumped = True
+        if not jumped:
+            y = res.y_end
+            signs = res.signs_end
+            prev_peaks = peaks
+            prev_end = res.y_end
+        else:
+            prev_peaks = None
+            prev_end = None
+        if periods > 40 and newton_ok:
+            newton_ok = False  # the switching sequence keeps changing: plain integration
+    assert last is not None
+    on_off_sliding = last.sliding_time.get("on-off", 0.0)
+    if on_off_sliding > 0.0:
+        return SteadyState(
+            omega_rad_s, amplitude_m, "chattering", periods, *nan3,
+            reason=(
+                f"on-off law slides on a switching surface for {on_off_sliding / system.period:.1%} of the period "
+                "(realisable only by infinitely fast switching)"
+            ),
+        )
+    if status != "converged":
+        return SteadyState(omega_rad_s, amplitude_m, status, periods, *nan3, reason=reason)
+    peaks = _continuous_peaks(system, last.segments)
+    vin = amplitude_m * omega_rad_s
+    lock_frac = last.sliding_time.get("continuous", 0.0) / system.period
+    hist = _history(system, last.segments, 0.0) if history else None
+    return SteadyState(
+        omega_rad_s,
+        amplitude_m,
+        "converged",
+        periods,
+        float(peaks[0] / vin),
+        float(peaks[1] / vin),
+        float(peaks[2] / vin),
+        switches_per_period=float(last.n_events),
+        lockup_fraction=lock_frac,
+        peaks=(float(peaks[0]), float(peaks[1]), float(peaks[2])),
+        history=hist,
+    )
+
+
+def log_omegas(start: float, stop: float, n: int) -> np.ndarray:
+    """``n`` frequencies log-spaced from ``start`` to ``stop`` (rad/s)."""
+    if not (math.isfinite(start) and start > 0):
+        raise ValueError(f"omega: start must be > 0 (got {start!r})")
+    if not (math.isfinite(stop) and stop > 0):
+        raise ValueError(f"omega: stop must be > 0 (got {stop!r})")
+    if n < 1:
+        raise ValueError(f"omega: N must be >= 1 (got {n!r})")
+    if n == 1:
+        return np.array([float(start)])
+    return np.geomspace(start, stop, n)
+
+
+@dataclass(frozen=True)
+class Transmissibility:
+    """A transmissibility sweep (§3.2): one row per frequency."""
+
+    omega_rad_s: np.ndarray
+    T_acc: np.ndarray
+    T_susp: np.ndarray
+    T_tire: np.ndarray
+    status: tuple[str, ...]
+    periods: np.ndarray
+    label: str = ""
+    results: tuple[SteadyState, ...] = field(default=(), repr=False)
+
+    CSV_HEADER = "omega_rad_s,T_acc,T_susp,T_tire,status,periods"
+
+    def to_csv(self) -> str:
+        lines = [self.CSV_HEADER]
+        for w, a, s, t, st, n in zip(self.omega_rad_s, self.T_acc, self.T_susp, self.T_tire, self.status, self.periods):
+            def fmt(v: float) -> str:
+                return "" if not math.isfinite(v) else repr(float(v))
+
+            lines.append(f"{float(w)!r},{fmt(a)},{fmt(s)},{fmt(t)},{st},{int(n)}")
+        return "\n".join(lines) + "\n"
+
+    @classmethod
+    def from_results(cls, results: Iterable[SteadyState], label: str = "") -> "Transmissibility":
+        rs = tuple(results)
+        return cls(
+            omega_rad_s=np.array([r.omega_rad_s for r in rs]),
+            T_acc=np.array([r.T_acc for r in rs]),
+            T_susp=np.array([r.T_susp for r in rs]),
+            T_tire=np.array([r.T_tire for r in rs]),
+            status=tuple(r.status for r in rs),
+            periods=np.array([r.periods for r in rs], dtype=int),
+            label=label,
+            results=rs,
+        )
+
+    @classmethod
+    def from_csv(cls, text: str, label: str = "") -> "Transmissibility":
+        lines = [ln for ln in text.strip().splitlines() if ln.strip()]
+        if not lines or lines[0].strip() != cls.CSV_HEADER:
+            raise ValueError(f"not a transmissibility CSV (expected header {cls.CSV_HEADER!r})")
+        cols: list[list[str]] = [ln.split(",") for ln in lines[1:]]
+
+        def num(v: str) -> float:
+            return float(v) if v else math.nan
+
+        return cls(
+            omega_rad_s=np.array([float(c[0]) for c in cols]),
+            T_acc=np.array([num(c[1]) for c in cols]),
+            T_susp=np.array([num(c[2]) for c in cols]),
+            T_tire=np.array([num(c[3]) for c in cols]),
+            status=tuple(c[4] for c in cols),
+            periods=np.array([int(c[5]) for c in cols], dtype=int),
+            label=label,
+        )
+
+
+def sweep(
+    params: QuarterCarParams,
+    law: object,
+    omegas_rad_s: Sequence[float],
+    amplitude_m: float,
+    *,
+    label: str = "",
+    **kwargs: object,
+) -> Transmissibility:
+    """Steady state at every frequency of ``omegas_rad_s``."""
+    results = [steady_state(params, law, float(w), amplitude_m, **kwargs) for w in omegas_rad_s]  # type: ignore[arg-type]
+    return Transmissibility.from_results(results, label=label)

@@ -1,0 +1,44 @@
+"""saq_sweep: ament_python package, also pip-installable (see README "Layout")."""
+from setuptools import find_packages, setup
+
+package_name = 'saq_sweep'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'tests']),
+    # data files shipped inside the Python packages (e.g. saq_plant/data/*.yaml)
+    package_data={'': ['*.yaml', '*.yml', '*.csv', '*.json', '*.txt']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        # pip ignores setup.cfg's install_scripts: ship `ros2 run` launchers too.
+        ('lib/' + package_name, ['lib_scripts/sweep', 'lib_scripts/replay']),
+    ],
+    install_requires=[
+        'numpy>=1.24',
+        'scipy>=1.10',
+        'pyyaml>=6',
+        'matplotlib>=3.6',
+        'mcap>=1.1',
+        'mcap-ros2-support>=0.5',
+        'rosbags>=0.9.20',
+        'tqdm>=4.60',
+        'saq_plant',
+        'saq_controller',
+    ],
+    python_requires='>=3.10',
+    zip_safe=False,
+    maintainer='SAQ maintainers',
+    maintainer_email='saq@example.com',
+    description='Shaker-rig style base-excitation sweep, MCAP recording/replay and '
+                'transmissibility analysis for SAQ.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'sweep = saq_sweep.node:main',
+            'replay = saq_sweep.replay_node:main',
+            'saq = saq_sweep.cli:main',
+        ],
+    },
+)
