@@ -115,6 +115,23 @@ class Law:
     def gains(self) -> dict[str, Any]:
         return {}
 
+    def command(self, signals: Mapping[str, float]) -> tuple[str, float, Any]:
+        """What a controller sends the damper: ``(kind, value, damper)``.
+
+        * continuous laws (types 1, 3): ``("force", F_d*, None)`` -- the *demanded* force
+          in every stage.  The semi-active valve itself delivers it only while
+          F_d* (x1' - x2') > 0, which is exactly Phi > 0 for these laws, and holds the
+          masses at x1' - x2' = 0 (lock-up).  Sending 0 in the "off" stage instead would
+          release every lock-up as soon as round-off flips the sign of Phi at vr = 0.
+        * on-off laws: ``("viscous", c, None)`` or ``("setting", 0.0, damper)``.
+        """
+        if self.kind == "continuous":
+            return "force", self.reference_force_spec().evaluate(signals), None
+        spec = self.force_spec(self.is_on(signals))
+        if spec.damper is not None:
+            return "setting", 0.0, spec.damper
+        return "viscous", float(spec.linear.get("vr", 0.0)), None
+
 
 @dataclass(frozen=True)
 class Passive(Law):

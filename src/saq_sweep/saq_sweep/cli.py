@@ -18,6 +18,10 @@ from typing import Any, NoReturn
 
 __all__ = ["main", "CliError", "write_atomic"]
 
+#: Sub-commands defined in their own modules: ``register(subparsers)`` adds a parser
+#: with ``set_defaults(func=...)``; module top levels import only argparse/pathlib.
+_PLUGIN_COMMANDS = ("saq_sweep.report_cmd", "saq_sweep.figures_cmd", "saq_sweep.replay_cmd")
+
 LAW_NAMES = ("passive", "type1", "type2", "type2star", "type3", "type4")
 PRESET_NAMES = ("chalasani", "rig", "vehicle")
 
@@ -153,6 +157,16 @@ def build_parser() -> _Parser:
     demo.add_argument("--omega", type=_omega_spec, default=(0.5, 150.0, 40), metavar="START:STOP:N")
     fit = sub.add_parser("damper-fit", help="fit Tables A.1-A.3, compare with Table A.4, plot Figs. A.7-A.9")
     fit.add_argument("--out", type=Path, required=True)
+    for module_name in _PLUGIN_COMMANDS:
+        import importlib
+
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:
+            if exc.name != module_name:
+                raise
+            continue
+        module.register(sub)  # adds a sub-parser with set_defaults(func=run)
     return parser
 
 
@@ -330,6 +344,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             return run_demo(args)
         if args.command == "damper-fit":
             return run_damper_fit(args)
+        func = getattr(args, "func", None)
+        if func is not None:
+            return int(func(args))
         raise CliError(f"unknown command {args.command!r}")
     except CliError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)

@@ -269,6 +269,11 @@ def steady_state(
     periods = 0
     status = "not_converged"
     reason = f"periods still differ after {max_periods} periods"
+    # The true trajectory from rest; Newton jumps leave it, and it is resumed if the
+    # orbit they find turns out unstable (shooting converges to unstable orbits too).
+    traj: tuple[np.ndarray, tuple[int, ...]] = (y.copy(), signs)
+    on_trajectory = True
+    unstable_multiplier = 0.0
     while periods < max_periods:
         try:
             res = sim.run_period(y, signs, record=True, want_jacobian=newton_ok)
@@ -279,17 +284,28 @@ def steady_state(
             return SteadyState(omega_rad_s, amplitude_m, "diverged", periods, *nan3, reason="response grows without bound")
         peaks = _sample_peaks(system, res.segments)
         resid = res.y_end[:4] - y[:4]
-        state_scale = np.maximum(np.abs(res.y_end[:4]), 1e-300)
         state_scale = np.max(np.abs(res.y_end[:4])) + 1e-300
+        last = res
         if prev_peaks is not None and prev_end is not None:
             rel = np.max(np.abs(peaks - prev_peaks) / np.maximum(np.abs(prev_peaks), 1e-300))
             rel_state = float(np.max(np.abs(resid)) / state_scale)
             if rel < tol and rel_state < tol:
-                last = res
-                status = "converged"
-                reason = ""
-                break
-        last = res
+                stable = True
+                if not on_trajectory and zero_finder == "exact" and res.jacobian.size:
+                    rho = float(np.max(np.abs(np.linalg.eigvals(res.jacobian[:4, :4]))))
+                    stable = rho < 1.0 + 1e-6
+                    if not stable:
+                        unstable_multiplier = max(unstable_multiplier, rho)
+                if stable:
+                    status = "converged"
+                    reason = ""
+                    break
+                # Unstable orbit: resume the true trajectory with plain integration.
+                newton_ok = False
+                y, signs = traj[0].copy(), traj[1]
+                on_trajectory = True
+                prev_peaks = prev_end = None
+                continue
         # Newton shooting: restart from the fixed point of the (locally affine) period map.
         jumped = False
         if newton_ok and float(np.max(np.abs(resid))) > 1e-9 * state_scale:
@@ -299,21 +315,31 @@ def steady_state(
             except np.linalg.LinAlgError:
                 delta = None
             if delta is not None and np.all(np.isfinite(delta)) and np.max(np.abs(delta)) < 1e3 * state_scale:
+                if on_trajectory:
+                    traj = (res.y_end.copy(), res.signs_end)
                 y_new = res.y_end.copy()
                 y_new[:4] = y[:4] + delta
                 y = y_new
                 signs = system.initial_signs(y)
                 jumped = True
+                on_trajectory = False
         if not jumped:
             y = res.y_end
             signs = res.signs_end
             prev_peaks = peaks
             prev_end = res.y_end
+            if on_trajectory:
+                traj = (res.y_end.copy(), res.signs_end)
         else:
             prev_peaks = None
             prev_end = None
         if periods > 40 and newton_ok:
             newton_ok = False  # the switching sequence keeps changing: plain integration
+    if status != "converged" and unstable_multiplier > 0.0:
+        reason = (
+            f"bounded but not periodic after {max_periods} periods: the periodic orbit found by shooting "
+            f"is unstable (largest Floquet multiplier |mu| = {unstable_multiplier:.3g})"
+        )
     assert last is not None
     on_off_sliding = last.sliding_time.get("on-off", 0.0)
     if on_off_sliding > 0.0:
