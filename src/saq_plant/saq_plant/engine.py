@@ -41,7 +41,6 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-from scipy.linalg import expm
 
 from .params import QuarterCarParams
 
@@ -77,6 +76,28 @@ class LawLike(Protocol):
     phi_sign: float
 
     def force_spec(self, on: bool) -> Any: ...
+
+
+def expm(A: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+    """Matrix exponential by scaling and squaring of a Taylor series.
+
+    Used instead of ``scipy.linalg.expm`` to keep the start-up of ``saq sweep`` short
+    (importing scipy.linalg costs about 0.25 s); the test suite checks it against scipy.
+    ``scale`` is a diagonal similarity (state units) under which the norm is measured.
+    """
+    d = np.ones(A.shape[0]) if scale is None else scale
+    As = (A * d[None, :]) / d[:, None]
+    norm = float(np.max(np.sum(np.abs(As), axis=1)))
+    squarings = max(0, int(math.ceil(math.log2(norm / 0.25)))) if norm > 0.25 else 0
+    B = As / (2.0**squarings)
+    term = np.eye(A.shape[0])
+    out = term.copy()
+    for k in range(1, 20):
+        term = term @ B / k
+        out = out + term
+    for _ in range(squarings):
+        out = out @ out
+    return (out * d[:, None]) / d[None, :]
 
 
 def _unit(i: int) -> np.ndarray:
@@ -385,7 +406,7 @@ class QuarterCarSystem:
         M = self.M0.copy()
         for ch, f in zip(self.channels, forces):
             M += np.outer(ch.beta, f)
-        E = expm(M * self.h)
+        E = expm(M * self.h, self._scale)
         powers = np.empty((self.n_steps + 1, NSTATE, NSTATE))
         powers[0] = np.eye(NSTATE)
         powers[1] = E

@@ -18,6 +18,11 @@ from typing import Any, NoReturn
 
 __all__ = ["main", "CliError", "write_atomic"]
 
+# The engine works on 8x8 matrices: BLAS threads only add overhead (and contend on a
+# 2-core machine).  Must be set before numpy is imported; users can still override.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 #: Sub-commands defined in their own modules: ``register(subparsers)`` adds a parser
 #: with ``set_defaults(func=...)``; module top levels import only argparse/pathlib.
 _PLUGIN_COMMANDS = ("saq_sweep.report_cmd", "saq_sweep.figures_cmd", "saq_sweep.replay_cmd")
