@@ -68,6 +68,10 @@ class TimeHistory:
     fd_ref_N: np.ndarray  # active reference force F_d* (the law's "on" force)
     rf_N: np.ndarray  # resultant of inertia and spring force on m1: m1 x1'' + K1 (x1 - x2)
     locked: np.ndarray  # bool: the damper holds vr = 0 (lock-up, §2.5)
+    friction1_N: np.ndarray  # guide friction on m1, acting against x1' (Eq. 5.3)
+    friction2_N: np.ndarray  # guide friction on m2 (Eq. 5.4)
+    stuck1: np.ndarray  # bool: m1 sticks to the guide (Eq. 5.2)
+    stuck2: np.ndarray  # bool: m2 sticks to the guide
 
 
 @dataclass(frozen=True)
@@ -174,12 +178,16 @@ def _history(system: QuarterCarSystem, segments: Sequence[Segment], t_offset: fl
     law_ch = system.law_channel
     p = system.params
     rows_t, rows_y, rows_fd, rows_ref, rows_acc, rows_lock = [], [], [], [], [], []
+    rows_ff: list[tuple[float, float]] = []
+    rows_stuck: list[tuple[bool, bool]] = []
+    n_ch = len(system.channels)
     for seg in segments:
         fd_form = seg.mode.forces[0]
         cs = system.channel_signs(seg.mode.key, 0)
         locked = 0 in cs and law_ch.kind == "continuous"
         ref_signs = tuple(1 if s == 0 else s for s in cs)
         ref_form = law_ch.reference_form(ref_signs)
+        stuck = tuple(n_ch > ci and ci in seg.mode.sliding for ci in (1, 2))
         for t, y in zip(seg.times, seg.states):
             rows_t.append(t - t_offset)
             rows_y.append(y)
@@ -187,6 +195,8 @@ def _history(system: QuarterCarSystem, segments: Sequence[Segment], t_offset: fl
             rows_ref.append(float(ref_form @ y))
             rows_acc.append(float(seg.mode.M[V1] @ y))
             rows_lock.append(locked)
+            rows_ff.append(tuple(float(seg.mode.forces[ci] @ y) if n_ch > ci else 0.0 for ci in (1, 2)))  # type: ignore[arg-type]
+            rows_stuck.append(stuck)  # type: ignore[arg-type]
     Y = np.array(rows_y)
     t = np.array(rows_t)
     x3 = system.amplitude * Y[:, S]
@@ -210,6 +220,10 @@ def _history(system: QuarterCarSystem, segments: Sequence[Segment], t_offset: fl
         fd_ref_N=np.array(rows_ref),
         rf_N=p.m1_kg * acc + p.k1_N_m * z,
         locked=np.array(rows_lock, dtype=bool),
+        friction1_N=np.array([f[0] for f in rows_ff]),
+        friction2_N=np.array([f[1] for f in rows_ff]),
+        stuck1=np.array([s[0] for s in rows_stuck], dtype=bool),
+        stuck2=np.array([s[1] for s in rows_stuck], dtype=bool),
     )
 
 

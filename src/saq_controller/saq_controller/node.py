@@ -1,0 +1,229 @@
+"""Controller node: an SA law of Table 2.1 running on what the rig measures (§4.2).
+
+Inputs (per control period, both stamped with the plant's sample time):
+
+* ``/saq/measurements`` -- suspension deflection z = x1 - x2 (LVDT) and relative
+  velocity vr = x1' - x2' (LVT);
+* ``/saq/imu`` -- sprung-mass acceleration x1'' (accelerometer).
+
+The absolute sprung velocity v1 that sky-hook laws need (types 1, 2, 2*) is *not*
+measured on the rig: it is obtained by integrating the accelerometer with the
+trapezoidal rule between successive samples, v1[k] = v1[k-1] + (a[k-1] + a[k]) dt / 2,
+optionally through a leaky integrator (first-order high-pass of the integral with
+corner ``v1_leak_hz``; 0 = pure integration, the default: in simulation the plant
+starts at rest and the integral is exact up to the O(dt^2) error at the acceleration
+jumps of the switching instants).  Optional first-order low-pass filters on every input
+(thesis recommendation 5, ``input_filter_hz``; 0 = off, the default).
+
+Output: ``/saq/damper_cmd`` (``saq_sweep.encoding``): ``[mode, coefficient, force, seq]``
+with ``seq`` = the stamp (ns) of the measurement answered, which the plant uses for the
+lockstep.  Continuous laws (types 1, 3) send the unclipped active force F* (mode 3); the
+semi-active device delivers it only while it dissipates and locks up otherwise (§2.5,
+Eq. 2.16).  On-off laws and passive send the viscous coefficient of the current stage
+(mode 1 on, 0 off, 2 passive) or, with Table A.4 damper models, the firm/soft/normal
+setting (same mode codes, coefficient 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import rclpy
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from .laws import Law, LawError, LawSettings, make_law
+
+__all__ = ["ControllerConfig", "ControllerCore", "ControllerNode", "CONTROLLER_PARAMETERS", "main"]
+
+_NAN = float("nan")
+
+CONTROLLER_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
+    "law": (str, "passive", "SA law: passive, type1, type2, type2star, type3, type4 (Table 2.1, §3.4.2)", None),
+    "preset": (str, "chalasani", "parameter set whose m1 and w1 scale the gains (c = 2 zeta w1 m1)", None),
+    "m1_kg": (float, 0.0, "sprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
+    "k1_N_m": (float, 0.0, "suspension stiffness (N/m); 0 = preset value", (0.0, 1.0e8)),
+    "zeta": (float, -1.0, "zeta of passive/type1/type2/type2star; -1 = law default", (-1.0, 100.0)),
+    "zeta0": (float, -1.0, "parallel passive zeta0 of type2star; -1 = default", (-1.0, 100.0)),
+    "alpha": (float, -1.0, "tuning factor alpha of type3 (Eq. 2.11); -1 = default", (-1.0, 100.0)),
+    "zeta_on": (float, -1.0, "zeta_on of type4 (Eq. 2.12); -1 = default", (-1.0, 100.0)),
+    "zeta_off": (float, -1.0, "zeta_off of type4; -1 = default", (-1.0, 100.0)),
+    "damper": (str, "", "Table A.4 damper models: '' (viscous), or firm/normal/soft (passive), any of them for type4 (firm on / soft off)", None),
+    "capacity": (float, 1.0, "Table A.4 damper capacity scale", (0.01, 1.0)),
+    "input_filter_hz": (float, 0.0, "first-order low-pass on every input (Hz); 0 = off", (0.0, 1.0e5)),
+    "v1_leak_hz": (float, 0.0, "corner of the leaky accelerometer integrator (Hz); 0 = pure trapezoidal", (0.0, 100.0)),
+}
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    law: Law
+    law_name: str
+    table_dampers: bool = False
+    input_filter_hz: float = 0.0
+    v1_leak_hz: float = 0.0
+
+    @classmethod
+    def from_values(cls, values: dict[str, Any]) -> "ControllerConfig":
+        from saq_plant.dampers import damper_model
+        from saq_plant.params import PRESETS, ParameterError
+
+        name = str(values.get("preset", "chalasani"))
+        if name not in PRESETS:
+            raise ParameterError(f"preset: unknown preset {name!r} (choose from {', '.join(sorted(PRESETS))})")
+        base = PRESETS[name]
+        m1 = float(values.get("m1_kg", 0.0)) or base.m1_kg
+        k1 = float(values.get("k1_N_m", 0.0)) or base.k1_N_m
+        law_name = str(values.get("law", "passive"))
+
+        def g(key: str) -> float | None:
+            v = float(values.get(key, -1.0))
+            return None if v < 0.0 else v
+
+        damper = str(values.get("damper", ""))
+        on = off = None
+        if damper:
+            cap = float(values.get("capacity", 1.0))
+            if law_name == "passive":
+                on = damper_model(damper, cap)
+            elif law_name == "type4":
+                on, off = damper_model("firm", cap), damper_model("soft", cap)
+            else:
+                raise LawError(f"damper: damper models apply to passive and type4, not {law_name}")
+        settings = LawSettings(zeta=g("zeta"), zeta0=g("zeta0"), alpha=g("alpha"), zeta_on=g("zeta_on"),
+                               zeta_off=g("zeta_off"), damper_on=on, damper_off=off)
+        law = make_law(law_name, settings, omega1_rad_s=math.sqrt(k1 / m1), m1_kg=m1)
+        return cls(law, law_name, bool(damper), float(values.get("input_filter_hz", 0.0)),
+                   float(values.get("v1_leak_hz", 0.0)))
+
+
+class _LowPass:
+    """y' = (x - y) wc, exact discretisation for a held input; passes through when off."""
+
+    def __init__(self, hz: float) -> None:
+        self.wc = 2.0 * math.pi * hz
+        self.y: float | None = None
+
+    def __call__(self, x: float, dt: float) -> float:
+        if self.wc <= 0.0:
+            return x
+        if self.y is None or dt <= 0.0:
+            self.y = x
+        else:
+            self.y += (x - self.y) * (1.0 - math.exp(-self.wc * dt))
+        return self.y
+
+
+class ControllerCore:
+    """The control law on measured signals, without ROS: one call per control period."""
+
+    def __init__(self, config: ControllerConfig) -> None:
+        self.config = config
+        self.law = config.law
+        self.v1 = 0.0
+        self._a_prev: float | None = None
+        self._t_prev: int | None = None
+        self._filters = [_LowPass(config.input_filter_hz) for _ in range(3)]
+        self._leak = 2.0 * math.pi * config.v1_leak_hz
+
+    def signals(self, stamp_ns: int, z: float, vr: float, acc: float) -> dict[str, float]:
+        dt = 0.0 if self._t_prev is None else (stamp_ns - self._t_prev) * 1e-9
+        fz, fvr, facc = self._filters
+        z, vr, acc = fz(z, dt), fvr(vr, dt), facc(acc, dt)
+        if self._a_prev is not None and dt > 0.0:
+            self.v1 += 0.5 * (self._a_prev + acc) * dt  # trapezoidal integration of x1''
+            if self._leak > 0.0:
+                self.v1 *= math.exp(-self._leak * dt)
+        self._a_prev, self._t_prev = acc, stamp_ns
+        return {"z": z, "vr": vr, "v1": self.v1}
+
+    def command(self, stamp_ns: int, z: float, vr: float, acc: float) -> list[float]:
+        """``/saq/damper_cmd`` data for the sample at ``stamp_ns``."""
+        sig = self.signals(stamp_ns, z, vr, acc)
+        law = self.law
+        seq = float(stamp_ns)
+        if law.kind == "continuous":
+            force = law.force_spec(True).evaluate(sig)  # F*, unclipped: the device clips
+            return [3.0, 0.0, float(force), seq]
+        on = law.is_on(sig)
+        spec = law.force_spec(on)
+        code = 2.0 if law.kind == "passive" else (1.0 if on else 0.0)
+        if spec.damper is not None:
+            label = str(getattr(spec.damper, "label", "")).split("@")[0]
+            code = {"soft": 0.0, "firm": 1.0, "normal": 2.0}.get(label, code)
+            return [code, 0.0, 0.0, seq]
+        return [code, float(spec.linear.get("vr", 0.0)), 0.0, seq]
+
+
+def _qos() -> Any:
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+
+
+class ControllerNode(Node):
+    """ROS 2 wrapper around :class:`ControllerCore`; answers each measurement once."""
+
+    def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
+                 node_name: str = "saq_controller", config: ControllerConfig | None = None) -> None:
+        super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
+        from saq_plant.node import declare_and_read
+
+        values = declare_and_read(self, CONTROLLER_PARAMETERS)
+        self.config = config if config is not None else ControllerConfig.from_values(values)
+        self.core = ControllerCore(self.config)
+        q = _qos()
+        self._pub = self.create_publisher(Float64MultiArray, "/saq/damper_cmd", q)
+        self.create_subscription(JointState, "/saq/measurements", self._on_meas, q)
+        self.create_subscription(Imu, "/saq/imu", self._on_imu, q)
+        self._acc: dict[int, float] = {}
+        self._meas: dict[int, tuple[float, float]] = {}
+        self._answered: tuple[int, list[float]] | None = None
+        self._msg = Float64MultiArray()
+        self._msg.layout.dim = [MultiArrayDimension(label="mode,coefficient_Ns_m,force_N,seq", size=4, stride=4)]
+        self.commands_sent = 0
+        self.get_logger().info(f"controller: law {self.config.law_name} {self.config.law.gains()}")
+
+    @staticmethod
+    def _ns(stamp: Any) -> int:
+        return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+    def _on_imu(self, msg: Imu) -> None:
+        t = self._ns(msg.header.stamp)
+        self._acc[t] = msg.linear_acceleration.z
+        self._try(t)
+
+    def _on_meas(self, msg: JointState) -> None:
+        t = self._ns(msg.header.stamp)
+        p = msg.position
+        self._meas[t] = (p[0], p[2])
+        self._try(t)
+
+    def _try(self, t: int) -> None:
+        if t not in self._acc or t not in self._meas:
+            return
+        acc = self._acc.pop(t)
+        z, vr = self._meas.pop(t)
+        if len(self._acc) > 8 or len(self._meas) > 8:  # unmatched leftovers (restarts)
+            self._acc = {k: v for k, v in self._acc.items() if k > t}
+            self._meas = {k: v for k, v in self._meas.items() if k > t}
+        if self._answered is not None and self._answered[0] == t:
+            data = self._answered[1]  # re-sent measurement: same answer, no re-integration
+        elif self._answered is not None and t < self._answered[0]:
+            return
+        else:
+            data = self.core.command(t, z, vr, acc)
+            self._answered = (t, data)
+        self._msg.data = data
+        self._pub.publish(self._msg)
+        self.commands_sent += 1
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run saq_controller controller --ros-args -p law:=type4``."""
+    from saq_plant.node import run_node
+
+    return run_node(ControllerNode, args, "controller")

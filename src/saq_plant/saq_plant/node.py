@@ -1,0 +1,627 @@
+"""Plant node: the quarter car in simulated time, in lockstep with the controller.
+
+The plant owns simulated time and publishes ``/clock``.  Every control period it
+publishes what the rig of §4.2 measured -- the accelerometer on the sprung mass
+(``/saq/imu``), the two LVDTs (suspension and tire deflection) and the LVT (relative
+velocity) on ``/saq/measurements`` -- plus the full state and the damper force on
+``/saq/joint_states`` (layout: ``saq_sweep.encoding``).  It then waits for the damper
+command that answers those measurements (``/saq/damper_cmd``, ``seq`` = the stamp in ns
+of the measurement it answers) and integrates the next control period exactly under
+the held command with :class:`saq_plant.stepper.PlantStepper` (event handling, SA
+clipping and lock-up, Eq. 2.16).
+
+Lockstep protocol (deterministic, independent of DDS timing)
+-----------------------------------------------------------
+* Before the first command the plant holds at t = 0 and re-publishes its initial
+  measurements every ``republish_s`` (wall) until a controller answers.
+* Step k -> k+1 happens only on the command whose ``seq`` equals the stamp of step k;
+  stale or duplicate commands are ignored.
+* Excitation (the shaker, ``/saq/excitation``): a message with a new ``segment_index``
+  (re)starts a segment at the next step boundary: base frequency and amplitude change
+  with the harmonic's phase set to ``phase_rad``; the state is kept (a continuous sweep).
+  Within a segment the plant integrates *windows* of ``ceil(T / dt)`` control periods
+  (T = 2 pi / omega: at least one excitation period), reports the continuous maxima of
+  |x1''|, |x1 - x2|, |x2 - x3| over the window and the number of damper switches on
+  ``/saq/period_peaks`` (an SAQ extension topic, see ``PERIOD_PEAKS_LABEL``) and then
+  waits for the sweep's answer on ``/saq/excitation`` (same segment: go on; new
+  segment: switch).  So the sweep's decisions fall on window boundaries exactly.  If the
+  sweep does not answer within ``failsafe_timeout_s`` the plant goes on (logged once).
+* Maxima are those of the continuous response inside each control period (one-sided
+  limits at switching instants, where x1'' jumps), like the ideal engine's.
+
+Actuator (§4.2, §4.4): the Nissan 300ZX shutter needs 180 ms to move between orifice
+settings.  A change of the (on-off) damper setting or coefficient starts a move of
+``ceil(switch_time_s / dt)`` control periods during which the old setting stays in
+effect; commands arriving during a move are latched and the newest one is served next.
+Force commands (continuous servo valve, types 1 and 3) are realised without delay.
+With three switches per period (§4.4) this limits type 4 to about 1.8 Hz on the rig.
+
+Fail-safe: once a controller has answered, a command that does not arrive within
+``failsafe_timeout_s`` of wall-clock time puts the plant into fail-safe: it applies the
+``failsafe_mode`` damper (``normal``/``soft``/``firm`` Table A.4 setting, or ``passive``:
+a viscous coefficient 2 zeta m1 w1 with ``failsafe_zeta``), logs it once, and keeps
+advancing sim time on a wall-clock timer (one control period per timer tick, i.e. about
+real time).  A command answering the current step resumes lockstep control (logged once).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Vector3
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from .engine import C, ONE, S, V1, V2, X1, X2
+from .params import PRESETS, ParameterError, QuarterCarParams
+from .stepper import FAILSAFE_KINDS, DamperCommand, PlantStepper
+
+__all__ = [
+    "PlantConfig", "PlantCore", "Actuator", "WindowReport", "PLANT_PARAMETERS",
+    "PERIOD_PEAKS_TOPIC", "PERIOD_PEAKS_LABEL", "PlantNode", "main",
+    "declare_and_read", "command_from_data",
+]
+
+PERIOD_PEAKS_TOPIC = "/saq/period_peaks"
+#: Float64MultiArray data of ``/saq/period_peaks`` (one message per window).
+PERIOD_PEAKS_LABEL = (
+    "segment_index,window_index,acc_max_m_s2,z_max_m,tire_max_m,switches,"
+    "steps,failsafe_steps,end_stamp_ns,omega_rad_s,amplitude_m"
+)
+DAMPER_MODELS = ("viscous", "table_a4")
+
+# name -> (type, default, description, (lo, hi) or None for strings/bools)
+PLANT_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
+    "preset": (str, "chalasani", "parameter set: chalasani (Table 3.1), rig (Table 4.1), vehicle (§4.5)", None),
+    "m1_kg": (float, 0.0, "sprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
+    "m2_kg": (float, 0.0, "unsprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
+    "k1_N_m": (float, 0.0, "suspension stiffness K1 (N/m); 0 = preset value", (0.0, 1.0e8)),
+    "k2_N_m": (float, 0.0, "tire stiffness K2 (N/m); 0 = preset value", (0.0, 1.0e9)),
+    "friction_N": (float, 0.0, "total guide dry friction F_f of Eqs. 5.1-5.4 (N)", (0.0, 1.0e4)),
+    "damper_model": (str, "viscous", "how on/off commands are realised: viscous (coefficient) or table_a4 (Nissan 300ZX settings)", None),
+    "capacity": (float, 1.0, "Table A.4 damper capacity scale (Figs. 4.10-4.21)", (0.01, 1.0)),
+    "integration_step_s": (float, 0.0, "max internal integration step (s); 0 = automatic (the engine splits the control period as needed)", (0.0, 0.1)),
+    "control_period_s": (float, 0.001, "control period: one lockstep exchange (s); 1 kHz default", (1.0e-5, 1.0)),
+    "switch_time_s": (float, -1.0, "damper switching time (s); -1 = preset default (rig 0.18 s, §4.2; else 0)", (-1.0, 10.0)),
+    "failsafe_mode": (str, "normal", "damper when commands stop: normal, soft, firm (Table A.4) or passive", None),
+    "failsafe_zeta": (float, 0.25, "damping ratio of the passive fail-safe coefficient", (0.0, 10.0)),
+    "failsafe_timeout_s": (float, 0.5, "wall-clock time without commands before fail-safe (s)", (0.001, 3600.0)),
+    "republish_s": (float, 0.05, "wall-clock interval to re-send unanswered measurements (s)", (0.001, 10.0)),
+}
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The plant's parameters, read once at start-up and validated (ParameterError)."""
+
+    params: QuarterCarParams
+    damper_model: str = "viscous"
+    capacity: float = 1.0
+    integration_step_s: float = 0.0
+    control_period_s: float = 0.001
+    switch_time_s: float = 0.0
+    failsafe_mode: str = "normal"
+    failsafe_zeta: float = 0.25
+    failsafe_timeout_s: float = 0.5
+    republish_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.damper_model not in DAMPER_MODELS:
+            raise ParameterError(f"damper_model: must be one of {', '.join(DAMPER_MODELS)} (got {self.damper_model!r})")
+        if self.failsafe_mode not in FAILSAFE_KINDS:
+            raise ParameterError(f"failsafe_mode: must be one of {', '.join(FAILSAFE_KINDS)} (got {self.failsafe_mode!r})")
+        if not (0.0 < self.capacity <= 1.0):
+            raise ParameterError(f"capacity: must be in (0, 1] (got {self.capacity!r})")
+        if not (self.control_period_s > 0.0 and math.isfinite(self.control_period_s)):
+            raise ParameterError(f"control_period_s: must be > 0 (got {self.control_period_s!r})")
+        if self.switch_time_s < 0.0:
+            raise ParameterError(f"switch_time_s: must be >= 0 (got {self.switch_time_s!r})")
+
+    @property
+    def switch_steps(self) -> int:
+        if self.switch_time_s <= 0.0:
+            return 0
+        return max(1, int(math.ceil(self.switch_time_s / self.control_period_s - 1e-9)))
+
+    @property
+    def period_ns(self) -> int:
+        return int(round(self.control_period_s * 1e9))
+
+    def failsafe_command(self) -> DamperCommand:
+        if self.failsafe_mode == "passive":
+            return DamperCommand("viscous", coefficient_Ns_m=self.params.c_from_zeta(self.failsafe_zeta))
+        return DamperCommand("setting", setting=self.failsafe_mode)
+
+    @classmethod
+    def from_values(cls, values: dict[str, Any]) -> "PlantConfig":
+        """Build from a name -> value mapping (the ROS parameters); validates everything."""
+        name = str(values.get("preset", "chalasani"))
+        if name not in PRESETS:
+            raise ParameterError(f"preset: unknown preset {name!r} (choose from {', '.join(sorted(PRESETS))})")
+        base = PRESETS[name]
+        kw = {}
+        for key in ("m1_kg", "m2_kg", "k1_N_m", "k2_N_m"):
+            v = float(values.get(key, 0.0))
+            kw[key] = v if v > 0.0 else getattr(base, key)
+        params = QuarterCarParams(**kw, friction_N=float(values.get("friction_N", 0.0)), name=name)
+        st = float(values.get("switch_time_s", -1.0))
+        if st < 0.0:
+            st = 0.18 if name == "rig" else 0.0
+        return cls(
+            params=params,
+            damper_model=str(values.get("damper_model", "viscous")),
+            capacity=float(values.get("capacity", 1.0)),
+            integration_step_s=float(values.get("integration_step_s", 0.0)),
+            control_period_s=float(values.get("control_period_s", 0.001)),
+            switch_time_s=st,
+            failsafe_mode=str(values.get("failsafe_mode", "normal")),
+            failsafe_zeta=float(values.get("failsafe_zeta", 0.25)),
+            failsafe_timeout_s=float(values.get("failsafe_timeout_s", 0.5)),
+            republish_s=float(values.get("republish_s", 0.05)),
+        )
+
+
+_SETTING_OF_MODE = {0: "soft", 1: "firm", 2: "normal"}
+
+
+def command_from_data(data: tuple[float, ...] | list[float], damper_model: str, failsafe: DamperCommand) -> DamperCommand:
+    """DamperCommand from ``/saq/damper_cmd`` data [mode, coefficient, force, seq].
+
+    Mode 3 is a force command; modes 0/1/2 are the coefficient (``viscous`` plant) or the
+    soft/firm/normal Table A.4 setting (``table_a4`` plant); -1 is the fail-safe damper.
+    """
+    mode = int(data[0])
+    if mode == 3:
+        return DamperCommand("force", force_N=float(data[2]))
+    if mode == -1:
+        return failsafe
+    if damper_model == "table_a4":
+        return DamperCommand("setting", setting=_SETTING_OF_MODE.get(mode, "normal"))
+    return DamperCommand("viscous", coefficient_Ns_m=max(0.0, float(data[1])))
+
+
+class Actuator:
+    """Damper shutter with a switching time (§4.2: 180 ms on the Nissan 300ZX).
+
+    ``serve(cmd)`` is called once per control period with the newest command and returns
+    the command actually in effect over that period.  A change of the on-off setting
+    takes ``switch_steps`` control periods, during which the previous setting acts; the
+    newest command is latched and served when the move is over.
+    """
+
+    def __init__(self, switch_steps: int) -> None:
+        self.switch_steps = int(switch_steps)
+        self.current: DamperCommand | None = None
+        self._moving_to: DamperCommand | None = None
+        self._remaining = 0
+        self.switches = 0
+
+    def serve(self, cmd: DamperCommand) -> DamperCommand:
+        if cmd.kind == "force" or self.switch_steps == 0 or self.current is None:
+            if self.current is not None and _setting_key(self.current) != _setting_key(cmd):
+                self.switches += 1
+            self.current = cmd
+            self._moving_to = None
+            return cmd
+        if self._moving_to is not None:
+            self._remaining -= 1
+            if self._remaining <= 0:
+                self.current = self._moving_to
+                self._moving_to = None
+                self.switches += 1
+        if self._moving_to is None and _setting_key(cmd) != _setting_key(self.current):
+            self._moving_to = cmd
+            self._remaining = self.switch_steps
+        elif self._moving_to is not None:
+            self._moving_to = cmd if _setting_key(cmd) != _setting_key(self.current) else self._moving_to
+        return self.current
+
+
+def _setting_key(cmd: DamperCommand) -> tuple[Any, ...]:
+    if cmd.kind == "force":
+        return ("force", cmd.force_N > 0.0, cmd.force_N < 0.0)
+    return (cmd.kind, cmd.coefficient_Ns_m, cmd.setting)
+
+
+@dataclass(frozen=True)
+class StepSample:
+    """Sensor values of §4.2 and full state at one sample instant."""
+
+    stamp_ns: int
+    y: np.ndarray
+    x1ddot: float
+    damper_force: float
+    x3: float
+    v3: float
+
+
+@dataclass(frozen=True)
+class WindowReport:
+    segment_index: int
+    window_index: int
+    peaks: tuple[float, float, float]
+    switches: int
+    steps: int
+    failsafe_steps: int
+    end_stamp_ns: int
+    omega_rad_s: float
+    amplitude_m: float
+
+    def as_data(self) -> list[float]:
+        return [float(self.segment_index), float(self.window_index), *self.peaks, float(self.switches),
+                float(self.steps), float(self.failsafe_steps), float(self.end_stamp_ns),
+                self.omega_rad_s, self.amplitude_m]
+
+
+class _PeakStepper(PlantStepper):
+    """PlantStepper that also returns the continuous maxima inside the control period.
+
+    Same integration as :meth:`PlantStepper.step` (``record=True`` on the engine): the
+    maxima of |x1''|, |x1 - x2|, |x2 - x3| are taken at every segment end (both one-sided
+    limits at switching instants) and, where a quantity's derivative changes sign inside
+    a segment, at the extremum of its cubic Hermite interpolant (error O(dt^4)).
+    """
+
+    def step_peaks(self, y: np.ndarray, cmd: DamperCommand) -> tuple[np.ndarray, float, float, np.ndarray, int]:
+        from .engine import U
+
+        key, device = self._device(cmd)
+        system, sim = self._system(key, device)
+        y_in = np.array(y, dtype=float)
+        y_in[U] = cmd.force_N if cmd.kind == "force" else 0.0
+        if key != self._device_key or self._signs is None:
+            signs = system.initial_signs(y_in)
+        else:
+            signs = _consistent_signs(system, self._signs, y_in)
+        res = sim.run_steps(y_in, signs, record=True, want_jacobian=False)
+        self._device_key = key
+        self._signs = res.signs_end
+        mode = system.mode(res.signs_end)
+        y_out = res.y_end
+        r = math.hypot(y_out[S], y_out[C])
+        if r > 0:
+            y_out[S] /= r
+            y_out[C] /= r
+        peaks = np.zeros(3)
+        tire = system.tire_form
+        zf = system.signal_forms["z"]
+        for seg in res.segments:
+            M = seg.mode.M
+            forms = (M[V1], zf, tire)
+            ys = seg.states
+            for q, form in enumerate(forms):
+                vals = ys @ form
+                peaks[q] = max(peaks[q], float(np.max(np.abs(vals))))
+                # interior extremum between consecutive samples
+                dform = form @ M
+                ders = ys @ dform
+                for i in range(len(vals) - 1):
+                    if ders[i] * ders[i + 1] < 0.0:
+                        h = float(seg.times[i + 1] - seg.times[i])
+                        peaks[q] = max(peaks[q], _hermite_max(vals[i], vals[i + 1], ders[i] * h, ders[i + 1] * h))
+        force = float(mode.forces[0] @ y_out)
+        acc = float(mode.M[V1] @ y_out)
+        return y_out, force, acc, peaks, res.n_events
+
+
+def _hermite_max(p0: float, p1: float, m0: float, m1: float) -> float:
+    """max |p(s)| on [0, 1] of the cubic Hermite with values p0, p1 and slopes m0, m1."""
+    a = 2 * p0 + m0 - 2 * p1 + m1
+    b = -3 * p0 - 2 * m0 + 3 * p1 - m1
+    c = m0
+    roots = np.roots([3 * a, 2 * b, c]) if abs(a) > 0 or abs(b) > 0 else np.array([])
+    best = max(abs(p0), abs(p1))
+    for s in roots:
+        if abs(s.imag) < 1e-12 and 0.0 < s.real < 1.0:
+            x = s.real
+            best = max(best, abs(((a * x + b) * x + c) * x + p0))
+    return best
+
+
+def _consistent_signs(system: Any, signs: tuple[int, ...], y: np.ndarray) -> tuple[int, ...]:
+    """Carry the sliding (lock-up) mode into the next period only if it is still consistent.
+
+    A new held command (a new F*) can put the equivalent force of Eq. 2.16 outside
+    [0, F*] right at the period start; the engine's exit guard would then never fire.
+    """
+    if 0 not in signs:
+        return signs
+    ok, bad = system.sliding_consistent(signs, y)
+    if ok:
+        return signs
+    new = list(signs)
+    for ci, side in bad:
+        cs = system.channel_signs(tuple(new), ci)
+        j = system._channel_offsets[ci] + cs.index(0)
+        new[j] = side
+    return tuple(new)
+
+
+class PlantCore:
+    """The plant without ROS: state, actuator, windows, fail-safe bookkeeping."""
+
+    def __init__(self, config: PlantConfig) -> None:
+        self.config = config
+        self.stepper = _PeakStepper(config.params, config.control_period_s, capacity=config.capacity)
+        self.actuator = Actuator(config.switch_steps)
+        self.y = PlantStepper.initial_state(0.0)
+        self.k = 0  # control period index; t = k * dt
+        self.segment_index = -1
+        self.window_index = 0
+        self.window_len = 0
+        self._win_steps = 0
+        self._win_peaks = np.zeros(3)
+        self._win_fs = 0
+        self._win_switch0 = 0
+        self.last_force = 0.0
+        self.last_acc = 0.0
+        self.failsafe_steps_total = 0
+
+    @property
+    def stamp_ns(self) -> int:
+        return self.k * self.config.period_ns
+
+    def sample(self) -> StepSample:
+        y = self.y
+        A, w = self.stepper.amplitude, self.stepper.omega
+        return StepSample(self.stamp_ns, y.copy(), self.last_acc, self.last_force, A * y[S], A * w * y[C])
+
+    def start_segment(self, index: int, omega_rad_s: float, amplitude_m: float, phase_rad: float) -> None:
+        """New excitation from the next control period on (state kept, phase set)."""
+        self.stepper.set_excitation(omega_rad_s, amplitude_m)
+        self.y[S], self.y[C], self.y[ONE] = math.sin(phase_rad), math.cos(phase_rad), 1.0
+        self.segment_index = int(index)
+        self.window_index = 0
+        self.window_len = max(1, int(math.ceil(2 * math.pi / omega_rad_s / self.config.control_period_s))) if omega_rad_s > 0 else 0
+        self._reset_window()
+        # acceleration at the segment start with the new base position
+        self.last_acc = self.last_acc
+
+    def _reset_window(self) -> None:
+        self._win_steps = 0
+        self._win_peaks = np.zeros(3)
+        self._win_fs = 0
+        self._win_switch0 = self.actuator.switches
+
+    def advance(self, cmd: DamperCommand, *, failsafe: bool = False) -> WindowReport | None:
+        """Integrate one control period under ``cmd`` (through the actuator)."""
+        realised = self.actuator.serve(cmd)
+        y, force, acc, peaks, _ = self.stepper.step_peaks(self.y, realised)
+        self.y = y
+        self.last_force, self.last_acc = force, acc
+        self.k += 1
+        if failsafe:
+            self.failsafe_steps_total += 1
+        if self.window_len <= 0 or self.segment_index < 0:
+            return None
+        self._win_peaks = np.maximum(self._win_peaks, peaks)
+        self._win_steps += 1
+        self._win_fs += int(failsafe)
+        if self._win_steps < self.window_len:
+            return None
+        rep = WindowReport(
+            self.segment_index, self.window_index, tuple(float(p) for p in self._win_peaks),
+            self.actuator.switches - self._win_switch0, self._win_steps, self._win_fs,
+            self.stamp_ns, self.stepper.omega, self.stepper.amplitude,
+        )
+        self.window_index += 1
+        self._reset_window()
+        return rep
+
+
+# ----------------------------------------------------------------------------- ROS
+
+
+def declare_and_read(node: Any, table: dict[str, tuple[type, Any, str, tuple[float, float] | None]]) -> dict[str, Any]:
+    """Declare every parameter of ``table`` with a descriptor and range; return values.
+
+    Out-of-range values are refused by rclpy (``InvalidParameterValueException``);
+    callers turn that into one clear line.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.parameter import Parameter
+
+    kinds = {float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER, str: Parameter.Type.STRING, bool: Parameter.Type.BOOL}
+    values: dict[str, Any] = {}
+    for name, (typ, default, desc, rng) in table.items():
+        d = ParameterDescriptor(name=name, type=kinds[typ].value, description=desc, read_only=True)
+        if rng is not None and typ is float:
+            d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
+        elif rng is not None and typ is int:
+            d.integer_range = [IntegerRange(from_value=int(rng[0]), to_value=int(rng[1]), step=1)]
+        p = node.declare_parameter(name, default, d)
+        values[name] = p.value
+    return values
+
+
+def _qos() -> Any:
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+
+
+class PlantNode(Node):
+    """ROS 2 wrapper around :class:`PlantCore`; see the module docstring."""
+
+    def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
+                 node_name: str = "saq_plant", config: PlantConfig | None = None) -> None:
+        super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [],
+                         automatically_declare_parameters_from_overrides=False)
+        values = declare_and_read(self, PLANT_PARAMETERS)
+        self.config = config if config is not None else PlantConfig.from_values(values)
+        self.core = PlantCore(self.config)
+        q = _qos()
+        self._pub_clock = self.create_publisher(Clock, "/clock", q)
+        self._pub_imu = self.create_publisher(Imu, "/saq/imu", q)
+        self._pub_meas = self.create_publisher(JointState, "/saq/measurements", q)
+        self._pub_js = self.create_publisher(JointState, "/saq/joint_states", q)
+        self._pub_peaks = self.create_publisher(Float64MultiArray, PERIOD_PEAKS_TOPIC, q)
+        self.create_subscription(Float64MultiArray, "/saq/damper_cmd", self._on_cmd, q)
+        self.create_subscription(Float64MultiArray, "/saq/excitation", self._on_excitation, q)
+        self._failsafe_cmd = self.config.failsafe_command()
+        self._controlled = False  # a controller has answered at least once
+        self.in_failsafe = False
+        self.failsafe_entries = 0
+        self._waiting_sweep = False
+        self._sweep_timeout_logged = False
+        self._pending_segment: tuple[int, float, float, float] | None = None
+        self._last_progress = time.monotonic()
+        self._last_publish = 0.0
+        # preallocated messages (filled in place every period)
+        self._m_clock = Clock()
+        self._m_imu = Imu()
+        self._m_imu.orientation.w = 0.0
+        self._m_imu.orientation_covariance[0] = -1.0
+        self._m_meas = JointState(name=["suspension_deflection", "tire_deflection", "relative_velocity"])
+        self._m_js = JointState(name=["sprung", "unsprung", "base"])
+        self._m_peaks = Float64MultiArray()
+        self._m_peaks.layout.dim = [MultiArrayDimension(label=PERIOD_PEAKS_LABEL, size=11, stride=11)]
+        self._time_msg = Time
+        period = min(self.config.republish_s, self.config.failsafe_timeout_s / 4.0, 0.05)
+        self._watchdog = self.create_timer(period, self._on_watchdog)
+        self._failsafe_timer = None
+        self._publish()
+        self.get_logger().info(
+            f"plant {self.config.params.name}: dt={self.config.control_period_s:g} s, "
+            f"switch time {self.config.switch_time_s:g} s, fail-safe {self.config.failsafe_mode} "
+            f"after {self.config.failsafe_timeout_s:g} s")
+
+    # -- publishing -------------------------------------------------------------
+    def _publish(self) -> None:
+        s = self.core.sample()
+        sec, nsec = divmod(s.stamp_ns, 1_000_000_000)
+        t = self._time_msg(sec=sec, nanosec=nsec)
+        y = s.y
+        self._m_clock.clock = t
+        self._pub_clock.publish(self._m_clock)
+        self._m_imu.header.stamp = t
+        self._m_imu.linear_acceleration.z = float(s.x1ddot)
+        self._pub_imu.publish(self._m_imu)
+        m = self._m_meas
+        m.header.stamp = t
+        m.position = [float(y[X1] - y[X2]), float(y[X2] - s.x3), float(y[V1] - y[V2])]
+        m.velocity = [0.0, 0.0, 0.0]
+        m.effort = [0.0, 0.0, 0.0]
+        self._pub_meas.publish(m)
+        js = self._m_js
+        js.header.stamp = t
+        js.position = [float(y[X1]), float(y[X2]), float(s.x3)]
+        js.velocity = [float(y[V1]), float(y[V2]), float(s.v3)]
+        js.effort = [float(s.damper_force), 0.0, 0.0]
+        self._pub_js.publish(js)
+        self._last_publish = time.monotonic()
+
+    # -- callbacks ---------------------------------------------------------------
+    def _on_cmd(self, msg: Any) -> None:
+        data = msg.data
+        if len(data) < 4 or int(data[3]) != self.core.stamp_ns or self._waiting_sweep:
+            return  # stale/duplicate, or the sweep holds the plant at a window boundary
+        cmd = command_from_data(tuple(data), self.config.damper_model, self._failsafe_cmd)
+        if self.in_failsafe:
+            self.in_failsafe = False
+            self.get_logger().info(f"commands back at t={self.core.stamp_ns * 1e-9:.3f} s: control resumed")
+        self._controlled = True
+        self._step(cmd, failsafe=False)
+
+    def _step(self, cmd: DamperCommand, *, failsafe: bool) -> None:
+        if self._pending_segment is not None:
+            self._apply_segment()
+        rep = self.core.advance(cmd, failsafe=failsafe)
+        self._last_progress = time.monotonic()
+        self._publish()
+        if rep is not None:
+            self._m_peaks.data = rep.as_data()
+            self._pub_peaks.publish(self._m_peaks)
+            self._waiting_sweep = True
+
+    def _apply_segment(self) -> None:
+        idx, w, a, ph = self._pending_segment  # type: ignore[misc]
+        self._pending_segment = None
+        if idx < 0 or a <= 0.0 or w <= 0.0:
+            self.core.start_segment(-1, max(w, 1.0), 0.0, ph)
+            self.core.segment_index = -1
+        else:
+            self.core.start_segment(idx, w, a, ph)
+
+    def _on_excitation(self, msg: Any) -> None:
+        data = msg.data
+        if len(data) < 4:
+            return
+        w, a, idx, ph = float(data[0]), float(data[1]), int(data[2]), float(data[3])
+        if idx != self.core.segment_index or idx < 0:
+            self._pending_segment = (idx, w, a, ph)
+        self._waiting_sweep = False
+        self._last_progress = time.monotonic()
+        if self._pending_segment is not None and not self._controlled:
+            self._apply_segment()
+
+    def _on_watchdog(self) -> None:
+        now = time.monotonic()
+        idle = now - self._last_progress
+        if self._waiting_sweep:
+            if idle > self.config.failsafe_timeout_s:
+                if not self._sweep_timeout_logged:
+                    self.get_logger().warning("sweep did not answer a window report: going on without it")
+                    self._sweep_timeout_logged = True
+                self._waiting_sweep = False
+            return
+        if self._controlled and not self.in_failsafe and idle > self.config.failsafe_timeout_s:
+            self.in_failsafe = True
+            self.failsafe_entries += 1
+            if self.failsafe_entries == 1:
+                self.get_logger().warning(
+                    f"no damper command for {idle:.2f} s (timeout {self.config.failsafe_timeout_s:g} s) at "
+                    f"t={self.core.stamp_ns * 1e-9:.3f} s: FAIL-SAFE damper '{self.config.failsafe_mode}', sim time goes on")
+            if self._failsafe_timer is None:
+                self._failsafe_timer = self.create_timer(self.config.control_period_s, self._on_failsafe_tick)
+        if now - self._last_publish > self.config.republish_s and not self.in_failsafe:
+            self._publish()  # re-send the unanswered measurements (discovery, lost controller)
+
+    def _on_failsafe_tick(self) -> None:
+        if self.in_failsafe and not self._waiting_sweep:
+            self._step(self._failsafe_cmd, failsafe=True)
+
+
+
+def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq") -> int:
+    """Init, build the node (one clear line on bad parameters), spin, shut down."""
+    import sys
+
+    import rclpy
+    from rclpy.exceptions import (
+        InvalidParameterTypeException, InvalidParameterValueException, ParameterException)
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = node_factory()
+        except (ParameterError, ValueError, ParameterException, InvalidParameterValueException,
+                InvalidParameterTypeException) as exc:
+            print(f"{label}: error: {exc}", file=sys.stderr)
+            return 2
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run saq_plant plant [--ros-args --params-file plant.yaml]``."""
+    return run_node(PlantNode, args, "plant")
+
+

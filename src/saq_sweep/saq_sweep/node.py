@@ -1,0 +1,301 @@
+"""Sweep node: the shaker schedule, steady-state detection and the bag recorder.
+
+Runs a schedule of excitation frequencies (``omega_start``/``omega_stop``/``omega_count``
+log-spaced, or an explicit ``omegas`` list) at amplitude ``amplitude_m``.  For each
+frequency it starts a *segment* on ``/saq/excitation`` and then answers every window
+report of the plant (``/saq/period_peaks``: continuous maxima over >= one excitation
+period, see ``saq_plant.node``) with either "go on" (same segment) or the next segment.
+A frequency is steady when two successive windows' peaks of |x1''|, |x1 - x2|, |x2 - x3|
+agree within ``tol`` (relative).  A sampled controller whose period is not a divisor of
+the excitation period gives a quasi-periodic response: the peaks then wander within a
+band of O(omega dt); the segment is also accepted when the maxima over the last
+``block`` windows and over the ``block`` windows before agree within ``tol`` (the reported
+peaks are then the block maxima, tolerance ``block_tol``).  After ``max_periods`` windows it is ``not_converged``.
+Transmissibilities (§3.2) are T = peak / (A omega), as in ``saq_sweep.steady``.
+
+Every topic of ``saq_sweep.encoding.TOPICS`` plus ``/saq/period_peaks`` is recorded as
+received (raw CDR, no re-serialisation) into a rosbag2 MCAP bag (``bag_path``) with the
+sample's sim time as log time; the bag is finalized when the node is destroyed -- at the
+end of the schedule, on Ctrl-C / SIGTERM (``main``) or on any exception.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import rclpy
+import rclpy.executors
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+from rclpy.task import Future
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+
+from .encoding import EXCITATION_LABEL, FLOAT64_ARRAY, TOPICS, encode_segment
+from .steady import SteadyState
+
+__all__ = ["SweepConfig", "SweepNode", "SWEEP_PARAMETERS", "main"]
+
+PERIOD_PEAKS_TOPIC = "/saq/period_peaks"
+
+SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
+    "omega_start": (float, 5.0, "first frequency (rad/s)", (1e-3, 1e5)),
+    "omega_stop": (float, 60.0, "last frequency (rad/s)", (1e-3, 1e5)),
+    "omega_count": (int, 5, "number of log-spaced frequencies", (1, 100000)),
+    "omegas": (str, "", "explicit comma-separated frequencies (rad/s); overrides start/stop/count", None),
+    "amplitude_m": (float, 0.01, "base amplitude A (m), x3 = A sin wt", (1e-9, 10.0)),
+    "settle_periods": (int, 2, "windows always integrated before the steady test", (1, 100000)),
+    "max_periods": (int, 400, "windows before a frequency is not_converged", (2, 1000000)),
+    "tol": (float, 1e-4, "relative tolerance of the steady test", (1e-12, 1.0)),
+    "block": (int, 10, "windows per block of the quasi-periodic steady test", (1, 10000)),
+    "block_tol": (float, 2e-3, "relative tolerance of the quasi-periodic (block maxima) test", (1e-12, 1.0)),
+    "bag_path": (str, "", "bag directory to write ('' = no bag)", None),
+    "csv_path": (str, "", "transmissibility.csv to write when done ('' = print only)", None),
+}
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    omegas: tuple[float, ...]
+    amplitude_m: float = 0.01
+    settle_periods: int = 2
+    max_periods: int = 400
+    tol: float = 1e-4
+    block: int = 10
+    bag_path: str = ""
+    block_tol: float = 2e-3
+
+    def __post_init__(self) -> None:
+        if not self.omegas or any(not (math.isfinite(w) and w > 0) for w in self.omegas):
+            raise ValueError(f"omegas: every frequency must be > 0 rad/s (got {self.omegas!r})")
+
+    @classmethod
+    def from_values(cls, v: dict[str, Any]) -> "SweepConfig":
+        text = str(v.get("omegas", "")).strip()
+        if text:
+            try:
+                omegas = tuple(float(x) for x in text.replace(";", ",").split(",") if x.strip())
+            except ValueError:
+                raise ValueError(f"omegas: expected comma-separated numbers (got {text!r})") from None
+        else:
+            n = int(v.get("omega_count", 5))
+            a, b = float(v.get("omega_start", 5.0)), float(v.get("omega_stop", 60.0))
+            omegas = (a,) if n == 1 else tuple(float(w) for w in np.geomspace(a, b, n))
+        return cls(omegas, float(v.get("amplitude_m", 0.01)), int(v.get("settle_periods", 2)),
+                   int(v.get("max_periods", 400)), float(v.get("tol", 1e-4)), int(v.get("block", 10)),
+                   str(v.get("bag_path", "")), float(v.get("block_tol", 2e-3)))
+
+
+@dataclass
+class _Segment:
+    index: int
+    omega: float
+    peaks: list[np.ndarray] = field(default_factory=list)
+    switches: list[int] = field(default_factory=list)
+    failsafe_steps: int = 0
+
+
+_STAMPED = {"/saq/joint_states", "/saq/imu", "/saq/measurements", "/clock"}
+
+
+class SweepNode(Node):
+    """Schedule + recorder; ``done`` (a Future) completes with the list of SteadyState."""
+
+    def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
+                 node_name: str = "saq_sweep", config: SweepConfig | None = None) -> None:
+        super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
+        from saq_plant.node import declare_and_read
+
+        values = declare_and_read(self, SWEEP_PARAMETERS)
+        self.config = config if config is not None else SweepConfig.from_values(values)
+        self.results: list[SteadyState] = []
+        self.done = Future()
+        self._bag = None
+        self._handles: dict[str, Any] = {}
+        self.recorded = 0
+        self._last_clock_ns = 0
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        q = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+        if self.config.bag_path:
+            from .bagio import BagWriter
+
+            self._bag = BagWriter(self.config.bag_path)
+            for topic, msgtype in {**TOPICS, PERIOD_PEAKS_TOPIC: FLOAT64_ARRAY}.items():
+                self._handles[topic] = self._bag.add_topic(topic, msgtype)
+        types = {"rosgraph_msgs/msg/Clock": "rosgraph_msgs.msg", "sensor_msgs/msg/JointState": "sensor_msgs.msg",
+                 "sensor_msgs/msg/Imu": "sensor_msgs.msg", "std_msgs/msg/Float64MultiArray": "std_msgs.msg",
+                 "std_msgs/msg/String": "std_msgs.msg"}
+        import importlib
+
+        for topic, msgtype in {**TOPICS, PERIOD_PEAKS_TOPIC: FLOAT64_ARRAY}.items():
+            cls = getattr(importlib.import_module(types[msgtype]), msgtype.rsplit("/", 1)[1])
+            self.create_subscription(cls, topic, self._recorder(topic), q, raw=True)
+        self._pub_exc = self.create_publisher(Float64MultiArray, "/saq/excitation", q)
+        self._pub_seg = self.create_publisher(String, "/saq/segment", q)
+        self._exc = Float64MultiArray()
+        self._exc.layout.dim = [MultiArrayDimension(label=EXCITATION_LABEL, size=4, stride=4)]
+        self._seg: _Segment | None = None
+        self._next = 0
+        self._started = False
+        self._start_timer = self.create_timer(0.05, self._try_start)
+        self.get_logger().info(f"sweep: {len(self.config.omegas)} frequencies, A={self.config.amplitude_m:g} m, "
+                               f"bag {self.config.bag_path or '(none)'}")
+
+    # -- recording ---------------------------------------------------------------------
+    def _recorder(self, topic: str) -> Any:
+        stamped = topic in _STAMPED
+        is_peaks = topic == PERIOD_PEAKS_TOPIC
+        unpack = struct.Struct("<iI").unpack_from
+
+        def cb(raw: bytes) -> None:
+            if stamped:
+                sec, nsec = unpack(raw, 4)
+                t = sec * 1_000_000_000 + nsec
+                if topic == "/clock":
+                    self._last_clock_ns = t
+            else:
+                t = self._last_clock_ns
+            if self._bag is not None and not self._bag.closed:
+                self._bag.write_raw(self._handles[topic], t, raw)
+                self.recorded += 1
+            if is_peaks:
+                self._on_report(deserialize_message(raw, Float64MultiArray))
+
+        return cb
+
+    # -- schedule ----------------------------------------------------------------------
+    def _try_start(self) -> None:
+        if self._started:
+            return
+        if self._pub_exc.get_subscription_count() < 1:
+            return  # wait for the plant: reliable delivery once matched
+        self._started = True
+        self._start_timer.cancel()
+        self._start_segment()
+
+    def _publish_exc(self, w: float, a: float, idx: int) -> None:
+        self._exc.data = [float(w), float(a), float(idx), 0.0]
+        self._pub_exc.publish(self._exc)
+
+    def _publish_marker(self, event: str, idx: int, w: float, status: str | None = None) -> None:
+        msg = String()
+        msg.data = encode_segment(event, idx, w, self.config.amplitude_m, status).data
+        self._pub_seg.publish(msg)
+
+    def _start_segment(self) -> None:
+        i = self._next
+        w = self.config.omegas[i]
+        self._seg = _Segment(i, w)
+        self._publish_marker("start", i, w)
+        self._publish_exc(w, self.config.amplitude_m, i)
+
+    def _on_report(self, msg: Float64MultiArray) -> None:
+        d = msg.data
+        seg = self._seg
+        if seg is None or int(d[0]) != seg.index or self.done.done():
+            return
+        seg.peaks.append(np.array(d[2:5], dtype=float))
+        seg.switches.append(int(d[5]))
+        seg.failsafe_steps += int(d[7])
+        result = self._judge(seg)
+        if result is None:
+            self._publish_exc(seg.omega, self.config.amplitude_m, seg.index)  # go on
+            return
+        self.results.append(result)
+        self._publish_marker("end", seg.index, seg.omega, "ok" if result.converged else result.status)
+        self._next += 1
+        if self._next < len(self.config.omegas):
+            self._start_segment()
+        else:
+            self._seg = None
+            self._publish_exc(1.0, 0.0, -1)  # stop the shaker, release the plant
+            self.get_logger().info("sweep: schedule complete")
+            self.done.set_result(self.results)
+
+    def _judge(self, seg: _Segment) -> SteadyState | None:
+        c = self.config
+        P = seg.peaks
+        n = len(P)
+        vin = c.amplitude_m * seg.omega
+        peaks = None
+        if n >= max(2, c.settle_periods + 1):
+            a, b = P[-1], P[-2]
+            if np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < c.tol:
+                peaks = a
+            elif c.block > 1 and n >= 2 * c.block + c.settle_periods:
+                a = np.max(P[-c.block:], axis=0)
+                b = np.max(P[-2 * c.block:-c.block], axis=0)
+                if np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < c.block_tol:
+                    peaks = a
+        k = min(len(seg.switches), c.block)
+        sw = float(np.mean(seg.switches[-k:])) if k else math.nan
+        if peaks is not None:
+            return SteadyState(seg.omega, c.amplitude_m, "converged", n, float(peaks[0] / vin),
+                               float(peaks[1] / vin), float(peaks[2] / vin), switches_per_period=sw,
+                               peaks=(float(peaks[0]), float(peaks[1]), float(peaks[2])))
+        if not all(np.all(np.isfinite(p)) for p in P[-1:]):
+            return SteadyState(seg.omega, c.amplitude_m, "diverged", n, math.nan, math.nan, math.nan,
+                               reason="non-finite response")
+        if n >= c.max_periods:
+            return SteadyState(seg.omega, c.amplitude_m, "not_converged", n, math.nan, math.nan, math.nan,
+                               reason=f"periods still differ after {c.max_periods} periods",
+                               switches_per_period=sw)
+        return None
+
+    def close_bag(self) -> None:
+        if self._bag is not None and not self._bag.closed:
+            self._bag.close()
+
+    def destroy_node(self) -> None:
+        self.close_bag()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """``ros2 run saq_sweep sweep --ros-args -p bag_path:=out/bag -p omegas:='8,30'``.
+
+    Spins until the schedule is done; the bag is finalized on every exit path.
+    """
+    import sys
+
+    from rclpy.exceptions import InvalidParameterValueException, ParameterException
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = SweepNode()
+        except (ValueError, ParameterException, InvalidParameterValueException) as exc:
+            print(f"sweep: error: {exc}", file=sys.stderr)
+            return 2
+        executor = rclpy.executors.SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.done.done():
+            executor.spin_once(timeout_sec=0.1)
+        if not node.done.done():
+            return 1  # shut down (SIGINT/SIGTERM) before the schedule was done; bag finalized below
+        node.close_bag()
+        from .steady import Transmissibility
+
+        csv = Transmissibility.from_results(node.results).to_csv()
+        path = str(node.get_parameter("csv_path").value)
+        if path:
+            from .cli import write_atomic
+            from pathlib import Path
+
+            write_atomic(Path(path), csv)
+        for r in node.results:
+            print(f"{r.omega_rad_s!r},{r.T_acc!r},{r.T_susp!r},{r.T_tire!r},{r.status},{r.periods},"
+                  f"switches_per_period={r.switches_per_period:g}")
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,151 @@
+"""ROS 2 node graph: plant, controller and sweep composed in one executor (fresh Context)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+pytestmark = pytest.mark.timeout(300)
+
+
+def _spin_until(ex, cond, timeout_s=60.0):
+    deadline = time.monotonic() + timeout_s
+    while not cond() and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.05)
+    return cond()
+
+
+def _law(name, params, **kw):
+    from saq_controller.laws import LawSettings, make_law
+
+    return make_law(name, LawSettings(**kw), omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
+
+
+def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
+    from saq_plant.params import preset
+    from saq_sweep.bagio import BagReader
+    from saq_sweep.encoding import TOPICS
+    from saq_sweep.graph import run_graph
+    from saq_sweep.steady import steady_state
+
+    p = preset("chalasani")
+    law = _law("passive", p)
+    run = run_graph(p, law, [8.16, 30.0], 0.01, bag_dir=tmp_path / "bag", context=ros_context, timeout_s=240)
+    for r in run.results:
+        ideal = steady_state(p, law, r.omega_rad_s, 0.01)
+        assert r.status == "converged"
+        for g, i in ((r.T_acc, ideal.T_acc), (r.T_susp, ideal.T_susp), (r.T_tire, ideal.T_tire)):
+            assert abs(g / i - 1) < 0.02
+    # rosbags AnyReader path (BagReader) and mcap + mcap-ros2-support both decode every message
+    with BagReader(tmp_path / "bag") as bag:
+        topics = bag.topics()
+        for t in TOPICS:
+            assert t in topics
+        n = 0
+        for _topic, _t, msg in bag.messages():
+            n += 1
+        assert n == run.recorded
+        assert bag.count("/saq/damper_cmd") >= run.steps
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    mcap_file = next((tmp_path / "bag").glob("*.mcap"))
+    with open(mcap_file, "rb") as fh:
+        count = sum(1 for _ in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
+    assert count == run.recorded
+
+
+def test_nodes_parameters_messages_and_failsafe(ros_context):
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+    from saq_controller.node import ControllerNode
+    from saq_plant.node import PlantNode
+    from sensor_msgs.msg import Imu, JointState
+
+    plant = PlantNode(context=ros_context, parameter_overrides=[
+        Parameter("preset", value="rig"), Parameter("failsafe_timeout_s", value=0.3),
+        Parameter("failsafe_mode", value="soft")])
+    assert plant.config.switch_time_s == pytest.approx(0.18)  # rig default, §4.2
+    assert plant.get_parameter("failsafe_mode").value == "soft"
+    ctl = ControllerNode(context=ros_context, parameter_overrides=[Parameter("law", value="type4"),
+                                                                   Parameter("preset", value="rig")])
+    got = {"imu": 0, "meas": 0}
+    probe = plant.create_subscription(Imu, "/saq/imu", lambda m: got.__setitem__("imu", got["imu"] + 1), 10)
+    probe2 = plant.create_subscription(JointState, "/saq/measurements",
+                                       lambda m: got.__setitem__("meas", got["meas"] + 1), 10)
+    ex = EventsExecutor(context=ros_context)
+    ex.add_node(plant)
+    ex.add_node(ctl)
+    try:
+        assert _spin_until(ex, lambda: plant.core.k >= 200)
+        assert got["imu"] > 0 and got["meas"] > 0 and ctl.commands_sent >= 200
+        # the controller dies (is no longer spun): fail-safe within the timeout, sim time goes on
+        ex.remove_node(ctl)
+        t_kill = time.monotonic()
+        assert _spin_until(ex, lambda: plant.in_failsafe, timeout_s=10)
+        assert time.monotonic() - t_kill < 0.3 + 0.5
+        k0 = plant.core.k
+        assert _spin_until(ex, lambda: plant.core.k > k0 + 50, timeout_s=10)
+        assert plant.failsafe_entries == 1
+        # a new controller resumes control
+        ctl2 = ControllerNode(context=ros_context, node_name="saq_controller2",
+                              parameter_overrides=[Parameter("law", value="type4"), Parameter("preset", value="rig")])
+        ex.add_node(ctl2)
+        assert _spin_until(ex, lambda: not plant.in_failsafe, timeout_s=20)
+        k1 = plant.core.k
+        assert _spin_until(ex, lambda: plant.core.k > k1 + 100, timeout_s=20)
+    finally:
+        ex.shutdown(timeout_sec=1.0)
+        ctl.destroy_node()
+        plant.destroy_subscription(probe)
+        plant.destroy_subscription(probe2)
+        plant.destroy_node()
+
+
+@pytest.mark.parametrize("overrides", [
+    [("control_period_s", 5.0)],          # out of range
+    [("preset", "moon")],                 # unknown preset
+    [("failsafe_mode", "hard")],          # unknown fail-safe mode
+])
+def test_plant_rejects_invalid_parameters(ros_context, overrides):
+    from rclpy.exceptions import InvalidParameterValueException
+    from rclpy.parameter import Parameter
+    from saq_plant.node import PlantNode
+    from saq_plant.params import ParameterError
+
+    with pytest.raises((InvalidParameterValueException, ParameterError)) as info:
+        PlantNode(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in overrides])
+    assert overrides[0][0] in str(info.value)
+
+
+def test_cli_rejects_unknown_law_in_one_line(repo_root, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    exe = os.path.join(os.path.dirname(sys.executable), "controller")
+    if not os.path.exists(exe):
+        pytest.skip("console scripts not installed")
+    r = subprocess.run([exe, "--ros-args", "-p", "law:=type9"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert lines[-1].startswith("controller: error: law: unknown law 'type9'")
+    assert "Traceback" not in r.stderr
+
+
+def test_lockstep_is_deterministic(ros_context):
+    from saq_plant.params import preset
+    from saq_sweep.graph import run_graph
+
+    p = preset("chalasani")
+    law = _law("type4", p)
+    a = run_graph(p, law, [20.0], 0.01, context=ros_context, max_periods=60, timeout_s=200)
+    b = run_graph(p, law, [20.0], 0.01, context=ros_context, max_periods=60, timeout_s=200)
+    assert [(r.T_acc, r.T_susp, r.T_tire, r.periods) for r in a.results] == \
+        [(r.T_acc, r.T_susp, r.T_tire, r.periods) for r in b.results]
+    assert all(math.isfinite(r.T_acc) for r in a.results) or a.results[0].status != "converged"
+    assert np.isfinite(a.results[0].switches_per_period)
