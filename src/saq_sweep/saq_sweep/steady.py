@@ -228,8 +228,18 @@ def _history(system: QuarterCarSystem, segments: Sequence[Segment], t_offset: fl
 
 
 def _passive_guess(system: QuarterCarSystem) -> np.ndarray:
-    """Linear steady state with the law's 'on' force frozen -- a starting point only."""
-    M = system.mode(tuple(1 for _ in range(system.n_surfaces))).M
+    """A starting point only: the linear steady state of a passive damper.
+
+    For a passive law that is its own (exact) steady state; for an SA law, a passive
+    zeta = 0.25 car -- always well damped, so the solve stays well conditioned even at a
+    natural frequency where one of the law's stages is undamped.
+    """
+    if system.law_channel.kind == "passive":
+        M = system.mode(tuple(1 for _ in range(system.n_surfaces))).M
+    else:
+        p = system.params
+        c_guess = p.c_from_zeta(0.25)
+        M = system.M0 + np.outer(system.law_channel.beta, c_guess * system.signal_forms["vr"])
     w = system.omega
     # y4(t) = P sin + Q cos: solve (M4 - derivative) for the forced response.
     A4 = M[:4, :4]
