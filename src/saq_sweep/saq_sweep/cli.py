@@ -365,4 +365,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run the package's module, not this __main__ copy: plug-in sub-commands raise
+    # saq_sweep.cli.CliError, which must be the class main() catches.
+    from saq_sweep.cli import main as _package_main
+
+    sys.exit(_package_main())
