@@ -25,7 +25,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 #: Sub-commands defined in their own modules: ``register(subparsers)`` adds a parser
 #: with ``set_defaults(func=...)``; module top levels import only argparse/pathlib.
-_PLUGIN_COMMANDS = ("saq_sweep.report_cmd", "saq_sweep.figures_cmd", "saq_sweep.replay_cmd")
+_PLUGIN_COMMANDS = ("saq_sweep.report_cmd", "saq_sweep.figures_cmd", "saq_sweep.replay_cmd", "saq_sweep.rigbag_cmd")
 
 LAW_NAMES = ("passive", "type1", "type2", "type2star", "type3", "type4")
 PRESET_NAMES = ("chalasani", "rig", "vehicle")
