@@ -479,6 +479,20 @@ class Segment:
 
 
 @dataclass
+class _RunState:
+    """Mutable bookkeeping of one ``Simulator.run_steps`` call."""
+
+    y: np.ndarray
+    signs: tuple[int, ...]
+    J: np.ndarray
+    record: bool
+    want_jacobian: bool
+    segments: list[Segment] = field(default_factory=list)
+    n_events: int = 0
+    sliding_time: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
 class PeriodResult:
     y_end: np.ndarray
     signs_end: tuple[int, ...]
@@ -630,118 +644,88 @@ class Simulator:
         """Integrate ``system.n_steps`` grid steps (one period, or one plant step)."""
         sysm = self.sys
         n, h = sysm.n_steps, sysm.h
-        y = np.array(y0, dtype=float)
-        J = np.eye(NSTATE) if want_jacobian else np.empty(0)
+        run = _RunState(
+            y=np.array(y0, dtype=float),
+            signs=signs,
+            J=np.eye(NSTATE) if want_jacobian else np.empty(0),
+            record=record,
+            want_jacobian=want_jacobian,
+        )
         k = 0  # grid index of the current step start
         tau0 = 0.0  # offset inside step k where the current segment starts
-        segments: list[Segment] = []
-        n_events = 0
-        sliding_time: dict[str, float] = {}
-        skip_guard: int | None = None  # guard row index just fired (same row in new mode unknown)
-        skip_surface: int | None = None
-        while True:
-            mode = sysm.mode(signs)
-            seg_t0 = k * h + tau0
-            seg_y0 = y.copy()
-            # 1) finish the partial step we are in (after an event) with the Taylor series.
+        skip_surface: int | None = None  # surface just crossed (the state sits on it)
+        while k < n:
+            mode = sysm.mode(run.signs)
             if tau0 > 0.0:
-                W = self._taylor_stack(mode, y)
+                # Finish the partial step we are in (after an event) on the Taylor series.
+                W = self._taylor_stack(mode, run.y)
                 rem = h - tau0
                 y_end = self._eval_stack(W, rem)
-                ev = self._find_event(mode, W, 0.0, rem, y, y_end, signs, skip_surface, partial=True)
+                ev = self._find_event(mode, W, 0.0, rem, run.y, y_end, run.signs, skip_surface, partial=True)
                 if ev is None:
-                    if want_jacobian:
-                        J = self._taylor_matrix(mode, rem) @ J
-                    if record:
-                        segments.append(Segment(mode, seg_t0, seg_y0, np.array([seg_t0, (k + 1) * h]), np.array([seg_y0, y_end])))
-                    self._account_sliding(mode, rem, sliding_time)
-                    y = y_end
-                    k += 1
-                    tau0 = 0.0
-                    skip_surface = None
-                    if k >= n:
-                        break
+                    self._advance(run, mode, k * h + tau0, rem, y_end)
+                    k, tau0, skip_surface = k + 1, 0.0, None
                     continue
-                tau_ev, gi, y_ev = ev
-                if want_jacobian:
-                    J = self._taylor_matrix(mode, tau_ev) @ J
-                if record:
-                    segments.append(Segment(mode, seg_t0, seg_y0, np.array([seg_t0, seg_t0 + tau_ev]), np.array([seg_y0, y_ev])))
-                self._account_sliding(mode, tau_ev, sliding_time)
-                tau0 = tau0 + tau_ev
-                signs, J, skip_surface = self._handle_event(mode, signs, gi, y_ev, J, want_jacobian)
-                y = y_ev
-                n_events += 1
-                if n_events > self.max_events:
-                    raise ChatteringError(f"more than {self.max_events} switchings in one period")
-                if tau0 >= h * (1.0 - 1e-12):
-                    k += 1
-                    tau0 = 0.0
-                    if k >= n:
-                        break
-                continue
-            # 2) whole grid steps with the precomputed powers.
-            remaining = n - k
-            Y = mode.powers[1 : remaining + 1] @ y  # states at grid k+1 .. n
-            G = Y @ mode.guards.T if mode.guards.size else np.zeros((remaining, 0))
-            g_start = mode.guards @ y if mode.guards.size else np.zeros(0)
-            expected = self._expected_signs(mode, signs, g_start, skip_surface)
-            if G.shape[1]:
-                viol = (G * expected[None, :]) < 0.0
-                rows = np.nonzero(viol.any(axis=1))[0]
+                t_start = k * h + tau0
             else:
-                rows = np.zeros(0, dtype=int)
-            if rows.size == 0:
-                if want_jacobian:
-                    J = mode.powers[remaining] @ J
-                if record:
-                    times = seg_t0 + h * np.arange(0, remaining + 1)
-                    segments.append(Segment(mode, seg_t0, seg_y0, times, np.vstack([y[None, :], Y])))
-                self._account_sliding(mode, remaining * h, sliding_time)
-                y = Y[-1]
-                k = n
-                break
-            r = int(rows[0])  # first grid step (k + r -> k + r + 1) containing a crossing
-            y_a = y if r == 0 else Y[r - 1]
-            if want_jacobian and r > 0:
-                J = mode.powers[r] @ J
-            if record and r > 0:
-                times = seg_t0 + h * np.arange(0, r + 1)
-                segments.append(Segment(mode, seg_t0, seg_y0, times, np.vstack([y[None, :], Y[:r]])))
-            self._account_sliding(mode, r * h, sliding_time)
-            k += r
-            y = y_a
-            W = self._taylor_stack(mode, y)
-            ev = self._find_event(mode, W, 0.0, h, y, Y[r], signs, skip_surface if r == 0 else None, partial=False)
-            skip_surface = None if r > 0 else skip_surface
-            if ev is None:
-                # Crossing lost in refinement (grazing): take the step and carry on.
-                if want_jacobian:
-                    J = mode.powers[1] @ J
-                y = Y[r]
-                k += 1
-                skip_surface = None
-                if k >= n:
+                # Whole grid steps with the precomputed powers of expm(M h).
+                remaining = n - k
+                Y = mode.powers[1 : remaining + 1] @ run.y  # states at grid k+1 .. n
+                r = self._first_violation(mode, run.signs, run.y, Y, skip_surface)
+                if r is None:
+                    self._advance_grid(run, mode, k * h, Y)
                     break
-                continue
+                if r > 0:
+                    self._advance_grid(run, mode, k * h, Y[:r])
+                    k, skip_surface = k + r, None
+                W = self._taylor_stack(mode, run.y)
+                ev = self._find_event(mode, W, 0.0, h, run.y, Y[r], run.signs, skip_surface, partial=False)
+                if ev is None:
+                    # Crossing lost in refinement (grazing): take the step and carry on.
+                    self._advance_grid(run, mode, k * h, Y[r : r + 1])
+                    k, skip_surface = k + 1, None
+                    continue
+                t_start = k * h
             tau_ev, gi, y_ev = ev
-            if want_jacobian:
-                J = self._taylor_matrix(mode, tau_ev) @ J
-            if record:
-                segments.append(Segment(mode, k * h, y.copy(), np.array([k * h, k * h + tau_ev]), np.array([y, y_ev])))
-            self._account_sliding(mode, tau_ev, sliding_time)
-            tau0 = tau_ev
-            signs, J, skip_surface = self._handle_event(mode, signs, gi, y_ev, J, want_jacobian)
-            y = y_ev
-            n_events += 1
-            if n_events > self.max_events:
+            self._advance(run, mode, t_start, tau_ev, y_ev)
+            run.signs, run.J, skip_surface = self._handle_event(mode, run.signs, gi, y_ev, run.J, want_jacobian)
+            run.n_events += 1
+            if run.n_events > self.max_events:
                 raise ChatteringError(f"more than {self.max_events} switchings in one period")
+            tau0 += tau_ev
             if tau0 >= h * (1.0 - 1e-12):
-                k += 1
-                tau0 = 0.0
-                if k >= n:
-                    break
-        return PeriodResult(y.copy(), signs, J, segments, n_events, sliding_time)
+                k, tau0 = k + 1, 0.0
+        return PeriodResult(run.y.copy(), run.signs, run.J, run.segments, run.n_events, run.sliding_time)
+
+    def _first_violation(
+        self, mode: _Mode, signs: tuple[int, ...], y: np.ndarray, Y: np.ndarray, skip_surface: int | None
+    ) -> int | None:
+        """Index of the first grid state in ``Y`` where some guard has changed sign."""
+        if not mode.guards.size:
+            return None
+        expected = self._expected_signs(mode, signs, mode.guards @ y, skip_surface)
+        rows = np.nonzero(((Y @ mode.guards.T) * expected[None, :] < 0.0).any(axis=1))[0]
+        return int(rows[0]) if rows.size else None
+
+    def _advance_grid(self, run: "_RunState", mode: _Mode, t0: float, Y: np.ndarray) -> None:
+        """Move along ``len(Y)`` whole grid steps of ``mode`` starting at time ``t0``."""
+        m = len(Y)
+        if run.want_jacobian:
+            run.J = mode.powers[m] @ run.J
+        if run.record:
+            times = t0 + self.sys.h * np.arange(0, m + 1)
+            run.segments.append(Segment(mode, t0, run.y.copy(), times, np.vstack([run.y[None, :], Y])))
+        self._account_sliding(mode, m * self.sys.h, run.sliding_time)
+        run.y = Y[-1]
+
+    def _advance(self, run: "_RunState", mode: _Mode, t0: float, dt: float, y_end: np.ndarray) -> None:
+        """Move ``dt`` (inside one grid step) along ``mode`` to ``y_end``."""
+        if run.want_jacobian:
+            run.J = self._taylor_matrix(mode, dt) @ run.J
+        if run.record:
+            run.segments.append(Segment(mode, t0, run.y.copy(), np.array([t0, t0 + dt]), np.array([run.y, y_end])))
+        self._account_sliding(mode, dt, run.sliding_time)
+        run.y = y_end
 
     def _account_sliding(self, mode: _Mode, dt: float, acc: dict[str, float]) -> None:
         for ci in mode.sliding:
