@@ -35,7 +35,6 @@ import csv
 import io
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -631,20 +630,10 @@ def format_fit_report(result: ComparisonResult, *, csv_format: bool = False) -> 
 # plotting
 # --------------------------------------------------------------------------
 def _atomic_savefig(fig: "object", path: Path, dpi: int) -> None:
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=dpi)  # type: ignore[attr-defined]
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    from .atomic import atomic_path
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)  # type: ignore[attr-defined]
 
 
 def plot_damper_characteristics(results: ComparisonResult, out_dir: str | os.PathLike[str],

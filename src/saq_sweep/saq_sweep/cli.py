@@ -11,10 +11,11 @@ import argparse
 import math
 import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
+
+from saq_plant.atomic import write_atomic
 
 __all__ = ["main", "CliError", "write_atomic"]
 
@@ -40,22 +41,6 @@ class _Parser(argparse.ArgumentParser):
         raise CliError(message)
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same folder and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
 def _omega_spec(text: str) -> tuple[float, float, int]:
     parts = text.split(":")
     if len(parts) != 3:
@@ -73,32 +58,28 @@ def _omega_spec(text: str) -> tuple[float, float, int]:
     return start, stop, n
 
 
-def _nonneg(name: str):
+def _bounded(name: str, *, strict: bool):
+    """argparse type: a finite number >= 0 (or > 0 when ``strict``)."""
+
     def parse(text: str) -> float:
         try:
             v = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        if not math.isfinite(v) or v < 0:
-            raise argparse.ArgumentTypeError(f"must be >= 0 (got {text})")
+        if not math.isfinite(v) or v < 0 or (strict and v == 0):
+            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} 0 (got {text})")
         return v
 
     parse.__name__ = name
     return parse
+
+
+def _nonneg(name: str):
+    return _bounded(name, strict=False)
 
 
 def _positive(name: str):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        if not math.isfinite(v) or v <= 0:
-            raise argparse.ArgumentTypeError(f"must be > 0 (got {text})")
-        return v
-
-    parse.__name__ = name
-    return parse
+    return _bounded(name, strict=True)
 
 
 def _capacity(text: str) -> float:
