@@ -502,27 +502,27 @@ class PeriodResult:
     sliding_time: dict[str, float] = field(default_factory=dict)
 
 
-def _poly_eval(coeffs: np.ndarray, tau: float) -> float:
+def poly_eval(coeffs: np.ndarray, tau: float) -> float:
     acc = 0.0
     for c in coeffs[::-1]:
         acc = acc * tau + c
     return acc
 
 
-def _poly_root(coeffs: np.ndarray, a: float, b: float, fa: float, fb: float) -> float:
+def poly_root(coeffs: np.ndarray, a: float, b: float, fa: float, fb: float) -> float:
     """Root of the Taylor polynomial in [a, b] with fa*fb <= 0: Newton safeguarded by bisection."""
     dcoeffs = coeffs[1:] * np.arange(1, len(coeffs))
     x = a + (b - a) * abs(fa) / (abs(fa) + abs(fb)) if fa != fb else 0.5 * (a + b)
     lo, hi, flo = a, b, fa
     for _ in range(100):
-        fx = _poly_eval(coeffs, x)
+        fx = poly_eval(coeffs, x)
         if fx == 0.0:
             return x
         if (fx > 0) == (flo > 0):
             lo, flo = x, fx
         else:
             hi = x
-        d = _poly_eval(dcoeffs, x)
+        d = poly_eval(dcoeffs, x)
         xn = x - fx / d if d != 0.0 else 0.5 * (lo + hi)
         if not (lo < xn < hi):
             xn = 0.5 * (lo + hi)
@@ -555,8 +555,9 @@ class Simulator:
 
     @staticmethod
     def _taylor_matrix(mode: _Mode, tau: float) -> np.ndarray:
-        p = tau ** np.arange(mode.taylor.shape[0])
-        return np.tensordot(p, mode.taylor, axes=1)
+        K = mode.taylor.shape[0]
+        p = tau ** np.arange(K)
+        return (p @ mode.taylor.reshape(K, NSTATE * NSTATE)).reshape(NSTATE, NSTATE)
 
     def _after_event(
         self, signs: tuple[int, ...], guard: tuple[str, int, int], y: np.ndarray, mode: _Mode
@@ -776,18 +777,18 @@ class Simulator:
                 # The step starts on this surface (round-off may put it a hair on the old
                 # side): a new crossing needs the guard to go positive and then negative.
                 ts = np.linspace(a, b, 17)[1:]
-                vals = [_poly_eval(coeffs, t) for t in ts]
+                vals = (np.vander(ts, len(coeffs), increasing=True) @ coeffs).tolist()
                 first_pos = next((q for q, v in enumerate(vals) if v > 0.0), None)
                 if first_pos is None:
                     continue
                 first_neg = next((q for q in range(first_pos + 1, len(vals)) if vals[q] < 0.0), None)
                 if first_neg is None:
                     continue
-                tau = _poly_root(coeffs, float(ts[first_neg - 1]), float(ts[first_neg]), vals[first_neg - 1], vals[first_neg])
+                tau = poly_root(coeffs, float(ts[first_neg - 1]), float(ts[first_neg]), vals[first_neg - 1], vals[first_neg])
             elif fb >= 0.0:
                 continue
             elif self.zero_finder == "exact" or kind == "exit":
-                tau = _poly_root(coeffs, a, b, max(fa, 0.0), fb)
+                tau = poly_root(coeffs, a, b, max(fa, 0.0), fb)
             else:
                 tau = self._approximate_time(mode, W, a, b, y_a, y_b)
             if best is None or tau < best[0]:

@@ -34,6 +34,7 @@ from saq_plant.engine import (
     C, NSTATE, ONE, S, V1, X1, X2,
     ChatteringError, PeriodResult, QuarterCarSystem, Segment, Simulator,
 )
+from saq_plant.engine import poly_eval as _poly, poly_root as _poly_root
 from saq_plant.params import QuarterCarParams
 
 __all__ = [
@@ -118,13 +119,6 @@ def _sample_peaks(system: QuarterCarSystem, segments: Sequence[Segment]) -> np.n
     return peaks
 
 
-def _poly(coeffs: np.ndarray, t: float) -> float:
-    acc = 0.0
-    for c in coeffs[::-1]:
-        acc = acc * t + c
-    return acc
-
-
 def _refine_extremum(seg: Segment, i: int, form: np.ndarray) -> float:
     """Largest |q| on the sample intervals around sample ``i`` of ``seg`` (exact solution)."""
     best = abs(float(seg.states[i] @ form))
@@ -141,17 +135,8 @@ def _refine_extremum(seg: Segment, i: int, form: np.ndarray) -> float:
         d0, d1 = _poly(cd, 0.0), _poly(cd, dt)
         if d0 == 0.0 or (d0 > 0) == (d1 > 0):
             continue
-        lo, hi, flo = 0.0, dt, d0
-        for _ in range(80):
-            mid = 0.5 * (lo + hi)
-            fm = _poly(cd, mid)
-            if (fm > 0) == (flo > 0):
-                lo, flo = mid, fm
-            else:
-                hi = mid
-            if hi - lo < 1e-14 * max(1.0, dt):
-                break
-        best = max(best, abs(_poly(cq, 0.5 * (lo + hi))))
+        t_ext = _poly_root(cd, 0.0, dt, d0, d1)  # safeguarded Newton on dq/dt
+        best = max(best, abs(_poly(cq, t_ext)))
     return best
 
 
