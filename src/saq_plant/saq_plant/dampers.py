@@ -13,11 +13,12 @@ relative velocity: positive is extension (the sprung mass moves away from the wh
 
 Reading of Table A.4: the table prints the coefficient symbol ``C_e`` in the
 COMPRESSION section and ``C_c`` in the EXTENSION section.  Tables A.1-A.3 (measured
-peak forces) decide which is meant: with the sections taken as headed, the RMS error
-of the table's laws against the measurements is 191 / 239 / 344 N (firm / normal /
-soft, extension + compression), against 257 / 241 / 484 N with the sections swapped.
-So the section headings are right and the coefficient symbols are the swapped labels;
-SAQ reads the COMPRESSION section as compression (``saq damper-fit`` recomputes this).
+peak forces) decide which is meant: with the sections taken as headed, the pooled RMS
+error of the table's laws against all 66 measured points is 138.5 N, against 181.8 N
+with the sections swapped (per mode, firm and soft favour the headings, normal
+slightly favours the swap: ``saq damper-fit`` prints the table).  So the section
+headings are taken as right and the coefficient symbols as the misprint: SAQ reads the
+COMPRESSION section as compression.
 """
 
 from __future__ import annotations

@@ -54,8 +54,10 @@ def plot_transmissibility(
             y_plot = np.where(ok, y, np.nan)
             (line,) = ax.loglog(w, y_plot, label=run.label)  # type: ignore[attr-defined]
             if (~ok).any():
-                ax.plot(w[~ok], np.full((~ok).sum(), np.nanmin(y_plot) if np.isfinite(y_plot).any() else 1.0),
-                        "x", color=line.get_color(), label=f"{run.label}: not converged")  # type: ignore[attr-defined]
+                # A rug along the bottom of the axes (axes coordinates): no value is implied.
+                ax.plot(w[~ok], np.full((~ok).sum(), 0.03), "x", color=line.get_color(),
+                        transform=ax.get_xaxis_transform(), clip_on=False,
+                        label=f"{run.label}: no steady state")  # type: ignore[attr-defined]
         for wn in natural_frequencies_rad_s:
             ax.axvline(wn, color="0.6", ls=":", lw=1)
         ax.set_ylabel(ylabel)

@@ -1,0 +1,131 @@
+"""Thesis findings SAQ reproduces (or explains), from small sweeps (see saq_sweep.findings)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from saq_sweep import findings as F
+from saq_sweep.figures import Curve, HistoryKey, SweepKey, _params, probe_omegas
+
+pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
+
+_cache: dict[str, object] = {}
+
+
+def _inputs(*names: str) -> dict[str, object]:
+    missing = [n for n in names if n not in _cache]
+    if missing:
+        _cache.update(F.compute_inputs(missing))
+    return {n: _cache[n] for n in names}
+
+
+def _run(fn) -> F.Finding:
+    return fn(_inputs(*fn.needs))
+
+
+def test_lockup_types_1_and_3_at_low_frequency() -> None:
+    f = _run(F.f_lockup)
+    assert f.verdict == "agrees"
+    assert f.numbers["t1 lock-up fraction @ω/ω1=0.5"] > 0
+    assert f.numbers["t3 lock-up fraction @ω/ω1=0.5"] > 0
+    assert f.numbers["t1 lock-up fraction @ω/ω1=5"] == 0  # "at higher frequencies ... does not lock-up"
+
+
+def test_type1_condition_positive_most_of_period_at_high_frequency() -> None:
+    f = _run(F.f_type1_phi)
+    assert f.verdict == "agrees"
+    assert f.numbers["fraction of period with Φ>0 @ω/ω1=5"] > 0.8
+
+
+def test_type3_switches_every_period_and_zero_acceleration_when_on() -> None:
+    f = _run(F.f_type3_phi)
+    assert f.verdict == "agrees"
+
+
+def test_type1_best_at_sprung_mass_frequency() -> None:
+    assert _run(F.f_type1_best_n1).verdict == "agrees"
+
+
+def test_type1_and_type2star_better_than_passive_at_wn1_worse_at_wn2() -> None:
+    inp = _inputs("probe_p025", "probe_t1", "probe_t2s")
+    for k in ("probe_t1", "probe_t2s"):
+        assert F._band(inp[k], "n1") < F._band(inp["probe_p025"], "n1")
+        assert F._band(inp[k], "n2") > F._band(inp["probe_p025"], "n2")
+
+
+def test_type3_best_between_natural_frequencies() -> None:
+    assert _run(F.f_type3_best_mid).verdict == "agrees"
+
+
+def test_tire_deflection_types_1_and_3_inferior_low_and_at_wheel_hop() -> None:
+    f = _run(F.f_tire)
+    for name in ("type 1", "type 3"):
+        assert f.numbers[f"{name} / passive T_tire below ω_n1"] > 1.0
+        assert f.numbers[f"{name} / passive T_tire at ω_n2"] > 1.0
+
+
+def test_type2_chatters_instead_of_diverging() -> None:
+    """Explained disagreement: type 2 slides on x1' = 0 (chattering), it never grows."""
+    p = _params("chalasani", 0.0)
+    law = Curve("type2", (("zeta", 0.707),)).make(p)
+    sw = SweepKey("chalasani", Curve("type2", (("zeta", 0.707),)), (2.0, 30.0, 100.0), 0.01).compute()
+    assert sw.status[0] == "converged"
+    assert "chattering" in sw.status[1:]
+    assert "diverged" not in sw.status
+    assert law.factors == ("v1", "vr")
+
+
+def test_type3_alpha_above_one_only_dissipates_and_stays_bounded() -> None:
+    """Explained disagreement: no negative damping -- F_d·vr >= 0 and a bounded, converged response."""
+    wn1, wn2 = _params("chalasani", 0.0).natural_frequencies_rad_s()
+    c = Curve("type3", (("alpha", 1.5),), opts=(("max_periods", 60),))
+    w = math.sqrt(wn1 * wn2)
+    long = F.LongRunKey("chalasani", c, w, 0.01, periods=40).compute()
+    assert long["status"] == "ok"
+    assert long["power_ratio"] >= -1e-6
+    assert long["z_last_over_A"] < long["z_bound_over_A"]
+    ss = HistoryKey("chalasani", c, w, 0.01).compute()
+    assert ss.status == "converged"
+    assert math.isfinite(ss.T_acc)
+    pw = ss.history.fd_N * ss.history.vr_m_s
+    assert pw.min() >= -1e-6 * np.abs(pw).max()
+
+
+def test_rig_highly_damped_single_peak_and_firm_worst() -> None:
+    """§4.6: single peak between the natural frequencies; firm > normal > soft in acceleration."""
+    rig = _params("rig", 0.0)
+    wn1, wn2 = rig.natural_frequencies_rad_s()
+    om = tuple(np.geomspace(2.0, 62.8, 14))
+    peaks = {}
+    for mode in ("firm", "normal", "soft"):
+        sw = SweepKey("rig", Curve("passive", damper=mode), om, 0.00635).compute()
+        assert F._n_peaks(sw.T_acc) == 1
+        wpk = sw.omega_rad_s[int(np.nanargmax(sw.T_acc))]
+        assert wn1 < wpk < wn2
+        peaks[mode] = float(np.nanmax(sw.T_acc))
+    assert peaks["firm"] > peaks["normal"] > peaks["soft"]
+
+
+def test_type4_rig_switches_four_times_per_period() -> None:
+    """Explained partial agreement with §4.4: SAQ counts 4 sign changes of Φ per period, not 3."""
+    c = Curve("type4", damper="firm/soft")
+    ss = HistoryKey("rig", c, 2 * math.pi * 1.5, 0.00635).compute()
+    assert ss.status == "converged"
+    assert F.phi_sign_changes(ss.history.phi) == 4
+
+
+def test_probe_grid_bands() -> None:
+    om, sl = probe_omegas("chalasani")
+    wn1, wn2 = _params("chalasani", 0.0).natural_frequencies_rad_s()
+    assert om[sl["n1"]][1] == pytest.approx(wn1)
+    assert om[sl["n2"]][1] == pytest.approx(wn2)
+    assert list(om) == sorted(om)
+
+
+def test_compute_findings_marks_missing_inputs_pending() -> None:
+    out = F.compute_findings({})
+    assert out and all(f.verdict in ("pending", "n/a") for f in out)
+    assert {f.verdict for f in out} <= set(F.VERDICTS)
