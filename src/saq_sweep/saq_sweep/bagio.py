@@ -425,6 +425,11 @@ class BagReader:
         the truncation fallback.  Stops quietly (``truncated`` + one warning)
         at damaged data instead of raising.
         """
+        for topic, t, raw, msgtype in self.raw_messages(topics):
+            yield topic, t, self._decode(raw, msgtype, topic)
+
+    def raw_messages(self, topics: Iterable[str] | str | None = None) -> Iterator[tuple[str, int, bytes, str]]:
+        """Yield (topic, log_time_ns, CDR bytes, message type) -- as ``messages``, undecoded."""
         if isinstance(topics, str):
             topics = [topics]
         wanted = None if topics is None else set(topics)
@@ -435,7 +440,7 @@ class BagReader:
                 if not ok:
                     break
                 if wanted is None or topic in wanted:
-                    yield topic, t, self._decode(raw, msgtype, topic)
+                    yield topic, t, bytes(raw), msgtype
             return
         reader = self._reader
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
@@ -450,7 +455,7 @@ class BagReader:
             except Exception as err:
                 self._mark_truncated(f'read error: {err}')
                 return
-            yield conn.topic, t, self._decode(raw, conn.msgtype, conn.topic)
+            yield conn.topic, t, bytes(raw), conn.msgtype
 
     def _decode(self, raw: bytes, msgtype: str, topic: str) -> Any:
         try:

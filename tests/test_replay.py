@@ -1,0 +1,126 @@
+"""Replay (issue "Bags in, transmissibility out"): (a) the controller node on recorded
+measurements reproduces the damper commands logged in the bag."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from saq_controller.laws import LawSettings, make_law
+from saq_plant.params import preset
+
+
+def _wait(ex, cond, timeout_s: float = 30.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not cond() and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.05)
+    return cond()
+
+
+@pytest.mark.timeout(300)
+def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> None:
+    from rclpy.executors import SingleThreadedExecutor
+    from std_msgs.msg import Float64MultiArray
+
+    from saq_controller.node import ControllerConfig, ControllerNode
+    from saq_sweep.bagio import BagReader
+    from saq_sweep.graph import run_graph
+    from saq_sweep.replay_node import ReplayConfig, ReplayNode
+
+    p = preset("chalasani")
+    law = make_law("type4", LawSettings(zeta_on=0.707, zeta_off=0.05), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    bag = tmp_path / "graph_bag"
+    run_graph(p, law, [25.0], 0.01, bag_dir=bag, context=ros_context, max_periods=60)
+    with BagReader(bag) as reader:
+        logged = [tuple(m.data) for _, _, m in reader.messages("/saq/damper_cmd")]
+        n_meas = reader.count("/saq/measurements")
+    assert n_meas > 100 and len(logged) >= n_meas - 1
+    modes = {row[0] for row in logged}
+    assert len(modes) >= 2  # the law really switches: the comparison is not trivial
+
+    ctl = ControllerNode(context=ros_context, config=ControllerConfig(law, "type4", False), node_name="replayed_controller")
+    rep = ReplayNode(
+        context=ros_context,
+        config=ReplayConfig(bag=str(bag), rate=0.0, only=("/saq/measurements",), clock=False,
+                            step_topic="/saq/measurements", answer_topic="/saq/damper_cmd"),
+    )
+    import rclpy
+
+    rclpy_node = rclpy.create_node("replay_probe", context=ros_context)
+    got: list[tuple[float, ...]] = []
+    rclpy_node.create_subscription(Float64MultiArray, "/saq/damper_cmd", lambda m: got.append(tuple(m.data)), 1000)
+    ex = SingleThreadedExecutor(context=ros_context)
+    for n in (ctl, rep, rclpy_node):
+        ex.add_node(n)
+    try:
+        assert _wait(ex, lambda: rep.subscribers_ready(("/saq/measurements",))
+                     and ctl.count_subscribers("/saq/measurements") > 0
+                     and rclpy_node.count_publishers("/saq/damper_cmd") > 0)
+        published = rep.run(ex)
+        assert _wait(ex, lambda: len(got) >= published, timeout_s=10.0)
+    finally:
+        ex.shutdown(timeout_sec=1.0)
+        for n in (rclpy_node, rep, ctl):
+            n.destroy_node()
+    assert published == n_meas
+    # Every measurement answered once, and the answers equal what the controller logged.
+    assert len(got) == n_meas
+    k = min(len(got), len(logged))
+    np.testing.assert_array_equal(np.array(got[:k]), np.array(logged[:k]))
+
+
+@pytest.mark.timeout(600)
+def test_model_validation_against_synthetic_rig_recording(tmp_path, ros_context) -> None:
+    """(b): the recorded base motion drives the plant; with the model that made the
+    (noise-free) recording, the model's transmissibility matches the measured one."""
+    from saq_plant.dampers import damper_model
+    from saq_sweep.report import TopicMapping
+    from saq_sweep.rigbag import NoiseLevels, RigRun, generate_rig_bag
+    from saq_sweep.validate import validate_model
+
+    from pathlib import Path
+
+    runs = (RigRun("passive_firm", "passive", (2.0, 3.0), setting="firm"),)
+    generate_rig_bag(tmp_path / "rig", seed=3, runs=runs, friction_N=0.0,
+                     noise=NoiseLevels(0.0, 0.0, 0.0, 0.0, 0.0), record_periods=6)
+    mapping = TopicMapping.from_yaml(Path(__file__).resolve().parents[1] / "bags" / "rig_mapping.yaml")
+    p = preset("rig")
+    law = make_law("passive", LawSettings(damper_on=damper_model("firm")), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    v = validate_model(tmp_path / "rig" / "synthetic_passive_firm", p, law, tmp_path / "val",
+                       mapping=mapping, context=ros_context, switch_time_s=0.0)
+    assert abs(v.amplitude_m - 6.35e-3) < 1e-5
+    ok = [s == "converged" for s in v.measured.status]
+    assert sum(ok) == 2
+    for attr in ("T_acc", "T_susp", "T_tire"):
+        diff = v.relative_difference(attr)
+        assert np.all(np.abs(diff[ok]) < 0.02), (attr, diff)
+        print(attr, "model vs measured:", diff[ok])
+        png = tmp_path / "val" / f"validation_{attr}.png"
+        assert png.stat().st_size > 10_000
+
+
+def test_replay_console_script_errors_and_runs(tmp_path) -> None:
+    """The console script: a non-bag path is one error line (exit 2); a real bag replays."""
+    import os
+    import subprocess
+    import sys
+
+    from saq_sweep.bagio import BagWriter
+    from saq_sweep.encoding import TOPIC_EXCITATION, encode_excitation
+
+    cmd = [sys.executable, "-c", "import sys; from saq_sweep.replay_node import main; sys.exit(main(sys.argv[1:]))"]
+    bad = subprocess.run([*cmd, str(tmp_path)], capture_output=True, text=True, timeout=60, env=os.environ.copy())
+    assert bad.returncode == 2
+    lines = [ln for ln in bad.stderr.splitlines() if "error" in ln]
+    assert len(lines) == 1 and str(tmp_path) in lines[0] and "Traceback" not in bad.stderr
+    bag = tmp_path / "tiny"
+    with BagWriter(bag) as w:
+        h = w.add_topic(TOPIC_EXCITATION, "std_msgs/msg/Float64MultiArray")
+        for i in range(5):
+            w.write(h, 1_000_000 * i, encode_excitation(10.0, 0.01, 0, 0.0))
+    ok = subprocess.run([*cmd, str(bag), "--rate", "0"], capture_output=True, text=True, timeout=60,
+                        env=os.environ.copy())
+    assert ok.returncode == 0, ok.stderr
+    assert "published 5 messages" in ok.stderr
