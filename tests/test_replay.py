@@ -64,7 +64,7 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
         ex.shutdown(timeout_sec=1.0)
         for n in (rclpy_node, rep, ctl):
             n.destroy_node()
-    assert published == n_meas
+    assert published == n_meas and not rep.lockstep_lost
     # Every measurement answered once, and the answers equal what the controller logged.
     assert len(got) == n_meas
     k = min(len(got), len(logged))

@@ -741,7 +741,12 @@ def f_rig_2dof(inp: Mapping[str, Any]) -> Finding:
         nums, _count(ok),
         "a capacity shows 2-DOF behaviour if any of firm/normal/soft/type 4 has two peaks in T_acc, T_susp or "
         "T_tire; agrees if that is so at 25 % and 50 % and not at 75 % and 100 %",
-        "" if all(ok) else "differs at " + ", ".join(f"{c:.0%}" for c, o in zip((0.25, 0.5, 0.75, 1.0), ok) if not o),
+        "" if all(ok) else (
+            "differs at " + ", ".join(f"{c:.0%}" for c, o in zip((0.25, 0.5, 0.75, 1.0), ok) if not o)
+            + ": the two-peak criterion is met there by the curves listed (a switching damper such as type 4 "
+            "has the soft setting's lightly damped modes during its off stage, so its suspension deflection can "
+            "show both natural frequencies even at full capacity), while the thesis judged the acceleration plots"
+        ),
     )
 
 

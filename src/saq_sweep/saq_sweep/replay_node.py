@@ -133,6 +133,7 @@ class ReplayNode(Node):
             answer_type = self._answer_type()
             self.create_subscription(answer_type, self.config.answer_topic, self._on_answer, qos, raw=True)
         self.published = 0
+        self.lockstep_lost = False
         self._stream: Iterator[tuple[str, int, bytes, str]] = (
             m for m in self._reader.raw_messages() if m[0] in self._pubs
         )
@@ -176,13 +177,16 @@ class ReplayNode(Node):
             before = self.answers
             self._pubs[topic].publish(raw)
             self.published += 1
-            if topic == self.config.step_topic:
+            if topic == self.config.step_topic and not self.lockstep_lost:
                 deadline = time.monotonic() + self.config.answer_timeout_s
                 while self.answers == before and time.monotonic() < deadline:
                     executor.spin_once(timeout_sec=0.01)
                 if self.answers == before:
+                    # Nobody answers: carry on without waiting (once), instead of stalling
+                    # for the timeout at every remaining message.
+                    self.lockstep_lost = True
                     self.get_logger().warning(f"replay: no answer on {self.config.answer_topic} within "
-                                              f"{self.config.answer_timeout_s} s; going on", once=True)
+                                              f"{self.config.answer_timeout_s} s; replaying on without lockstep")
             else:
                 executor.spin_once(timeout_sec=0.0)
         return self.published
