@@ -67,8 +67,12 @@ def test_sweep_writes_csv_and_run_yaml(tmp_path):
     assert run["params"]["m1_kg"] == 240.0 and run["params"]["m2_kg"] == 36.0
     assert run["params"]["k1_N_m"] == 16000.0 and run["params"]["k2_N_m"] == 160000.0
     assert run["omega1_rad_s"] == pytest.approx(p.omega1_rad_s)
-    for dist in ("python", "numpy", "scipy", "saq_plant", "saq_controller", "saq_sweep"):
+    # Versions of what the run used: the ideal engine imports no scipy (start-up time).
+    for dist in ("python", "numpy", "saq_plant", "saq_controller", "saq_sweep"):
         assert dist in run["versions"] and run["versions"][dist], dist
+    import numpy
+
+    assert run["versions"]["numpy"] == numpy.__version__
 
     hist_files = sorted(out.glob("history*.csv"))
     assert len(hist_files) == 1

@@ -204,14 +204,29 @@ def resolve_law(args: argparse.Namespace, params: Any) -> Any:
 
 
 def _versions() -> dict[str, str]:
-    from importlib import metadata
+    """Versions of what this run used (module attributes: importlib.metadata would
+    cost ~50 ms of start-up scanning the many ROS distributions in the environment)."""
+    import numpy
 
-    out = {"python": sys.version.split()[0]}
-    for dist in ("numpy", "scipy", "saq_plant", "saq_controller", "saq_sweep"):
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = "not installed"
+    import saq_controller
+    import saq_plant
+
+    from . import __version__ as sweep_version
+
+    out = {
+        "python": sys.version.split()[0],
+        "numpy": numpy.__version__,
+        "saq_plant": saq_plant.__version__,
+        "saq_controller": saq_controller.__version__,
+        "saq_sweep": sweep_version,
+    }
+    scipy = sys.modules.get("scipy")
+    if scipy is not None:  # the ideal engine does not import it; the graph engine may
+        out["scipy"] = scipy.__version__
+    for mod in ("rclpy", "rosbags", "mcap"):
+        m = sys.modules.get(mod)
+        if m is not None:
+            out[mod] = str(getattr(m, "__version__", "imported"))
     return out
 
 

@@ -148,11 +148,15 @@ def _continuous_peaks(system: QuarterCarSystem, segments: Sequence[Segment]) -> 
         for si, seg in enumerate(segments):
             form = _quantity_forms(system, seg)[q]
             vals = np.abs(seg.states @ form)
-            for i in np.argsort(vals)[-3:]:
+            # Sampled local maxima (segment ends included): the continuous maximum lies
+            # within one sample interval of one of them.
+            padded = np.concatenate(([-1.0], vals, [-1.0]))
+            local = np.nonzero((vals >= padded[:-2]) & (vals >= padded[2:]))[0]
+            for i in local[np.argsort(vals[local])[-3:]]:
                 cands.append((float(vals[i]), si, int(i)))
         cands.sort(reverse=True)
         best = 0.0
-        for _, si, i in cands[:6]:
+        for _, si, i in cands[:4]:
             seg = segments[si]
             best = max(best, _refine_extremum(seg, i, _quantity_forms(system, seg)[q]))
         peaks[q] = best
