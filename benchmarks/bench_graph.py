@@ -1,16 +1,25 @@
-"""Lockstep throughput of the node graph at 1 kHz: simulated seconds per wall second.
+"""Node-graph benchmarks: lockstep throughput and accuracy against the ideal engine.
 
-One process (three nodes, one EventsExecutor, ``saq_sweep.graph.run_graph``) and three
-processes (the ``plant``, ``controller`` and ``sweep`` console scripts), beside the ideal
-engine's rate (``saq_sweep.steady.steady_state``, simulated periods / wall time).
+Throughput (default): simulated seconds per wall second in lockstep at 1 kHz, one
+process (three nodes, one EventsExecutor, ``saq_sweep.graph.run_graph``) and three
+processes (the ``plant``, ``controller`` and ``sweep`` console scripts), beside the
+ideal engine's rate (``saq_sweep.steady.steady_state``: integrated periods / wall time).
+Wall time runs from the first lockstep step (one process) or the first window report
+(three processes) to the end: DDS discovery (~0.5-2 s) is excluded and printed.
 
-    FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/loopback.xml ROS_DOMAIN_ID=190 \
-        .venv/bin/python benchmarks/bench_graph.py [--windows 20] [--no-three]
+Accuracy (``--table``): the graph's transmissibilities vs the ideal engine's per law,
+frequency and control rate (no actuator delay), with both statuses.
+
+    FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/loopback.xml ROS_DOMAIN_ID=190 \\
+        .venv/bin/python benchmarks/bench_graph.py [--windows 100] [--no-three] [--publish-every 10]
+    ... benchmarks/bench_graph.py --table [--rates 250,1000,4000] [--laws passive,type1,...]
 """
 from __future__ import annotations
 
 import argparse
+import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -18,54 +27,113 @@ import time
 from pathlib import Path
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--omega", type=float, default=30.0)
-    ap.add_argument("--windows", type=int, default=20, help="excitation periods simulated")
-    ap.add_argument("--law", default="passive")
-    ap.add_argument("--no-three", action="store_true")
-    a = ap.parse_args()
+def _law(name: str, p):
     from saq_controller.laws import LawSettings, make_law
+
+    return make_law(name, LawSettings(), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+
+
+def throughput(a: argparse.Namespace) -> int:
     from saq_plant.params import preset
     from saq_sweep.graph import run_graph
     from saq_sweep.steady import steady_state
 
     p = preset("chalasani")
-    law = make_law(a.law, LawSettings(), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    law = _law(a.law, p)
     t0 = time.perf_counter()
     r = steady_state(p, law, a.omega, 0.01, newton=False, tol=0.0, max_periods=a.windows)
-    ideal = r.periods * 2 * 3.141592653589793 / a.omega / (time.perf_counter() - t0)
+    ideal = r.periods * 2 * math.pi / a.omega / (time.perf_counter() - t0)
+    kw = dict(max_periods=a.windows, tol=1e-300, block=a.windows + 1, publish_every=a.publish_every)
     with tempfile.TemporaryDirectory() as tmp:
-        # max_periods = windows and tol 0: exactly `windows` periods (not_converged is expected)
-        from saq_sweep import node as sweep_node  # noqa: F401
-
-        run = run_graph(p, law, [a.omega], 0.01, bag_dir=Path(tmp) / "bag", max_periods=a.windows, tol=1e-300)
-        one = run.realtime_factor
-        one_nobag = run_graph(p, law, [a.omega], 0.01, bag_dir=None, max_periods=a.windows, tol=1e-300).realtime_factor
-        three = float("nan")
+        # tol 1e-300 and block > windows: exactly `windows` periods (not_converged expected)
+        run = run_graph(p, law, [a.omega], 0.01, bag_dir=Path(tmp) / "bag", **kw)
+        one, startup = run.realtime_factor, run.startup_s
+        one_nobag = run_graph(p, law, [a.omega], 0.01, bag_dir=None, **kw).realtime_factor
+        three = three_start = math.nan
         if not a.no_three:
             bindir = Path(sys.executable).parent
-            procs = [subprocess.Popen([str(bindir / "plant")], stderr=subprocess.DEVNULL),
+            env = dict(os.environ)
+            procs = [subprocess.Popen([str(bindir / "plant"), "--ros-args", "-p", f"publish_every:={a.publish_every}"],
+                                      stderr=subprocess.DEVNULL, env=env),
                      subprocess.Popen([str(bindir / "controller"), "--ros-args", "-p", f"law:={a.law}"],
-                                      stderr=subprocess.DEVNULL)]
+                                      stderr=subprocess.DEVNULL, env=env)]
             try:
                 t0 = time.perf_counter()
                 out = subprocess.run([str(bindir / "sweep"), "--ros-args", "-p", f"omegas:={a.omega}",
-                                      "-p", f"max_periods:={a.windows}", "-p", "tol:=1e-12", "-p", "block:=1",
-                                      "-p", f"bag_path:={tmp}/bag3"], capture_output=True, text=True, timeout=900)
-                wall = time.perf_counter() - t0  # includes start-up and discovery (~1-2 s)
-                sim = a.windows * int(-(-2 * 3.141592653589793 / a.omega // 0.001)) * 0.001
-                three = sim / wall
+                                      "-p", f"max_periods:={a.windows}", "-p", "tol:=1e-12",
+                                      "-p", f"block:={a.windows + 1}", "-p", f"bag_path:={tmp}/bag3"],
+                                     capture_output=True, text=True, timeout=900, env=env)
+                total = time.perf_counter() - t0
+                m = re.search(r"# lockstep sim_s=([0-9.]+) wall_s=([0-9.]+)", out.stdout)
+                if m and float(m.group(2)) > 0:
+                    three = float(m.group(1)) / float(m.group(2))
+                    three_start = total - float(m.group(2))
             finally:
                 for pr in procs:
                     pr.send_signal(2)
                 for pr in procs:
                     pr.wait(timeout=30)
-    print(f"law {a.law}, omega {a.omega} rad/s, {a.windows} periods, 1 kHz lockstep (sim s per wall s):")
+    load = os.getloadavg()
+    print(f"law {a.law}, omega {a.omega} rad/s, {a.windows} periods, 1 kHz lockstep, publish_every "
+          f"{a.publish_every} (sim s per wall s); load {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, "
+          f"{os.cpu_count()} CPUs:")
     print(f"  ideal engine         {ideal:10.1f}")
-    print(f"  graph, 1 process     {one:10.2f}   (without bag: {one_nobag:.2f})   target >= 10")
-    print(f"  graph, 3 processes   {three:10.2f}   target >= 5")
+    print(f"  graph, 1 process     {one:10.2f}   (without bag: {one_nobag:.2f}; start-up {startup:.2f} s)   target >= 10")
+    print(f"  graph, 3 processes   {three:10.2f}   (start-up + first window {three_start:.2f} s)   target >= 5")
     return 0
+
+
+def accuracy_table(a: argparse.Namespace) -> int:
+    """Graph vs ideal, per law and control rate (markdown table on stdout)."""
+    from saq_plant.params import preset
+    from saq_sweep.graph import run_graph
+    from saq_sweep.steady import steady_state
+
+    p = preset("chalasani")
+    omegas = [float(w) for w in a.omegas.split(",")]
+    rates = [float(r) for r in a.rates.split(",")]
+    print(f"| law | omega (rad/s) | ideal status | ideal T_acc | " +
+          " | ".join(f"{r:g} Hz: status, dT_acc, dT_susp, dT_tire" for r in rates) + " |")
+    print("|---|---|---|---|" + "---|" * len(rates))
+    for name in a.laws.split(","):
+        law = _law(name, p)
+        ideal = [steady_state(p, law, w, 0.01) for w in omegas]
+        runs = {}
+        for rate in rates:
+            t0 = time.perf_counter()
+            runs[rate] = run_graph(p, law, omegas, 0.01, control_rate_hz=rate, max_periods=a.max_periods)
+            print(f"# {name} {rate:g} Hz: wall {time.perf_counter() - t0:.1f} s, rtf {runs[rate].realtime_factor:.2f}",
+                  file=sys.stderr, flush=True)
+        for i, w in enumerate(omegas):
+            id_ = ideal[i]
+            cells = []
+            for rate in rates:
+                g = runs[rate].results[i]
+                if g.converged and id_.converged:
+                    d = [100 * (gv / iv - 1) for gv, iv in ((g.T_acc, id_.T_acc), (g.T_susp, id_.T_susp),
+                                                             (g.T_tire, id_.T_tire))]
+                    cells.append(f"{g.status} ({g.periods}), {d[0]:+.3f} %, {d[1]:+.3f} %, {d[2]:+.3f} %")
+                else:
+                    cells.append(f"{g.status} ({g.periods})")
+            print(f"| {name} | {w:g} | {id_.status} | {id_.T_acc:.5g} | " + " | ".join(cells) + " |", flush=True)
+    print(f"load {os.getloadavg()[0]:.2f}", file=sys.stderr)
+    return 0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--omega", type=float, default=30.0)
+    ap.add_argument("--windows", type=int, default=100, help="excitation periods simulated")
+    ap.add_argument("--law", default="passive")
+    ap.add_argument("--publish-every", type=int, default=10)
+    ap.add_argument("--no-three", action="store_true")
+    ap.add_argument("--table", action="store_true", help="graph vs ideal per law and control rate")
+    ap.add_argument("--laws", default="passive,type1,type2,type2star,type3,type4")
+    ap.add_argument("--omegas", default="8.16,30")
+    ap.add_argument("--rates", default="250,1000,4000")
+    ap.add_argument("--max-periods", type=int, default=400)
+    a = ap.parse_args()
+    return accuracy_table(a) if a.table else throughput(a)
 
 
 if __name__ == "__main__":

@@ -73,16 +73,28 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
     assert plant.get_parameter("failsafe_mode").value == "soft"
     ctl = ControllerNode(context=ros_context, parameter_overrides=[Parameter("law", value="type4"),
                                                                    Parameter("preset", value="rig")])
-    got = {"imu": 0, "meas": 0}
+    got = {"imu": 0, "meas": 0, "last": None}
+
+    def on_meas(m):
+        got["meas"] += 1
+        got["last"] = m
+
     probe = plant.create_subscription(Imu, "/saq/imu", lambda m: got.__setitem__("imu", got["imu"] + 1), 10)
-    probe2 = plant.create_subscription(JointState, "/saq/measurements",
-                                       lambda m: got.__setitem__("meas", got["meas"] + 1), 10)
+    probe2 = plant.create_subscription(JointState, "/saq/measurements", on_meas, 100)
     ex = EventsExecutor(context=ros_context)
     ex.add_node(plant)
     ex.add_node(ctl)
     try:
         assert _spin_until(ex, lambda: plant.core.k >= 200)
         assert got["imu"] > 0 and got["meas"] > 0 and ctl.commands_sent >= 200
+        # one lockstep message per period carries all four sensor channels of §4.2;
+        # /saq/imu is decimated (publish_every, default 10)
+        from saq_plant.node import MEASUREMENT_CHANNELS
+
+        last = got["last"]
+        assert tuple(last.name) == MEASUREMENT_CHANNELS and len(last.position) == 4
+        assert len(last.velocity) == 4 and len(last.effort) == 4  # kept filled
+        assert got["meas"] >= 5 * got["imu"]
         # the controller dies (is no longer spun): fail-safe within the timeout, sim time goes on
         ex.remove_node(ctl)
         t_kill = time.monotonic()
@@ -110,6 +122,7 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
     [("control_period_s", 5.0)],          # out of range
     [("preset", "moon")],                 # unknown preset
     [("failsafe_mode", "hard")],          # unknown fail-safe mode
+    [("publish_every", 0)],               # out of range (>= 1)
 ])
 def test_plant_rejects_invalid_parameters(ros_context, overrides):
     from rclpy.exceptions import InvalidParameterValueException

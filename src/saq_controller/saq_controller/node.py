@@ -1,10 +1,11 @@
 """Controller node: an SA law of Table 2.1 running on what the rig measures (§4.2).
 
-Inputs (per control period, both stamped with the plant's sample time):
-
-* ``/saq/measurements`` -- suspension deflection z = x1 - x2 (LVDT) and relative
-  velocity vr = x1' - x2' (LVT);
-* ``/saq/imu`` -- sprung-mass acceleration x1'' (accelerometer).
+Input (one message per control period, stamped with the plant's sample time):
+``/saq/measurements`` -- what the rig of §4.2 measures: suspension deflection
+z = x1 - x2 and tire deflection (LVDTs), relative velocity vr = x1' - x2' (LVT) and the
+sprung-mass acceleration x1'' (accelerometer; also on the decimated ``/saq/imu`` for
+viewers).  One message each way per period keeps the lockstep exchange at one DDS round
+trip (README, "Topics and message encoding").
 
 The absolute sprung velocity v1 that sky-hook laws need (types 1, 2, 2*) is *not*
 measured on the rig: it is obtained by integrating the accelerometer with the
@@ -30,16 +31,19 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import rclpy
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
-from sensor_msgs.msg import Imu, JointState
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from saq_plant.node import read_joint_state_position
 
 from .laws import Law, LawError, LawSettings, make_law
 
 __all__ = ["ControllerConfig", "ControllerCore", "ControllerNode", "CONTROLLER_PARAMETERS", "main"]
 
 _NAN = float("nan")
+RCLError = _rclpy.RCLError
 
 CONTROLLER_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
     "law": (str, "passive", "SA law: passive, type1, type2, type2star, type3, type4 (Table 2.1, §3.4.2)", None),
@@ -177,48 +181,36 @@ class ControllerNode(Node):
         self.core = ControllerCore(self.config)
         q = _qos()
         self._pub = self.create_publisher(Float64MultiArray, "/saq/damper_cmd", q)
-        self.create_subscription(JointState, "/saq/measurements", self._on_meas, q)
-        self.create_subscription(Imu, "/saq/imu", self._on_imu, q)
-        self._acc: dict[int, float] = {}
-        self._meas: dict[int, tuple[float, float]] = {}
-        self._answered: tuple[int, list[float]] | None = None
+        self.create_subscription(JointState, "/saq/measurements", self._on_meas, q, raw=True)
+        self._answered_t = -1
         self._msg = Float64MultiArray()
         self._msg.layout.dim = [MultiArrayDimension(label="mode,coefficient_Ns_m,force_N,seq", size=4, stride=4)]
         self.commands_sent = 0
         self.get_logger().info(f"controller: law {self.config.law_name} {self.config.law.gains()}")
 
-    @staticmethod
-    def _ns(stamp: Any) -> int:
-        return stamp.sec * 1_000_000_000 + stamp.nanosec
+    def _on_meas(self, raw: bytes) -> None:
+        """One measurement in, one command out (the lockstep exchange of ``saq_plant.node``).
 
-    def _on_imu(self, msg: Imu) -> None:
-        t = self._ns(msg.header.stamp)
-        self._acc[t] = msg.linear_acceleration.z
-        self._try(t)
-
-    def _on_meas(self, msg: JointState) -> None:
-        t = self._ns(msg.header.stamp)
-        p = msg.position
-        self._meas[t] = (p[0], p[2])
-        self._try(t)
-
-    def _try(self, t: int) -> None:
-        if t not in self._acc or t not in self._meas:
-            return
-        acc = self._acc.pop(t)
-        z, vr = self._meas.pop(t)
-        if len(self._acc) > 8 or len(self._meas) > 8:  # unmatched leftovers (restarts)
-            self._acc = {k: v for k, v in self._acc.items() if k > t}
-            self._meas = {k: v for k, v in self._meas.items() if k > t}
-        if self._answered is not None and self._answered[0] == t:
-            data = self._answered[1]  # re-sent measurement: same answer, no re-integration
-        elif self._answered is not None and t < self._answered[0]:
-            return
-        else:
-            data = self.core.command(t, z, vr, acc)
-            self._answered = (t, data)
-        self._msg.data = data
-        self._pub.publish(self._msg)
+        Raw subscription: stamp and ``position`` are read from the CDR bytes
+        (``saq_plant.node.read_joint_state_position``)."""
+        t, p = read_joint_state_position(raw)
+        if t < self._answered_t:
+            return  # older than what was answered: a late duplicate
+        if t > self._answered_t:
+            if len(p) < 4:
+                self.get_logger().error(
+                    "/saq/measurements needs 4 channels (z, tire, vr, x1ddot): got "
+                    f"{len(p)}; ignoring", throttle_duration_sec=5.0)
+                return
+            self._msg.data = self.core.command(t, p[0], p[2], p[3])
+            self._answered_t = t
+        # t == answered: a re-sent measurement gets the same answer, no re-integration
+        try:
+            self._pub.publish(self._msg)
+        except RCLError:
+            if self.context.ok():
+                raise
+            return  # the context was shut down (SIGINT/SIGTERM) under this callback
         self.commands_sent += 1
 
 

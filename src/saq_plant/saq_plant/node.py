@@ -1,14 +1,16 @@
 """Plant node: the quarter car in simulated time, in lockstep with the controller.
 
-The plant owns simulated time and publishes ``/clock``.  Every control period it
-publishes what the rig of §4.2 measured -- the accelerometer on the sprung mass
-(``/saq/imu``), the two LVDTs (suspension and tire deflection) and the LVT (relative
-velocity) on ``/saq/measurements`` -- plus the full state and the damper force on
-``/saq/joint_states`` (layout: ``saq_sweep.encoding``).  It then waits for the damper
-command that answers those measurements (``/saq/damper_cmd``, ``seq`` = the stamp in ns
-of the measurement it answers) and integrates the next control period exactly under
-the held command with :class:`saq_plant.stepper.PlantStepper` (event handling, SA
-clipping and lock-up, Eq. 2.16).
+The plant owns simulated time.  Every control period it publishes exactly one
+lockstep message, ``/saq/measurements``: what the rig of §4.2 measured -- the two LVDTs
+(suspension and tire deflection), the LVT (relative velocity) and the accelerometer on
+the sprung mass (x1'', 4th channel) -- and waits for the damper command that answers it
+(``/saq/damper_cmd``, ``seq`` = the stamp in ns of the measurement it answers); then it
+integrates the next control period exactly under the held command with
+:class:`saq_plant.stepper.PlantStepper` (event handling, SA clipping and lock-up,
+Eq. 2.16).  ``/clock``, ``/saq/imu`` and the full state with the damper force on
+``/saq/joint_states`` (layout: ``saq_sweep.encoding``) follow every ``publish_every``
+control periods (default 10; 1 = every period): transmissibilities come from the
+continuous window maxima on ``/saq/period_peaks`` and do not depend on it.
 
 Lockstep protocol (deterministic, independent of DDS timing)
 -----------------------------------------------------------
@@ -16,6 +18,8 @@ Lockstep protocol (deterministic, independent of DDS timing)
   measurements every ``republish_s`` (wall) until a controller answers.
 * Step k -> k+1 happens only on the command whose ``seq`` equals the stamp of step k;
   stale or duplicate commands are ignored.
+* A command that arrives while the plant waits for the sweep's decision on a window
+  (below) is kept and served as soon as the sweep has answered.
 * Excitation (the shaker, ``/saq/excitation``): a message with a new ``segment_index``
   (re)starts a segment at the next step boundary: base frequency and amplitude change
   with the harmonic's phase set to ``phase_rad``; the state is kept (a continuous sweep).
@@ -47,15 +51,16 @@ real time).  A command answering the current step resumes lockstep control (logg
 from __future__ import annotations
 
 import math
+import struct
 import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import rclpy
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Vector3
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -66,17 +71,21 @@ from .stepper import FAILSAFE_KINDS, DamperCommand, PlantStepper
 
 __all__ = [
     "PlantConfig", "PlantCore", "Actuator", "WindowReport", "PLANT_PARAMETERS",
-    "PERIOD_PEAKS_TOPIC", "PERIOD_PEAKS_LABEL", "PlantNode", "main",
-    "declare_and_read", "command_from_data",
+    "PERIOD_PEAKS_TOPIC", "PERIOD_PEAKS_LABEL", "MEASUREMENT_CHANNELS", "PlantNode", "main",
+    "declare_and_read", "command_from_data", "spin_events", "run_node", "excitation_qos",
 ]
 
 PERIOD_PEAKS_TOPIC = "/saq/period_peaks"
+#: ``/saq/measurements`` channels (JointState ``name``; values in ``position``): the two
+#: LVDTs, the LVT and the accelerometer of §4.2 -- the controller's only input.
+MEASUREMENT_CHANNELS = ("suspension_deflection", "tire_deflection", "relative_velocity", "sprung_acceleration")
 #: Float64MultiArray data of ``/saq/period_peaks`` (one message per window).
 PERIOD_PEAKS_LABEL = (
     "segment_index,window_index,acc_max_m_s2,z_max_m,tire_max_m,switches,"
     "steps,failsafe_steps,end_stamp_ns,omega_rad_s,amplitude_m"
 )
 DAMPER_MODELS = ("viscous", "table_a4")
+RCLError = _rclpy.RCLError
 
 # name -> (type, default, description, (lo, hi) or None for strings/bools)
 PLANT_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
@@ -95,6 +104,8 @@ PLANT_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
     "failsafe_zeta": (float, 0.25, "damping ratio of the passive fail-safe coefficient", (0.0, 10.0)),
     "failsafe_timeout_s": (float, 0.5, "wall-clock time without commands before fail-safe (s)", (0.001, 3600.0)),
     "republish_s": (float, 0.05, "wall-clock interval to re-send unanswered measurements (s)", (0.001, 10.0)),
+    "publish_every": (int, 10, "publish /clock, /saq/imu, /saq/joint_states every N control periods (1 = every period); "
+                      "/saq/measurements and /saq/period_peaks are never decimated", (1, 1000000)),
 }
 
 
@@ -112,6 +123,7 @@ class PlantConfig:
     failsafe_zeta: float = 0.25
     failsafe_timeout_s: float = 0.5
     republish_s: float = 0.05
+    publish_every: int = 10
 
     def __post_init__(self) -> None:
         if self.damper_model not in DAMPER_MODELS:
@@ -124,6 +136,8 @@ class PlantConfig:
             raise ParameterError(f"control_period_s: must be > 0 (got {self.control_period_s!r})")
         if self.switch_time_s < 0.0:
             raise ParameterError(f"switch_time_s: must be >= 0 (got {self.switch_time_s!r})")
+        if int(self.publish_every) < 1:
+            raise ParameterError(f"publish_every: must be >= 1 (got {self.publish_every!r})")
 
     @property
     def switch_steps(self) -> int:
@@ -166,7 +180,66 @@ class PlantConfig:
             failsafe_zeta=float(values.get("failsafe_zeta", 0.25)),
             failsafe_timeout_s=float(values.get("failsafe_timeout_s", 0.5)),
             republish_s=float(values.get("republish_s", 0.05)),
+            publish_every=int(values.get("publish_every", 10)),
         )
+
+
+# -- raw CDR readers for the two lockstep messages --------------------------------------
+# The lockstep exchange subscribes with ``raw=True`` and reads the few numbers it needs
+# straight from the serialized bytes (XCDR1 little endian, what rmw_fastrtps sends):
+# about 1-2 us instead of 8-11 us for rclpy's conversion to a Python message object.
+# Anything else (big endian, a layout these readers do not expect) falls back to
+# rclpy.serialization.deserialize_message.
+_U32 = struct.Struct("<I")
+_STAMP = struct.Struct("<iI")
+
+
+def _align(off: int, n: int) -> int:
+    # CDR alignment is relative to the body, which starts after the 4-byte encapsulation
+    return off + (-(off - 4)) % n
+
+
+def _skip_string(raw: bytes, off: int) -> int:
+    off = _align(off, 4)
+    (n,) = _U32.unpack_from(raw, off)
+    return off + 4 + n
+
+
+def read_float64_array(raw: bytes) -> tuple[float, ...]:
+    """``data`` of a serialized std_msgs/Float64MultiArray."""
+    if raw[:2] != b"\x00\x01":
+        from rclpy.serialization import deserialize_message
+
+        return tuple(deserialize_message(raw, Float64MultiArray).data)
+    (ndim,) = _U32.unpack_from(raw, 4)
+    off = 8
+    for _ in range(ndim):
+        off = _skip_string(raw, off)  # label
+        off = _align(off, 4) + 8  # size, stride
+    off = _align(off, 4) + 4  # data_offset
+    (n,) = _U32.unpack_from(raw, off)
+    off = _align(off + 4, 8)
+    return struct.unpack_from(f"<{n}d", raw, off)
+
+
+def read_joint_state_position(raw: bytes) -> tuple[int, tuple[float, ...]]:
+    """(stamp ns, ``position``) of a serialized sensor_msgs/JointState."""
+    if raw[:2] != b"\x00\x01":
+        from rclpy.serialization import deserialize_message
+
+        m = deserialize_message(raw, JointState)
+        return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, tuple(m.position)
+    sec, nsec = _STAMP.unpack_from(raw, 4)
+    off = _skip_string(raw, 12)  # frame_id
+    off = _align(off, 4)
+    (nn,) = _U32.unpack_from(raw, off)
+    off += 4
+    for _ in range(nn):
+        off = _skip_string(raw, off)
+    off = _align(off, 4)
+    (n,) = _U32.unpack_from(raw, off)
+    off = _align(off + 4, 8)
+    return sec * 1_000_000_000 + nsec, struct.unpack_from(f"<{n}d", raw, off)
 
 
 _SETTING_OF_MODE = {0: "soft", 1: "firm", 2: "normal"}
@@ -181,6 +254,20 @@ def command_from_data(data: tuple[float, ...] | list[float], damper_model: str, 
     mode = int(data[0])
     if mode == 3:
         return DamperCommand("force", force_N=float(data[2]))
+    key = (mode, data[1], damper_model)
+    hit = _COMMAND_CACHE.get(key)
+    if hit is not None:
+        return hit
+    cmd = _command(mode, data, damper_model, failsafe)
+    if mode != -1 and len(_COMMAND_CACHE) < 256:
+        _COMMAND_CACHE[key] = cmd  # on-off laws repeat a few commands: no per-period object
+    return cmd
+
+
+_COMMAND_CACHE: dict[tuple[Any, ...], DamperCommand] = {}
+
+
+def _command(mode: int, data: Any, damper_model: str, failsafe: DamperCommand) -> DamperCommand:
     if mode == -1:
         return failsafe
     if damper_model == "table_a4":
@@ -270,46 +357,109 @@ class _PeakStepper(PlantStepper):
     a segment, at the extremum of its cubic Hermite interpolant (error O(dt^4)).
     """
 
-    def step_peaks(self, y: np.ndarray, cmd: DamperCommand) -> tuple[np.ndarray, float, float, np.ndarray, int]:
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        # mode -> (forms^T, d/dt forms^T) of x1'', z, tire deflection (3 columns each)
+        self._forms_cache: dict[int, tuple[Any, np.ndarray, np.ndarray]] = {}
+
+    def set_excitation(self, omega_rad_s: float, amplitude_m: float) -> None:
+        super().set_excitation(omega_rad_s, amplitude_m)
+        if not self._systems:
+            self._forms_cache.clear()
+
+    def _forms(self, system: Any, mode: Any) -> tuple[np.ndarray, np.ndarray]:
+        hit = self._forms_cache.get(id(mode))
+        if hit is not None and hit[0] is mode:
+            return hit[1], hit[2]
+        F = np.vstack([mode.M[V1], system.signal_forms["z"], system.tire_form])
+        FT, DFT = np.ascontiguousarray(F.T), np.ascontiguousarray((F @ mode.M).T)
+        self._forms_cache[id(mode)] = (mode, FT, DFT)
+        return FT, DFT
+
+    def step_peaks(self, y: np.ndarray, cmd: DamperCommand) -> tuple[np.ndarray, float, float, list[float], int]:
         from .engine import U
 
-        key, device = self._device(cmd)
-        system, sim = self._system(key, device)
+        if cmd.kind == "force":
+            key = ("force", 1.0 if cmd.force_N >= 0.0 else -1.0)
+        else:
+            key = (cmd.kind, cmd.coefficient_Ns_m if cmd.kind == "viscous" else cmd.setting)
+        pair = self._systems.get(key)
+        if pair is None:
+            key, device = self._device(cmd)
+            pair = self._system(key, device)
+        system, sim = pair
         y_in = np.array(y, dtype=float)
         y_in[U] = cmd.force_N if cmd.kind == "force" else 0.0
         if key != self._device_key or self._signs is None:
             signs = system.initial_signs(y_in)
         else:
             signs = _consistent_signs(system, self._signs, y_in)
-        res = sim.run_steps(y_in, signs, record=True, want_jacobian=False)
+        fast = self._fast_step(system, sim, y_in, signs)
+        if fast is not None:
+            # No guard changes sign over the period: one exact propagator product, the
+            # same arithmetic as the engine's grid step (Simulator.run_steps).
+            mode, y_out = fast
+            segments: Any = ((mode, (0.0, self.step_s), np.array((y_in, y_out))),)
+            n_events = 0
+        else:
+            res = sim.run_steps(y_in, signs, record=True, want_jacobian=False)
+            signs = res.signs_end
+            mode = system.mode(signs)
+            y_out = res.y_end
+            segments = [(seg.mode, seg.times, seg.states) for seg in res.segments]
+            n_events = res.n_events
         self._device_key = key
-        self._signs = res.signs_end
-        mode = system.mode(res.signs_end)
-        y_out = res.y_end
+        self._signs = signs
         r = math.hypot(y_out[S], y_out[C])
         if r > 0:
             y_out[S] /= r
             y_out[C] /= r
-        peaks = np.zeros(3)
-        tire = system.tire_form
-        zf = system.signal_forms["z"]
-        for seg in res.segments:
-            M = seg.mode.M
-            forms = (M[V1], zf, tire)
-            ys = seg.states
-            for q, form in enumerate(forms):
-                vals = ys @ form
-                peaks[q] = max(peaks[q], float(np.max(np.abs(vals))))
-                # interior extremum between consecutive samples
-                dform = form @ M
-                ders = ys @ dform
+        # Continuous maxima: every sample of every segment (both one-sided limits at the
+        # switching instants) plus interior extrema of the cubic Hermite interpolant where
+        # the exact derivative changes sign.  Plain floats: no per-step array allocations
+        # beyond the two small products per segment.
+        p0 = p1 = p2 = 0.0
+        for seg_mode, seg_times, ys in segments:
+            FT, DFT = self._forms(system, seg_mode)
+            vals = (ys @ FT).tolist()
+            ders = (ys @ DFT).tolist()
+            for a0, a1, a2 in vals:
+                a0, a1, a2 = abs(a0), abs(a1), abs(a2)
+                if a0 > p0:
+                    p0 = a0
+                if a1 > p1:
+                    p1 = a1
+                if a2 > p2:
+                    p2 = a2
+            if len(vals) > 1:
+                times = list(seg_times)
                 for i in range(len(vals) - 1):
-                    if ders[i] * ders[i + 1] < 0.0:
-                        h = float(seg.times[i + 1] - seg.times[i])
-                        peaks[q] = max(peaks[q], _hermite_max(vals[i], vals[i + 1], ders[i] * h, ders[i + 1] * h))
+                    d0, d1 = ders[i], ders[i + 1]
+                    for q in (0, 1, 2):
+                        if d0[q] * d1[q] < 0.0:
+                            h = times[i + 1] - times[i]
+                            m = _hermite_max(vals[i][q], vals[i + 1][q], d0[q] * h, d1[q] * h)
+                            if q == 0 and m > p0:
+                                p0 = m
+                            elif q == 1 and m > p1:
+                                p1 = m
+                            elif q == 2 and m > p2:
+                                p2 = m
         force = float(mode.forces[0] @ y_out)
         acc = float(mode.M[V1] @ y_out)
-        return y_out, force, acc, peaks, res.n_events
+        return y_out, force, acc, [p0, p1, p2], n_events
+
+    @staticmethod
+    def _fast_step(system: Any, sim: Any, y: np.ndarray, signs: tuple[int, ...]) -> tuple[Any, np.ndarray] | None:
+        """(mode, y_end) when the control period is one grid step without any guard crossing."""
+        first_violation = getattr(sim, "_first_violation", None)
+        if system.n_steps != 1 or first_violation is None:
+            return None
+        mode = system.mode(signs)
+        y_end = mode.powers[1] @ y
+        if first_violation(mode, signs, y, y_end[None, :], None) is not None:
+            return None
+        return mode, y_end
 
 
 def _hermite_max(p0: float, p1: float, m0: float, m1: float) -> float:
@@ -317,11 +467,21 @@ def _hermite_max(p0: float, p1: float, m0: float, m1: float) -> float:
     a = 2 * p0 + m0 - 2 * p1 + m1
     b = -3 * p0 - 2 * m0 + 3 * p1 - m1
     c = m0
-    roots = np.roots([3 * a, 2 * b, c]) if abs(a) > 0 or abs(b) > 0 else np.array([])
     best = max(abs(p0), abs(p1))
-    for s in roots:
-        if abs(s.imag) < 1e-12 and 0.0 < s.real < 1.0:
-            x = s.real
+    # stationary points: 3 a s^2 + 2 b s + c = 0
+    A, B = 3.0 * a, 2.0 * b
+    if A == 0.0:
+        roots = (-c / B,) if B != 0.0 else ()
+    else:
+        disc = B * B - 4.0 * A * c
+        if disc < 0.0:
+            roots = ()
+        else:
+            sq = math.sqrt(disc)
+            qq = -0.5 * (B + math.copysign(sq, B))  # numerically stable pair
+            roots = (qq / A, c / qq) if qq != 0.0 else (-B / (2.0 * A),)
+    for x in roots:
+        if 0.0 < x < 1.0:
             best = max(best, abs(((a * x + b) * x + c) * x + p0))
     return best
 
@@ -358,7 +518,7 @@ class PlantCore:
         self.window_index = 0
         self.window_len = 0
         self._win_steps = 0
-        self._win_peaks = np.zeros(3)
+        self._win_peaks = [0.0, 0.0, 0.0]
         self._win_fs = 0
         self._win_switch0 = 0
         self.last_force = 0.0
@@ -387,7 +547,7 @@ class PlantCore:
 
     def _reset_window(self) -> None:
         self._win_steps = 0
-        self._win_peaks = np.zeros(3)
+        self._win_peaks = [0.0, 0.0, 0.0]
         self._win_fs = 0
         self._win_switch0 = self.actuator.switches
 
@@ -402,7 +562,10 @@ class PlantCore:
             self.failsafe_steps_total += 1
         if self.window_len <= 0 or self.segment_index < 0:
             return None
-        self._win_peaks = np.maximum(self._win_peaks, peaks)
+        wp = self._win_peaks
+        for q in (0, 1, 2):
+            if peaks[q] > wp[q]:
+                wp[q] = peaks[q]
         self._win_steps += 1
         self._win_fs += int(failsafe)
         if self._win_steps < self.window_len:
@@ -432,6 +595,10 @@ def declare_and_read(node: Any, table: dict[str, tuple[type, Any, str, tuple[flo
     kinds = {float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER, str: Parameter.Type.STRING, bool: Parameter.Type.BOOL}
     values: dict[str, Any] = {}
     for name, (typ, default, desc, rng) in table.items():
+        if typ is object:  # a number, a list of numbers or a comma-separated string
+            d = ParameterDescriptor(name=name, description=desc, read_only=True, dynamic_typing=True)
+            values[name] = node.declare_parameter(name, default, d).value
+            continue
         d = ParameterDescriptor(name=name, type=kinds[typ].value, description=desc, read_only=True)
         if rng is not None and typ is float:
             d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
@@ -447,6 +614,18 @@ def _qos() -> Any:
 
     return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                       history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+
+
+def excitation_qos() -> Any:
+    """``/saq/excitation``: reliable, transient-local, depth 1 -- the newest schedule
+    decision reaches a plant whose reader matched after it was sent (DDS discovery is
+    not symmetric: the sweep may see the plant's reader before the plant sees the
+    sweep's writer, and a volatile start message would be lost: the sweep would wait
+    forever)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class PlantNode(Node):
@@ -465,13 +644,15 @@ class PlantNode(Node):
         self._pub_meas = self.create_publisher(JointState, "/saq/measurements", q)
         self._pub_js = self.create_publisher(JointState, "/saq/joint_states", q)
         self._pub_peaks = self.create_publisher(Float64MultiArray, PERIOD_PEAKS_TOPIC, q)
-        self.create_subscription(Float64MultiArray, "/saq/damper_cmd", self._on_cmd, q)
-        self.create_subscription(Float64MultiArray, "/saq/excitation", self._on_excitation, q)
+        self.create_subscription(Float64MultiArray, "/saq/damper_cmd", self._on_cmd, q, raw=True)
+        self.create_subscription(Float64MultiArray, "/saq/excitation", self._on_excitation, excitation_qos())
         self._failsafe_cmd = self.config.failsafe_command()
         self._controlled = False  # a controller has answered at least once
+        self.first_step_perf: float | None = None  # perf_counter() of the first lockstep step
         self.in_failsafe = False
         self.failsafe_entries = 0
         self._waiting_sweep = False
+        self._held_cmd: tuple[float, ...] | None = None  # command that arrived while the sweep decided
         self._sweep_timeout_logged = False
         self._pending_segment: tuple[int, float, float, float] | None = None
         self._last_progress = time.monotonic()
@@ -481,55 +662,74 @@ class PlantNode(Node):
         self._m_imu = Imu()
         self._m_imu.orientation.w = 0.0
         self._m_imu.orientation_covariance[0] = -1.0
-        self._m_meas = JointState(name=["suspension_deflection", "tire_deflection", "relative_velocity"])
+        self._m_meas = JointState(name=list(MEASUREMENT_CHANNELS))
+        self._m_meas.velocity = [0.0] * len(MEASUREMENT_CHANNELS)  # kept filled (saq_sweep.encoding)
+        self._m_meas.effort = [0.0] * len(MEASUREMENT_CHANNELS)
+        self._stamp = Time()
         self._m_js = JointState(name=["sprung", "unsprung", "base"])
         self._m_peaks = Float64MultiArray()
         self._m_peaks.layout.dim = [MultiArrayDimension(label=PERIOD_PEAKS_LABEL, size=11, stride=11)]
-        self._time_msg = Time
         period = min(self.config.republish_s, self.config.failsafe_timeout_s / 4.0, 0.05)
         self._watchdog = self.create_timer(period, self._on_watchdog)
         self._failsafe_timer = None
-        self._publish()
+        self._publish(full=True)
         self.get_logger().info(
             f"plant {self.config.params.name}: dt={self.config.control_period_s:g} s, "
             f"switch time {self.config.switch_time_s:g} s, fail-safe {self.config.failsafe_mode} "
             f"after {self.config.failsafe_timeout_s:g} s")
 
     # -- publishing -------------------------------------------------------------
-    def _publish(self) -> None:
-        s = self.core.sample()
-        sec, nsec = divmod(s.stamp_ns, 1_000_000_000)
-        t = self._time_msg(sec=sec, nanosec=nsec)
-        y = s.y
-        self._m_clock.clock = t
-        self._pub_clock.publish(self._m_clock)
-        self._m_imu.header.stamp = t
-        self._m_imu.linear_acceleration.z = float(s.x1ddot)
-        self._pub_imu.publish(self._m_imu)
+    def _publish(self, *, full: bool | None = None) -> None:
+        """One lockstep message (``/saq/measurements``) every period; the state topics
+        ``/clock``, ``/saq/imu``, ``/saq/joint_states`` every ``publish_every`` periods."""
+        core = self.core
+        y = core.y
+        stamp_ns = core.stamp_ns
+        sec, nsec = divmod(stamp_ns, 1_000_000_000)
+        t = self._stamp
+        t.sec, t.nanosec = sec, nsec
+        acc = core.last_acc
+        x3 = core.stepper.amplitude * y[S]
         m = self._m_meas
         m.header.stamp = t
-        m.position = [float(y[X1] - y[X2]), float(y[X2] - s.x3), float(y[V1] - y[V2])]
-        m.velocity = [0.0, 0.0, 0.0]
-        m.effort = [0.0, 0.0, 0.0]
+        m.position = [float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), float(acc)]
         self._pub_meas.publish(m)
-        js = self._m_js
-        js.header.stamp = t
-        js.position = [float(y[X1]), float(y[X2]), float(s.x3)]
-        js.velocity = [float(y[V1]), float(y[V2]), float(s.v3)]
-        js.effort = [float(s.damper_force), 0.0, 0.0]
-        self._pub_js.publish(js)
+        if full is None:
+            full = core.k % self.config.publish_every == 0
+        if full:
+            self._m_clock.clock = t
+            self._pub_clock.publish(self._m_clock)
+            self._m_imu.header.stamp = t
+            self._m_imu.linear_acceleration.z = float(acc)
+            self._pub_imu.publish(self._m_imu)
+            js = self._m_js
+            js.header.stamp = t
+            js.position = [float(y[X1]), float(y[X2]), float(x3)]
+            js.velocity = [float(y[V1]), float(y[V2]), float(core.stepper.amplitude * core.stepper.omega * y[C])]
+            js.effort = [float(core.last_force), 0.0, 0.0]
+            self._pub_js.publish(js)
         self._last_publish = time.monotonic()
 
     # -- callbacks ---------------------------------------------------------------
-    def _on_cmd(self, msg: Any) -> None:
-        data = msg.data
-        if len(data) < 4 or int(data[3]) != self.core.stamp_ns or self._waiting_sweep:
-            return  # stale/duplicate, or the sweep holds the plant at a window boundary
-        cmd = command_from_data(tuple(data), self.config.damper_model, self._failsafe_cmd)
+    def _on_cmd(self, raw: bytes) -> None:
+        data = read_float64_array(raw)
+        if len(data) < 4 or int(data[3]) != self.core.stamp_ns:
+            return  # stale or duplicate
+        if self._waiting_sweep:
+            # The sweep holds the plant at a window boundary: keep the answer and step as
+            # soon as the sweep has decided (``_on_excitation``), not at the next re-send.
+            self._held_cmd = data
+            return
+        self._on_cmd_data(data)
+
+    def _on_cmd_data(self, data: tuple[float, ...]) -> None:
+        cmd = command_from_data(data, self.config.damper_model, self._failsafe_cmd)
         if self.in_failsafe:
             self.in_failsafe = False
             self.get_logger().info(f"commands back at t={self.core.stamp_ns * 1e-9:.3f} s: control resumed")
-        self._controlled = True
+        if not self._controlled:
+            self._controlled = True
+            self.first_step_perf = time.perf_counter()
         self._step(cmd, failsafe=False)
 
     def _step(self, cmd: DamperCommand, *, failsafe: bool) -> None:
@@ -537,11 +737,17 @@ class PlantNode(Node):
             self._apply_segment()
         rep = self.core.advance(cmd, failsafe=failsafe)
         self._last_progress = time.monotonic()
-        self._publish()
         if rep is not None:
-            self._m_peaks.data = rep.as_data()
-            self._pub_peaks.publish(self._m_peaks)
             self._waiting_sweep = True
+        try:
+            self._publish()
+            if rep is not None:
+                self._m_peaks.data = rep.as_data()
+                self._pub_peaks.publish(self._m_peaks)
+        except RCLError:
+            if self.context.ok():
+                raise
+            # the context was shut down (SIGINT/SIGTERM) under this callback
 
     def _apply_segment(self) -> None:
         idx, w, a, ph = self._pending_segment  # type: ignore[misc]
@@ -563,6 +769,9 @@ class PlantNode(Node):
         self._last_progress = time.monotonic()
         if self._pending_segment is not None and not self._controlled:
             self._apply_segment()
+        held, self._held_cmd = self._held_cmd, None
+        if held is not None and int(held[3]) == self.core.stamp_ns:
+            self._on_cmd_data(held)
 
     def _on_watchdog(self) -> None:
         now = time.monotonic()
@@ -584,7 +793,11 @@ class PlantNode(Node):
             if self._failsafe_timer is None:
                 self._failsafe_timer = self.create_timer(self.config.control_period_s, self._on_failsafe_tick)
         if now - self._last_publish > self.config.republish_s and not self.in_failsafe:
-            self._publish()  # re-send the unanswered measurements (discovery, lost controller)
+            try:
+                self._publish()  # re-send the unanswered measurements (discovery, lost controller)
+            except RCLError:
+                if self.context.ok():
+                    raise
 
     def _on_failsafe_tick(self) -> None:
         if self.in_failsafe and not self._waiting_sweep:
@@ -592,11 +805,31 @@ class PlantNode(Node):
 
 
 
+def spin_events(node: Any, until: Any = None) -> None:
+    """Spin ``node`` on an EventsExecutor until shutdown (or until Future ``until`` is done).
+
+    This is ``rclpy.spin(node)`` with the faster ``rclpy.experimental.EventsExecutor``.
+    Its own ``spin()`` busy-waits on Jazzy (measured: one core at ~90 % with an idle
+    node), so it is driven with ``spin_until_future_complete(..., timeout_sec)``, which
+    sleeps while idle; SIGINT/SIGTERM shut the context down and wake it.
+    """
+    from rclpy.experimental import EventsExecutor
+    from rclpy.task import Future
+
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
+    never = Future() if until is None else until
+    try:
+        while node.context.ok() and not never.done():
+            executor.spin_until_future_complete(never, timeout_sec=0.2)
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+
+
 def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq") -> int:
     """Init, build the node (one clear line on bad parameters), spin, shut down."""
     import sys
 
-    import rclpy
     from rclpy.exceptions import (
         InvalidParameterTypeException, InvalidParameterValueException, ParameterException)
     from rclpy.executors import ExternalShutdownException
@@ -610,7 +843,7 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
                 InvalidParameterTypeException) as exc:
             print(f"{label}: error: {exc}", file=sys.stderr)
             return 2
-        rclpy.spin(node)
+        spin_events(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -23,6 +23,22 @@ Topic layout
 Headers: every stamped message carries `header.stamp` = the sample time
 (sim time) and an empty `frame_id` unless given.
 
+Node graph additions (``saq_plant.node``, ``saq_sweep.node``)
+-------------------------------------------------------------
+
+| Topic                | Type                              | Encoding |
+|----------------------|-----------------------------------|----------|
+| `/saq/measurements` (plant) | `sensor_msgs/msg/JointState` | As above plus a **fourth channel**: `name` = `["suspension_deflection", "tire_deflection", "relative_velocity", "sprung_acceleration"]`, `position[3]` = accelerometer `x1ddot` (m/s²); `velocity`/`effort` four zeros.  Published every control period: it is the controller's only input (one message each way per lockstep period).  Readers index channels by `name`; the three-channel form of `encode_measurements` stays valid for offline tools. |
+| `/saq/period_peaks`  | `std_msgs/msg/Float64MultiArray`  | SAQ extension, one message per *window* (`ceil(T / dt)` control periods, at least one excitation period): `layout.dim[0]` = (`label="segment_index,window_index,acc_max_m_s2,z_max_m,tire_max_m,switches,steps,failsafe_steps,end_stamp_ns,omega_rad_s,amplitude_m"`, `size=11`, `stride=11`).  The three maxima are those of the **continuous** response over the window (one-sided limits at switching instants, interior extrema of the exact solution), so transmissibilities do not depend on how often state topics are published; `switches` = completed damper setting changes in the window (actuator with switching time, §4.2); `failsafe_steps` = periods run on the fail-safe damper. |
+
+Decimation: the plant publishes `/clock`, `/saq/imu` and `/saq/joint_states` every
+`publish_every` control periods (parameter, default 10: 100 Hz of sim time at a 1 kHz
+control rate; 1 = every period).  `/saq/measurements`, `/saq/damper_cmd` and
+`/saq/period_peaks` are never decimated.  In the bag, every message's log time is its
+sample's sim time (`/saq/damper_cmd`: its `seq`, the stamp of the measurement it answers).
+`/saq/excitation` is reliable, transient-local, depth 1 (the newest schedule decision
+reaches a plant whose reader matched late); every other topic is reliable and volatile.
+
 Empty arrays
 ============
 

@@ -31,11 +31,15 @@ __all__ = ["GraphRun", "run_graph", "graph_sweep", "run_graph_sweep"]
 
 
 class GraphRun:
-    """Result of :func:`run_graph`: sweep results plus counters."""
+    """Result of :func:`run_graph`: sweep results plus counters.
+
+    ``wall_s`` runs from the plant's first lockstep step to the end of the schedule
+    (DDS discovery, ``startup_s``, is excluded from ``realtime_factor``)."""
 
     def __init__(self, results: list, wall_s: float, sim_s: float, steps: int, recorded: int,
-                 failsafe_entries: int) -> None:
+                 failsafe_entries: int, startup_s: float = 0.0) -> None:
         self.results = results
+        self.startup_s = startup_s  # node creation to the first lockstep step (discovery)
         self.wall_s = wall_s
         self.sim_s = sim_s
         self.steps = steps
@@ -66,8 +70,18 @@ def run_graph(
     tol: float = 1e-4,
     timeout_s: float = 3600.0,
     context: Any = None,
+    publish_every: int = 10,
+    block: int = 10,
+    block_tol: float = 2e-3,
+    block_spread: float | None = None,
 ) -> GraphRun:
-    """Compose the three nodes in one executor and run the schedule to the end."""
+    """Compose the three nodes in one executor and run the schedule to the end.
+
+    ``block_spread`` (see ``saq_sweep.node``): default 5 % with an instant actuator; with
+    a switching time (rig, §4.2) 1.0 -- the shutter's moves are not synchronised with
+    the excitation, the response is bounded but not periodic (non-integer switches per
+    period), and its steady measure is the envelope: block maxima that no longer change.
+    """
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
@@ -78,10 +92,13 @@ def run_graph(
 
     if switch_time_s is None:
         switch_time_s = 0.18 if params.name == "rig" else 0.0
+    if block_spread is None:
+        block_spread = 0.05 if switch_time_s <= 0.0 else 1.0
     pconf = PlantConfig(params=params, damper_model=_damper_model(law), capacity=capacity,
-                        control_period_s=1.0 / control_rate_hz, switch_time_s=switch_time_s)
+                        control_period_s=1.0 / control_rate_hz, switch_time_s=switch_time_s,
+                        publish_every=publish_every)
     sconf = SweepConfig(tuple(float(w) for w in omegas), float(amplitude_m), max_periods=max_periods, tol=tol,
-                        bag_path=str(bag_dir) if bag_dir is not None else "")
+                        block=block, block_tol=block_tol, block_spread=block_spread, bag_path=str(bag_dir) if bag_dir is not None else "")
     own = context is None
     ctx = Context() if own else context
     if own:
@@ -98,16 +115,17 @@ def run_graph(
         for n in nodes:
             ex.add_node(n)
         t0 = time.perf_counter()
-        deadline = t0 + timeout_s
-        while not sweep.done.done() and time.perf_counter() < deadline:
-            ex.spin_once(timeout_sec=0.05)
-        wall = time.perf_counter() - t0
+        # The EventsExecutor's own C++ loop until the schedule's Future completes (about
+        # 20 % faster per event than a Python spin_once loop); bounded by the timeout.
+        ex.spin_until_future_complete(sweep.done, timeout_sec=timeout_s)
+        t_end = time.perf_counter()
         sweep.close_bag()
         ex.shutdown(timeout_sec=1.0)
         if not sweep.done.done():
             raise TimeoutError(f"graph sweep did not finish within {timeout_s:g} s")
-        return GraphRun(list(sweep.results), wall, plant.core.stamp_ns * 1e-9, plant.core.k, sweep.recorded,
-                        plant.failsafe_entries)
+        t_first = plant.first_step_perf if plant.first_step_perf is not None else t0
+        return GraphRun(list(sweep.results), t_end - t_first, plant.core.stamp_ns * 1e-9, plant.core.k,
+                        sweep.recorded, plant.failsafe_entries, startup_s=t_first - t0)
     finally:
         for n in reversed(nodes):
             n.destroy_node()
@@ -146,6 +164,16 @@ def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Tran
             "realtime_factor": float(run.realtime_factor),
             "failsafe_entries": int(run.failsafe_entries),
             "switches_per_period": [float(r.switches_per_period) for r in run.results],
+            "publish_every": 10,
+            # per frequency: damper switches per excitation period (completed actuator
+            # moves, mean over the last windows) and which steady test accepted it
+            "segments": [
+                {"omega_rad_s": float(r.omega_rad_s), "status": r.status, "periods": int(r.periods),
+                 "switches_per_period": float(r.switches_per_period),
+                 "steady_test": r.reason or ("two successive windows" if r.converged else "")}
+                for r in run.results
+            ],
+            "startup_s": float(run.startup_s),
             "start": "continuous sweep from rest (each frequency starts from the previous one's state)",
         }
     }

@@ -8,10 +8,19 @@ period, see ``saq_plant.node``) with either "go on" (same segment) or the next s
 A frequency is steady when two successive windows' peaks of |x1''|, |x1 - x2|, |x2 - x3|
 agree within ``tol`` (relative).  A sampled controller whose period is not a divisor of
 the excitation period gives a quasi-periodic response: the peaks then wander within a
-band of O(omega dt); the segment is also accepted when the maxima over the last
-``block`` windows and over the ``block`` windows before agree within ``tol`` (the reported
-peaks are then the block maxima, tolerance ``block_tol``).  After ``max_periods`` windows it is ``not_converged``.
+narrow band of O(omega dt) (measured: < 0.3 % for types 1 and 4, 2.6 % for type 2* at
+30 rad/s, 1 kHz); the segment is also accepted when the maxima over the last ``block``
+windows and over the ``block`` windows before agree within ``block_tol`` *and* the
+peaks inside the last block spread by less than ``block_spread`` (5 %) -- the reported
+peaks are then the block maxima.  A response that wanders more is not periodic (type 3
+at 30 rad/s: 46 % spread; the ideal engine finds its periodic orbit unstable, |mu| =
+1.06) and is not accepted.  After ``max_periods`` windows it is ``not_converged``.
 Transmissibilities (§3.2) are T = peak / (A omega), as in ``saq_sweep.steady``.
+
+The sweep starts once it sees both directions to the plant matched (its
+``/saq/excitation`` reader, its ``/saq/period_peaks`` writer); ``/saq/excitation`` is
+transient-local (``saq_plant.node.excitation_qos``), so a start sent before the plant's
+side of discovery completes is still delivered.
 
 Every topic of ``saq_sweep.encoding.TOPICS`` plus ``/saq/period_peaks`` is recorded as
 received (raw CDR, no re-serialisation) into a rosbag2 MCAP bag (``bag_path``) with the
@@ -23,12 +32,12 @@ from __future__ import annotations
 
 import math
 import struct
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import rclpy
-import rclpy.executors
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.task import Future
@@ -45,13 +54,16 @@ SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
     "omega_start": (float, 5.0, "first frequency (rad/s)", (1e-3, 1e5)),
     "omega_stop": (float, 60.0, "last frequency (rad/s)", (1e-3, 1e5)),
     "omega_count": (int, 5, "number of log-spaced frequencies", (1, 100000)),
-    "omegas": (str, "", "explicit comma-separated frequencies (rad/s); overrides start/stop/count", None),
+    "omegas": (object, "", "explicit frequencies (rad/s): a number, a list or a comma-separated string; "
+               "overrides start/stop/count", None),
     "amplitude_m": (float, 0.01, "base amplitude A (m), x3 = A sin wt", (1e-9, 10.0)),
     "settle_periods": (int, 2, "windows always integrated before the steady test", (1, 100000)),
     "max_periods": (int, 400, "windows before a frequency is not_converged", (2, 1000000)),
     "tol": (float, 1e-4, "relative tolerance of the steady test", (1e-12, 1.0)),
     "block": (int, 10, "windows per block of the quasi-periodic steady test", (1, 10000)),
     "block_tol": (float, 2e-3, "relative tolerance of the quasi-periodic (block maxima) test", (1e-12, 1.0)),
+    "block_spread": (float, 0.05, "largest relative spread (max - min) / max of the peaks inside the last block "
+                     "the quasi-periodic test accepts", (0.0, 1.0)),
     "bag_path": (str, "", "bag directory to write ('' = no bag)", None),
     "csv_path": (str, "", "transmissibility.csv to write when done ('' = print only)", None),
 }
@@ -67,6 +79,7 @@ class SweepConfig:
     block: int = 10
     bag_path: str = ""
     block_tol: float = 2e-3
+    block_spread: float = 0.05
 
     def __post_init__(self) -> None:
         if not self.omegas or any(not (math.isfinite(w) and w > 0) for w in self.omegas):
@@ -74,7 +87,12 @@ class SweepConfig:
 
     @classmethod
     def from_values(cls, v: dict[str, Any]) -> "SweepConfig":
-        text = str(v.get("omegas", "")).strip()
+        raw = v.get("omegas", "")
+        if isinstance(raw, (int, float)) and not isinstance(raw, bool):
+            raw = str(float(raw))
+        elif isinstance(raw, (list, tuple)) or type(raw).__name__ == "array":
+            raw = ",".join(str(float(x)) for x in raw)
+        text = str(raw).strip()
         if text:
             try:
                 omegas = tuple(float(x) for x in text.replace(";", ",").split(",") if x.strip())
@@ -86,7 +104,8 @@ class SweepConfig:
             omegas = (a,) if n == 1 else tuple(float(w) for w in np.geomspace(a, b, n))
         return cls(omegas, float(v.get("amplitude_m", 0.01)), int(v.get("settle_periods", 2)),
                    int(v.get("max_periods", 400)), float(v.get("tol", 1e-4)), int(v.get("block", 10)),
-                   str(v.get("bag_path", "")), float(v.get("block_tol", 2e-3)))
+                   str(v.get("bag_path", "")), float(v.get("block_tol", 2e-3)),
+                   float(v.get("block_spread", 0.05)))
 
 
 @dataclass
@@ -133,12 +152,18 @@ class SweepNode(Node):
 
         for topic, msgtype in {**TOPICS, PERIOD_PEAKS_TOPIC: FLOAT64_ARRAY}.items():
             cls = getattr(importlib.import_module(types[msgtype]), msgtype.rsplit("/", 1)[1])
-            self.create_subscription(cls, topic, self._recorder(topic), q, raw=True)
-        self._pub_exc = self.create_publisher(Float64MultiArray, "/saq/excitation", q)
+            sub = self.create_subscription(cls, topic, self._recorder(topic), q, raw=True)
+            if topic == PERIOD_PEAKS_TOPIC:
+                self._sub_peaks = sub
+        from saq_plant.node import excitation_qos
+
+        self._pub_exc = self.create_publisher(Float64MultiArray, "/saq/excitation", excitation_qos())
         self._pub_seg = self.create_publisher(String, "/saq/segment", q)
         self._exc = Float64MultiArray()
         self._exc.layout.dim = [MultiArrayDimension(label=EXCITATION_LABEL, size=4, stride=4)]
         self._seg: _Segment | None = None
+        self._first_report: tuple[float, int] | None = None  # (perf_counter, end stamp ns)
+        self._last_report: tuple[float, int] | None = None
         self._next = 0
         self._started = False
         self._start_timer = self.create_timer(0.05, self._try_start)
@@ -147,20 +172,32 @@ class SweepNode(Node):
 
     # -- recording ---------------------------------------------------------------------
     def _recorder(self, topic: str) -> Any:
+        """Raw-subscription callback: write the serialized bytes as received.
+
+        Log time = the sample's sim time: ``header.stamp`` of stamped topics (and
+        ``/clock``), ``seq`` (= the stamp of the answered measurement, the last float64
+        of the CDR payload) for ``/saq/damper_cmd``, else the newest sample stamp seen.
+        """
         stamped = topic in _STAMPED
         is_peaks = topic == PERIOD_PEAKS_TOPIC
+        is_cmd = topic == "/saq/damper_cmd"
         unpack = struct.Struct("<iI").unpack_from
+        unpack_d = struct.Struct("<d").unpack_from
 
         def cb(raw: bytes) -> None:
             if stamped:
                 sec, nsec = unpack(raw, 4)
                 t = sec * 1_000_000_000 + nsec
-                if topic == "/clock":
+                if t > self._last_clock_ns:
                     self._last_clock_ns = t
+            elif is_cmd and len(raw) >= 12:
+                seq = unpack_d(raw, len(raw) - 8)[0]
+                t = int(seq) if 0.0 <= seq < 9.2e18 else self._last_clock_ns
             else:
                 t = self._last_clock_ns
-            if self._bag is not None and not self._bag.closed:
-                self._bag.write_raw(self._handles[topic], t, raw)
+            bag = self._bag
+            if bag is not None and not bag.closed:
+                bag.write_raw(self._handles[topic], t, raw)
                 self.recorded += 1
             if is_peaks:
                 self._on_report(deserialize_message(raw, Float64MultiArray))
@@ -171,8 +208,8 @@ class SweepNode(Node):
     def _try_start(self) -> None:
         if self._started:
             return
-        if self._pub_exc.get_subscription_count() < 1:
-            return  # wait for the plant: reliable delivery once matched
+        if self._pub_exc.get_subscription_count() < 1 or self._sub_peaks.get_publisher_count() < 1:
+            return  # wait for the plant (both directions matched on this side)
         self._started = True
         self._start_timer.cancel()
         self._start_segment()
@@ -198,6 +235,10 @@ class SweepNode(Node):
         seg = self._seg
         if seg is None or int(d[0]) != seg.index or self.done.done():
             return
+        now = time.perf_counter()
+        if self._first_report is None:
+            self._first_report = (now, int(d[8]))
+        self._last_report = (now, int(d[8]))
         seg.peaks.append(np.array(d[2:5], dtype=float))
         seg.switches.append(int(d[5]))
         seg.failsafe_steps += int(d[7])
@@ -222,20 +263,25 @@ class SweepNode(Node):
         n = len(P)
         vin = c.amplitude_m * seg.omega
         peaks = None
+        reason = ""
         if n >= max(2, c.settle_periods + 1):
             a, b = P[-1], P[-2]
             if np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < c.tol:
                 peaks = a
             elif c.block > 1 and n >= 2 * c.block + c.settle_periods:
-                a = np.max(P[-c.block:], axis=0)
+                last = np.array(P[-c.block:])
+                a = np.max(last, axis=0)
                 b = np.max(P[-2 * c.block:-c.block], axis=0)
-                if np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < c.block_tol:
+                spread = np.max((a - np.min(last, axis=0)) / np.maximum(np.abs(a), 1e-300))
+                if np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < c.block_tol and spread < c.block_spread:
                     peaks = a
+                    reason = (f"quasi-periodic: maxima over {c.block} windows (peaks spread "
+                              f"{100 * spread:.2g} % inside the block)")
         k = min(len(seg.switches), c.block)
         sw = float(np.mean(seg.switches[-k:])) if k else math.nan
         if peaks is not None:
             return SteadyState(seg.omega, c.amplitude_m, "converged", n, float(peaks[0] / vin),
-                               float(peaks[1] / vin), float(peaks[2] / vin), switches_per_period=sw,
+                               float(peaks[1] / vin), float(peaks[2] / vin), reason=reason, switches_per_period=sw,
                                peaks=(float(peaks[0]), float(peaks[1]), float(peaks[2])))
         if not all(np.all(np.isfinite(p)) for p in P[-1:]):
             return SteadyState(seg.omega, c.amplitude_m, "diverged", n, math.nan, math.nan, math.nan,
@@ -245,6 +291,13 @@ class SweepNode(Node):
                                reason=f"periods still differ after {c.max_periods} periods",
                                switches_per_period=sw)
         return None
+
+    def lockstep_rate(self) -> tuple[float, float]:
+        """(sim seconds, wall seconds) between the first and the last window report."""
+        if self._first_report is None or self._last_report is None:
+            return 0.0, 0.0
+        return ((self._last_report[1] - self._first_report[1]) * 1e-9,
+                self._last_report[0] - self._first_report[0])
 
     def close_bag(self) -> None:
         if self._bag is not None and not self._bag.closed:
@@ -273,10 +326,9 @@ def main(args: list[str] | None = None) -> int:
         except (ValueError, ParameterException, InvalidParameterValueException) as exc:
             print(f"sweep: error: {exc}", file=sys.stderr)
             return 2
-        executor = rclpy.executors.SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.done.done():
-            executor.spin_once(timeout_sec=0.1)
+        from saq_plant.node import spin_events
+
+        spin_events(node, until=node.done)
         if not node.done.done():
             return 1  # shut down (SIGINT/SIGTERM) before the schedule was done; bag finalized below
         node.close_bag()
@@ -292,6 +344,8 @@ def main(args: list[str] | None = None) -> int:
         for r in node.results:
             print(f"{r.omega_rad_s!r},{r.T_acc!r},{r.T_susp!r},{r.T_tire!r},{r.status},{r.periods},"
                   f"switches_per_period={r.switches_per_period:g}")
+        sim_s, wall_s = node.lockstep_rate()
+        print(f"# lockstep sim_s={sim_s:.6f} wall_s={wall_s:.6f}")
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

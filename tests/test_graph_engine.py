@@ -1,0 +1,285 @@
+"""The node graph as an engine: accuracy against the ideal engine, three processes,
+the rig's 180 ms actuator (§4.4), fail-safe and signals with real subprocesses.
+
+In-process tests compose the three nodes in one EventsExecutor on a fresh Context
+(``ros_context``); subprocess tests run the console scripts with the DDS environment
+of ``conftest.py`` (loopback profile, per-run ROS_DOMAIN_ID).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rclpy")
+pytestmark = pytest.mark.timeout(600)
+
+BIN = Path(sys.executable).parent
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+def _law(name, params, **kw):
+    from saq_controller.laws import LawSettings, make_law
+
+    return make_law(name, LawSettings(**kw), omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
+
+
+def _rig_type4(params):
+    from saq_plant.dampers import damper_model
+
+    return _law("type4", params, damper_on=damper_model("firm", 1.0), damper_off=damper_model("soft", 1.0))
+
+
+def _rel(g, i):
+    return abs(g / i - 1.0)
+
+
+# --------------------------------------------------------------------- accuracy (§3.2)
+
+@pytest.mark.parametrize("law_name, omegas", [
+    ("passive", (8.16, 30.0)),
+    ("type1", (8.16, 30.0)),
+    ("type2", (8.16, 30.0)),      # 30 rad/s: the ideal engine reports chattering
+    ("type2star", (8.16,)),       # 30 rad/s: sampling error O(dt), see the rate test below
+    ("type3", (8.16, 30.0)),
+    ("type4", (8.16, 30.0)),
+])
+def test_graph_reproduces_ideal_engine_at_1kHz(ros_context, law_name, omegas):
+    """1 kHz, instant actuator: within 2 % of the ideal engine where it converges; where
+    it does not (chattering / not_converged) the graph reports no converged number."""
+    from saq_plant.params import preset
+    from saq_sweep.graph import run_graph
+    from saq_sweep.steady import steady_state
+
+    p = preset("chalasani")
+    law = _law(law_name, p)
+    run = run_graph(p, law, list(omegas), 0.01, context=ros_context, timeout_s=400)
+    assert len(run.results) == len(omegas)
+    for g in run.results:
+        ideal = steady_state(p, law, g.omega_rad_s, 0.01)
+        if ideal.converged:
+            assert g.status == "converged", (law_name, g.omega_rad_s, g.status)
+            for gv, iv in ((g.T_acc, ideal.T_acc), (g.T_susp, ideal.T_susp), (g.T_tire, ideal.T_tire)):
+                assert _rel(gv, iv) < 0.02, (law_name, g.omega_rad_s, gv, iv)
+        else:
+            assert g.status != "converged", (law_name, g.omega_rad_s, ideal.status, g.T_acc)
+            assert math.isnan(g.T_acc)
+
+
+def test_sampling_error_shrinks_with_control_rate(ros_context):
+    """Type 2* at 30 rad/s: the difference to the ideal engine is the ZOH delay of the
+    sampled on-off law, O(dt): at 4 kHz less than half the 1 kHz error, and within 2 %.
+    (At 250 Hz the peaks wander by more than ``block_spread``: not_converged.)"""
+    from saq_plant.params import preset
+    from saq_sweep.graph import run_graph
+    from saq_sweep.steady import steady_state
+
+    p = preset("chalasani")
+    law = _law("type2star", p)
+    ideal = steady_state(p, law, 30.0, 0.01)
+    assert ideal.converged
+    err = []
+    for rate in (1000.0, 4000.0):
+        g = run_graph(p, law, [30.0], 0.01, control_rate_hz=rate, context=ros_context, timeout_s=400).results[0]
+        assert g.status == "converged"
+        err.append(_rel(g.T_acc, ideal.T_acc))
+    assert err[1] < 0.5 * err[0]
+    assert err[1] < 0.02
+
+
+# ------------------------------------------------------------- rig actuator (§4.2, §4.4)
+
+def test_rig_switching_time_loses_the_sa_benefit_at_high_frequency(ros_context):
+    """Type 4 on the rig (Table A.4 firm/soft, A = 6.35 mm): the 180 ms shutter changes
+    little at 0.5-1 Hz and costs a lot above the switching limit; completed switches per
+    period can never exceed T / 0.18 s."""
+    from saq_plant.params import preset
+    from saq_sweep.graph import run_graph
+
+    p = preset("rig")
+    law = _rig_type4(p)
+    hz = (0.5, 1.0, 2.0, 3.0)
+    omegas = [2 * math.pi * f for f in hz]
+    kw = dict(control_rate_hz=1000.0, max_periods=120, context=ros_context, timeout_s=400)
+    instant = run_graph(p, law, omegas, 0.00635, switch_time_s=0.0, **kw).results
+    slow = run_graph(p, law, omegas, 0.00635, switch_time_s=0.18, **kw).results
+    for f, a, b in zip(hz, instant, slow):
+        assert a.status == "converged" and b.status == "converged", (f, a.status, b.status)
+        assert math.isfinite(b.switches_per_period)
+        assert b.switches_per_period <= 1.0 / (f * 0.18) + 1e-9  # each switch needs 180 ms
+        if f <= 1.0:
+            assert _rel(b.T_acc, a.T_acc) < 0.15, (f, a.T_acc, b.T_acc)
+    by_f = dict(zip(hz, zip(instant, slow)))
+    assert by_f[2.0][1].T_acc > 1.2 * by_f[2.0][0].T_acc  # the loss above ~1.8 Hz
+    assert by_f[2.0][1].switches_per_period < by_f[2.0][0].switches_per_period
+
+
+# ------------------------------------------------------------------- three processes
+
+def _env():
+    env = dict(os.environ)
+    # the console scripts import the packages; a source checkout on PYTHONPATH wins
+    env["PYTHONPATH"] = os.pathsep.join([str(SRC / "saq_plant"), str(SRC / "saq_controller"), str(SRC / "saq_sweep")]
+                                        + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+def _exe(name):
+    exe = BIN / name
+    if not exe.exists():
+        pytest.skip(f"console script {name} not installed")
+    return str(exe)
+
+
+def _start(args, log):
+    return subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, env=_env(), start_new_session=True)
+
+
+def _stop(procs):
+    for pr in procs:
+        if pr.poll() is None:
+            pr.send_signal(signal.SIGINT)
+    for pr in procs:
+        try:
+            pr.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            pr.kill()
+            pr.wait(timeout=10)
+
+
+def _run_sweep(params, timeout_s):
+    """Run the sweep console script to the end; on timeout Ctrl-C it and keep its output."""
+    args = [_exe("sweep"), "--ros-args"]
+    for p in params:
+        args += ["-p", p]
+    sweep = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=_env())
+    try:
+        out, _ = sweep.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        sweep.send_signal(signal.SIGINT)
+        out, _ = sweep.communicate(timeout=30)
+        return -999, out
+    return sweep.returncode, out
+
+
+def _check_bag(bag_dir):
+    """Finalized: rosbags AnyReader (BagReader) and mcap + mcap-ros2-support decode all."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from saq_sweep.bagio import BagReader
+
+    assert (bag_dir / "metadata.yaml").exists()
+    with BagReader(bag_dir) as bag:
+        n = sum(1 for _ in bag.messages())
+    mcap_file = next(bag_dir.glob("*.mcap"))
+    with open(mcap_file, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        assert reader.get_summary() is not None  # summary section written: finalized
+        m = sum(1 for _ in reader.iter_decoded_messages())
+    assert n == m and n > 0
+    return n
+
+
+def test_three_processes_write_the_same_csv_as_one(ros_context, tmp_path):
+    from saq_plant.params import preset
+    from saq_sweep.graph import run_graph
+    from saq_sweep.steady import Transmissibility
+
+    p = preset("chalasani")
+    omegas = (8.16, 20.0, 40.0)
+    one = run_graph(p, _law("type3", p), list(omegas), 0.01, context=ros_context, timeout_s=300)
+    csv_one = Transmissibility.from_results(one.results).to_csv()
+    assert all(r.converged for r in one.results)
+
+    logs = [open(tmp_path / f"{n}.log", "w") for n in ("plant", "controller")]
+    procs = [_start([_exe("plant")], logs[0]),
+             _start([_exe("controller"), "--ros-args", "-p", "law:=type3"], logs[1])]
+    try:
+        rc, out = _run_sweep(["omegas:=" + ",".join(map(str, omegas)), f"bag_path:={tmp_path / 'bag'}",
+                              f"csv_path:={tmp_path / 't.csv'}"], timeout_s=240)
+    finally:
+        _stop(procs)
+        for f in logs:
+            f.close()
+    assert rc == 0, out[-3000:] + (tmp_path / "plant.log").read_text()[-2000:]
+    assert (tmp_path / "t.csv").read_text() == csv_one  # byte-identical: lockstep determinism
+    _check_bag(tmp_path / "bag")
+
+
+def test_sigint_on_the_sweep_leaves_a_finalized_bag(tmp_path):
+    logs = [open(tmp_path / f"{n}.log", "w") for n in ("plant", "controller")]
+    procs = [_start([_exe("plant")], logs[0]),
+             _start([_exe("controller"), "--ros-args", "-p", "law:=type4"], logs[1])]
+    bag = tmp_path / "bag"
+    try:
+        sweep = subprocess.Popen([_exe("sweep"), "--ros-args", "-p", "omegas:=8,9,10,11,12,13,14,15",
+                                  "-p", "max_periods:=100000", "-p", "tol:=1e-12", "-p", "block_tol:=1e-12",
+                                  "-p", f"bag_path:={bag}"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=_env())
+        time.sleep(6.0)  # discovery plus a few simulated seconds
+        assert sweep.poll() is None
+        sweep.send_signal(signal.SIGINT)
+        out, _ = sweep.communicate(timeout=60)
+    finally:
+        _stop(procs)
+        for f in logs:
+            f.close()
+    assert sweep.returncode in (0, 1), out[-2000:]
+    assert "Traceback" not in out
+    n = _check_bag(bag)
+    assert n > 100
+
+
+def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_complete(tmp_path):
+    from saq_sweep.bagio import BagReader
+
+    timeout_s = 0.3
+    plant_log = tmp_path / "plant.log"
+    logs = [open(plant_log, "w"), open(tmp_path / "controller.log", "w")]
+    plant = _start([_exe("plant"), "--ros-args", "-p", f"failsafe_timeout_s:={timeout_s}"], logs[0])
+    ctl = _start([_exe("controller"), "--ros-args", "-p", "law:=type4"], logs[1])
+    bag = tmp_path / "bag"
+    try:
+        # 30 rad/s: 100 windows of 210 ms (21 s simulated); after the kill the plant runs
+        # on the fail-safe damper in about real time
+        sweep = subprocess.Popen([_exe("sweep"), "--ros-args", "-p", "omegas:=30", "-p", "max_periods:=100",
+                                  "-p", "tol:=1e-12", "-p", "block:=1000", "-p", f"bag_path:={bag}"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=_env())
+        time.sleep(4.0)  # discovery and a few simulated seconds in lockstep
+        assert sweep.poll() is None and "FAIL-SAFE" not in plant_log.read_text()
+        t_kill = time.time()
+        ctl.send_signal(signal.SIGKILL)
+        ctl.wait(timeout=10)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and "FAIL-SAFE" not in plant_log.read_text():
+            time.sleep(0.05)
+        out, _ = sweep.communicate(timeout=120)
+    finally:
+        _stop([plant, ctl])
+        for f in logs:
+            f.close()
+    text = plant_log.read_text()
+    line = next(ln for ln in text.splitlines() if "FAIL-SAFE" in ln)
+    t_log = float(line.split("[")[2].split("]")[0])  # [WARN] [<wall time>] [saq_plant]: ...
+    assert t_log - t_kill < timeout_s + 0.5, (t_log - t_kill, line)
+    assert sweep.returncode == 0, out[-2000:]
+    _check_bag(bag)
+    with BagReader(bag) as rd:
+        fs = [msg.data[7] for topic, _t, msg in rd.messages() if topic == "/saq/period_peaks"]
+    assert len(fs) == 100 and fs[0] == 0 and fs[-1] > 0  # the last windows ran on the fail-safe damper
+
+
+def test_controller_and_sweep_declare_their_saq_plant_dependency():
+    import xml.etree.ElementTree as ET
+
+    for pkg in ("saq_controller", "saq_sweep"):
+        root = ET.parse(SRC / pkg / "package.xml").getroot()
+        assert "saq_plant" in {e.text for e in root.findall("exec_depend")}, pkg
