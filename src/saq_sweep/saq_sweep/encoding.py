@@ -258,9 +258,13 @@ def encode_excitation(
 
 def encode_segment(
     event: str, index: int, omega_rad_s: float, amplitude_m: float,
-    status: str | None = None,
+    status: str | None = None, *, extra: Mapping[str, Any] | None = None,
 ) -> Any:
-    """/saq/segment: JSON marker; ``event`` is 'start' or 'end'."""
+    """/saq/segment: JSON marker; ``event`` is 'start' or 'end'.
+
+    ``extra`` adds keys (the sweep's start marker carries its steady-state ``criteria``,
+    so that ``saq report`` judges the recorded windows by the same rule).
+    """
     if event not in ('start', 'end'):
         raise ValueError(f"event must be 'start' or 'end', got {event!r}")
     if status is None:
@@ -272,6 +276,11 @@ def encode_segment(
         'amplitude_m': float(amplitude_m), 'event': event, 'index': int(index),
         'omega_rad_s': float(omega_rad_s), 'status': str(status),
     }
+    if extra:
+        clash = set(extra) & set(payload)
+        if clash:
+            raise ValueError(f'extra: keys {sorted(clash)} are reserved')
+        payload.update(extra)
     return make_string(json.dumps(payload, sort_keys=True, separators=(',', ':')))
 
 

@@ -39,11 +39,12 @@ from typing import Any
 import numpy as np
 import rclpy
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.task import Future
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from .encoding import EXCITATION_LABEL, FLOAT64_ARRAY, TOPICS, encode_segment
+from .windows import WindowCriteria, judge_windows
 from .steady import SteadyState
 
 __all__ = ["SweepConfig", "SweepNode", "SWEEP_PARAMETERS", "main"]
@@ -85,6 +86,13 @@ class SweepConfig:
         if not self.omegas or any(not (math.isfinite(w) and w > 0) for w in self.omegas):
             raise ValueError(f"omegas: every frequency must be > 0 rad/s (got {self.omegas!r})")
 
+    @property
+    def criteria(self) -> WindowCriteria:
+        """The steady-state rule (recorded in each segment's start marker for ``saq report``)."""
+        return WindowCriteria(tol=self.tol, block=self.block, block_tol=self.block_tol,
+                              block_spread=self.block_spread, settle_periods=self.settle_periods,
+                              max_periods=self.max_periods)
+
     @classmethod
     def from_values(cls, v: dict[str, Any]) -> "SweepConfig":
         raw = v.get("omegas", "")
@@ -117,6 +125,8 @@ class _Segment:
     failsafe_steps: int = 0
 
 
+#: Topics this node publishes itself: written to the bag at publication.
+_OWN_TOPICS = frozenset({"/saq/segment", "/saq/excitation"})
 _STAMPED = {"/saq/joint_states", "/saq/imu", "/saq/measurements", "/clock"}
 
 
@@ -151,6 +161,8 @@ class SweepNode(Node):
         import importlib
 
         for topic, msgtype in {**TOPICS, PERIOD_PEAKS_TOPIC: FLOAT64_ARRAY}.items():
+            if topic in _OWN_TOPICS:
+                continue  # recorded when published (the last end marker must not race the close)
             cls = getattr(importlib.import_module(types[msgtype]), msgtype.rsplit("/", 1)[1])
             sub = self.create_subscription(cls, topic, self._recorder(topic), q, raw=True)
             if topic == PERIOD_PEAKS_TOPIC:
@@ -217,11 +229,31 @@ class SweepNode(Node):
     def _publish_exc(self, w: float, a: float, idx: int) -> None:
         self._exc.data = [float(w), float(a), float(idx), 0.0]
         self._pub_exc.publish(self._exc)
+        self._record_own("/saq/excitation", self._exc)
 
-    def _publish_marker(self, event: str, idx: int, w: float, status: str | None = None) -> None:
+    def _record_own(self, topic: str, msg: Any) -> None:
+        """Write a message this node publishes straight into the bag, at the current sim time."""
+        bag = self._bag
+        if bag is not None and not bag.closed:
+            bag.write_raw(self._handles[topic], self._last_clock_ns, serialize_message(msg))
+            self.recorded += 1
+
+    def _publish_marker(self, event: str, idx: int, w: float, status: str | None = None,
+                        result: SteadyState | None = None) -> None:
+        """Segment start (with the steady-state criteria) and end (with the result)."""
         msg = String()
-        msg.data = encode_segment(event, idx, w, self.config.amplitude_m, status).data
+        extra: dict[str, Any] | None = None
+        if event == "start":
+            extra = {"criteria": self.config.criteria.as_dict()}
+        elif result is not None:
+            def num(v: float) -> float | None:
+                return float(v) if math.isfinite(v) else None
+
+            extra = {"T_acc": num(result.T_acc), "T_susp": num(result.T_susp), "T_tire": num(result.T_tire),
+                     "periods": int(result.periods), "result": result.status}
+        msg.data = encode_segment(event, idx, w, self.config.amplitude_m, status, extra=extra).data
         self._pub_seg.publish(msg)
+        self._record_own("/saq/segment", msg)
 
     def _start_segment(self) -> None:
         i = self._next
@@ -247,7 +279,7 @@ class SweepNode(Node):
             self._publish_exc(seg.omega, self.config.amplitude_m, seg.index)  # go on
             return
         self.results.append(result)
-        self._publish_marker("end", seg.index, seg.omega, "ok" if result.converged else result.status)
+        self._publish_marker("end", seg.index, seg.omega, "ok" if result.converged else result.status, result)
         self._next += 1
         if self._next < len(self.config.omegas):
             self._start_segment()
@@ -258,39 +290,7 @@ class SweepNode(Node):
             self.done.set_result(self.results)
 
     def _judge(self, seg: _Segment) -> SteadyState | None:
-        c = self.config
-        P = seg.peaks
-        n = len(P)
-        vin = c.amplitude_m * seg.omega
-        peaks = None
-        reason = ""
-        if n >= max(2, c.settle_periods + 1):
-            a, b = P[-1], P[-2]
-            if np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < c.tol:
-                peaks = a
-            elif c.block > 1 and n >= 2 * c.block + c.settle_periods:
-                last = np.array(P[-c.block:])
-                a = np.max(last, axis=0)
-                b = np.max(P[-2 * c.block:-c.block], axis=0)
-                spread = np.max((a - np.min(last, axis=0)) / np.maximum(np.abs(a), 1e-300))
-                if np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < c.block_tol and spread < c.block_spread:
-                    peaks = a
-                    reason = (f"quasi-periodic: maxima over {c.block} windows (peaks spread "
-                              f"{100 * spread:.2g} % inside the block)")
-        k = min(len(seg.switches), c.block)
-        sw = float(np.mean(seg.switches[-k:])) if k else math.nan
-        if peaks is not None:
-            return SteadyState(seg.omega, c.amplitude_m, "converged", n, float(peaks[0] / vin),
-                               float(peaks[1] / vin), float(peaks[2] / vin), reason=reason, switches_per_period=sw,
-                               peaks=(float(peaks[0]), float(peaks[1]), float(peaks[2])))
-        if not all(np.all(np.isfinite(p)) for p in P[-1:]):
-            return SteadyState(seg.omega, c.amplitude_m, "diverged", n, math.nan, math.nan, math.nan,
-                               reason="non-finite response")
-        if n >= c.max_periods:
-            return SteadyState(seg.omega, c.amplitude_m, "not_converged", n, math.nan, math.nan, math.nan,
-                               reason=f"periods still differ after {c.max_periods} periods",
-                               switches_per_period=sw)
-        return None
+        return judge_windows(seg.peaks, seg.switches, seg.omega, self.config.amplitude_m, self.config.criteria)
 
     def lockstep_rate(self) -> tuple[float, float]:
         """(sim seconds, wall seconds) between the first and the last window report."""

@@ -64,6 +64,7 @@ log time mapped as in step 1.  A ``/saq/segment`` JSON may carry ``"stamp_ns"``
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import re
@@ -370,6 +371,8 @@ class SegmentQuality:
     marker_status: str = ''             # status of the bag's end marker ('' if none)
     reference: dict[str, Any] | None = None  # result carried by the bag's end marker
     reference_max_rel_diff: float = math.nan
+    peak_source: str = 'samples'        # 'samples' or 'period_peaks' (recorded peak-hold windows)
+    samples_T: tuple[float, float, float] = (math.nan, math.nan, math.nan)  # sample-based, if superseded
 
     @property
     def status(self) -> str:
@@ -518,7 +521,7 @@ def _read_into(paths: Sequence[Path], readers: list[BagReader], wanted: dict[str
         pp = mapping.period_peaks
         if pp is not None and pp in present and pp not in data:
             td = data.setdefault(pp, _TopicData(pp))
-            for j, name in ((0, 'pp_index'), (2, 'pp_acc'), (3, 'pp_z'), (4, 'pp_tire'),
+            for j, name in ((0, 'pp_index'), (2, 'pp_acc'), (3, 'pp_z'), (4, 'pp_tire'), (5, 'pp_switches'),
                             (9, 'pp_omega'), (10, 'pp_amplitude')):
                 td.channels.append((name, f'data[{j}]', 1.0))
             stamp_modes.setdefault(pp, set()).add('auto')
@@ -646,6 +649,7 @@ class _Seg:
     complete: bool = True
     marker_status: str = ''
     reference: dict[str, Any] | None = None
+    criteria: dict[str, Any] | None = None  # the sweep's steady-state rule (start marker)
 
 
 def _segments_from_markers(markers: list[tuple[float, str]], origin_ns: int,
@@ -670,6 +674,8 @@ def _segments_from_markers(markers: list[tuple[float, str]], origin_ns: int,
                 open_seg.complete = True
                 segs.append(open_seg)
             open_seg = _Seg(idx, t, math.inf, w, a, 'segment', complete=False)
+            if isinstance(ev.get('criteria'), dict):
+                open_seg.criteria = dict(ev['criteria'])
         else:
             if open_seg is None or open_seg.index != idx:
                 if open_seg is not None:
@@ -922,14 +928,7 @@ def _analyze_segment(seg: _Seg, series: dict[str, _Series], st: AnalysisSettings
     sw = nan
     if 'damper_mode' in series and len(series['damper_mode'].t):
         sw = _switches(series['damper_mode'], ta, t1) / used
-    ref_diff = nan
-    if seg.reference:
-        diffs = []
-        for q, mine in zip(('T_acc', 'T_susp', 'T_tire'), T):
-            r = seg.reference.get(q)
-            if isinstance(r, (int, float)) and math.isfinite(r) and r != 0:
-                diffs.append(abs(mine - r) / abs(r))
-        ref_diff = max(diffs) if diffs else nan
+    ref_diff = _reference_diff(seg.reference, T)
     base['amplitude_m'] = float(A)
     q = SegmentQuality(periods=int(used), converged=converged,
                        T_acc=float(T[0]), T_susp=float(T[1]), T_tire=float(T[2]),
@@ -951,6 +950,53 @@ def _analyze_segment(seg: _Seg, series: dict[str, _Series], st: AnalysisSettings
 # ---------------------------------------------------------------------------
 # Public entry points
 # ---------------------------------------------------------------------------
+
+def _reference_diff(reference: dict[str, Any] | None, T: Sequence[float]) -> float:
+    """Largest relative difference of ``T`` (T_acc, T_susp, T_tire) to the bag's own result."""
+    if not reference:
+        return math.nan
+    diffs = []
+    for q, mine in zip(('T_acc', 'T_susp', 'T_tire'), T):
+        r = reference.get(q)
+        if isinstance(r, (int, float)) and math.isfinite(r) and r != 0:
+            diffs.append(abs(mine - r) / abs(r))
+    return max(diffs) if diffs else math.nan
+
+
+def _with_window_result(q: SegmentQuality, s: _Seg, series: dict[str, Any]) -> SegmentQuality:
+    """Prefer the recorded peak-hold windows (``/saq/period_peaks``) where the bag has them.
+
+    The plant's per-period maxima are those of the continuous response (one-sided limits
+    at switching instants, where x1'' jumps), which 1 kHz samples can miss; judged by the
+    sweep's own rule (``saq_sweep.windows``, criteria from the segment's start marker),
+    they reproduce the run's result.  The sample-based values stay in ``samples_T``.
+    """
+    if 'pp_index' not in series or not math.isfinite(s.omega) or not math.isfinite(s.amplitude):
+        return q
+    from .windows import WindowCriteria, judge_windows
+
+    sel = np.flatnonzero(series['pp_index'].v == s.index)
+    if not len(sel):
+        return q
+    peaks = [np.array([series['pp_acc'].v[j], series['pp_z'].v[j], series['pp_tire'].v[j]]) for j in sel]
+    switches = [float(series['pp_switches'].v[j]) for j in sel] if 'pp_switches' in series else []
+    crit = WindowCriteria.from_mapping(s.criteria) if s.criteria else WindowCriteria()
+    # The sweep decided on some window and moved on: judge the prefixes, first decision wins.
+    judged = None
+    for m in range(1, len(peaks) + 1):
+        judged = judge_windows(peaks[:m], switches[:m], s.omega, s.amplitude, crit)
+        if judged is not None:
+            break
+    if judged is None:
+        return q
+    return dataclasses.replace(
+        q, T_acc=judged.T_acc, T_susp=judged.T_susp, T_tire=judged.T_tire, converged=judged.converged,
+        periods=judged.periods, peak_source='period_peaks', samples_T=(q.T_acc, q.T_susp, q.T_tire),
+        switches_per_period=judged.switches_per_period if math.isfinite(judged.switches_per_period)
+        else q.switches_per_period,
+        reference_max_rel_diff=_reference_diff(s.reference, (judged.T_acc, judged.T_susp, judged.T_tire)),
+    )
+
 
 def analyze_bag(path_or_paths: str | Path | Iterable[str | Path],
                 mapping: TopicMapping | None = None, *,
@@ -1013,6 +1059,7 @@ def analyze_bag(path_or_paths: str | Path | Iterable[str | Path],
     histories: list[SegmentHistory] = []
     for s in segs:
         q, h = _analyze_segment(s, series, st)
+        q = _with_window_result(q, s, series)
         results.append(q)
         if h is not None:
             histories.append(h)
@@ -1060,7 +1107,7 @@ def analyze_bag(path_or_paths: str | Path | Iterable[str | Path],
 SEGMENTS_HEADER = ('index,omega_rad_s,amplitude_m,omega_source,t_start_s,t_end_s,periods,'
                    'periods_available,status,T_acc,T_susp,T_tire,amplitude_fit_m,thd_acc,'
                    'switches_per_period,marker_status,ref_T_acc,ref_T_susp,ref_T_tire,ref_status,'
-                   'ref_max_rel_diff')
+                   'ref_max_rel_diff,peak_source,samples_T_acc,samples_T_susp,samples_T_tire')
 
 
 def segments_csv(report: BagReport) -> str:
@@ -1083,7 +1130,7 @@ def segments_csv(report: BagReport) -> str:
                q.periods, q.periods_available, q.status, q.T_acc, q.T_susp, q.T_tire,
                q.amplitude_fit_m, q.thd_acc, q.switches_per_period, q.marker_status,
                r.get('T_acc'), r.get('T_susp'), r.get('T_tire'), r.get('status'),
-               q.reference_max_rel_diff]
+               q.reference_max_rel_diff, q.peak_source, *q.samples_T]
         lines.append(','.join(f(v) for v in row))
     return '\n'.join(lines) + '\n'
 
