@@ -139,8 +139,10 @@ def build_parser() -> _Parser:
     add_sweep_options(sw)
     demo = sub.add_parser("demo", help="the main job: passive vs types 1, 2*, 3 at the Fig. 3.25 settings")
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder (default out/demo)")
-    demo.add_argument("--engine", choices=("ideal", "graph"), default="ideal")
-    demo.add_argument("--omega", type=_omega_spec, default=(0.5, 150.0, 40), metavar="START:STOP:N")
+    demo.add_argument("--engine", choices=("ideal", "graph"), default="graph",
+                      help="graph (default): plant/controller/sweep nodes, bags recorded; ideal: core engine")
+    demo.add_argument("--omega", type=_omega_spec, default=(1.0, 150.0, 12), metavar="START:STOP:N",
+                      help="frequencies, rad/s, log-spaced (default 1:150:12)")
     fit = sub.add_parser("damper-fit", help="fit Tables A.1-A.3, compare with Table A.4, plot Figs. A.7-A.9")
     fit.add_argument("--out", type=Path, required=True)
     for module_name in _PLUGIN_COMMANDS:

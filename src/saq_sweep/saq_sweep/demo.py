@@ -22,7 +22,27 @@ DEMO_CASES = (
 )
 
 
-def run_demo(out: Path, *, engine: str = "ideal", omega: tuple[float, float, int] = (0.5, 150.0, 40)) -> int:
+def _max_rel_diff(a: "object", b: "object") -> float:
+    """Largest |a/b - 1| over the frequencies where both runs converged (NaN if none)."""
+    import numpy as np
+
+    both = np.array([x == "converged" and y == "converged" for x, y in zip(a.status, b.status)])  # type: ignore[attr-defined]
+    if not both.any():
+        return float("nan")
+    out = 0.0
+    for attr in ("T_acc", "T_susp", "T_tire"):
+        va = np.asarray(getattr(a, attr))[both]
+        vb = np.asarray(getattr(b, attr))[both]
+        out = max(out, float(np.max(np.abs(va / vb - 1.0))))
+    return out
+
+
+def run_demo(out: Path, *, engine: str = "graph", omega: tuple[float, float, int] = (1.0, 150.0, 12)) -> int:
+    """The node graph (default) or the ideal engine on the Fig. 3.25 comparison.
+
+    With the graph engine every law is also solved by the ideal engine, and the largest
+    difference between the two is printed (the graph samples its controller at 1 kHz).
+    """
     params = preset("chalasani")
     omegas = log_omegas(*omega)
     runs = []
@@ -31,14 +51,21 @@ def run_demo(out: Path, *, engine: str = "ideal", omega: tuple[float, float, int
 
     for stem, law_name, settings, label in DEMO_CASES:
         law = make_law(law_name, settings, omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
+        ideal = sweep(params, law, omegas, 0.01, label=f"{label} (ideal)")
         if engine == "graph":
-            result = graph_sweep(params, law, omegas, 0.01, label=label, bag_dir=out / "bags" / stem)
+            bag = out / "bags" / stem
+            result = graph_sweep(params, law, omegas, 0.01, label=label, bag_dir=bag)
+            write_atomic(out / f"{stem}_ideal_transmissibility.csv", ideal.to_csv())
         else:
-            result = sweep(params, law, omegas, 0.01, label=label)
+            result = ideal
         write_atomic(out / f"{stem}_transmissibility.csv", result.to_csv())
         runs.append(result)
         ok = sum(1 for s in result.status if s == "converged")
-        print(f"saq demo: {label}: {ok}/{len(omegas)} frequencies converged")
+        line = f"saq demo: {label}: {ok}/{len(omegas)} frequencies converged"
+        if engine == "graph":
+            line += (f"; bag {bag}; max |graph/ideal - 1| = {_max_rel_diff(result, ideal):.2%} "
+                     f"where both converged")
+        print(line, flush=True)
     png = plot_transmissibility(
         runs, out / "comparison_fig_3_25_to_3_27.png",
         natural_frequencies_rad_s=params.natural_frequencies_rad_s(),
