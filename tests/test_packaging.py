@@ -162,3 +162,13 @@ def test_dds_profile_is_loopback_only():
     # whatever the tests run with must be this loopback profile
     assert Path(os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']).resolve().read_bytes() == \
         (REPO_ROOT / 'config' / 'dds' / 'loopback.xml').read_bytes()
+
+
+def test_packaged_dds_profile_is_the_project_profile() -> None:
+    """The in-process graph's default profile (shipped in saq_sweep) is config/dds/loopback.xml."""
+    from importlib import resources
+    from pathlib import Path
+
+    shipped = (resources.files("saq_sweep") / "dds" / "loopback.xml").read_text()
+    project = (Path(__file__).resolve().parents[1] / "config" / "dds" / "loopback.xml").read_text()
+    assert shipped == project

@@ -8,7 +8,7 @@ setup(
     version='0.1.0',
     packages=find_packages(exclude=['test', 'tests']),
     # data files shipped inside the Python packages (e.g. saq_plant/data/*.yaml)
-    package_data={'': ['*.yaml', '*.yml', '*.csv', '*.json', '*.txt']},
+    package_data={'': ['*.yaml', '*.yml', '*.csv', '*.json', '*.txt', '*.xml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

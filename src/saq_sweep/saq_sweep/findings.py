@@ -52,6 +52,8 @@ __all__ = [
 VERDICTS = ("agrees", "partly", "disagrees", "n/a", "pending")
 #: Shutter switching time of the Nissan 300ZX damper motor, §4.2 (s).
 SWITCH_TIME_S = 0.18
+#: Frequencies of the §4.4 node-graph runs (Hz): around the 1.39 / 1.85 Hz limits.
+GRAPH_RIG_HZ = (1.0, 1.25, 1.5, 1.8, 2.2)
 
 
 @dataclass
@@ -78,6 +80,37 @@ def _rig_curve(mode: str, cap: float = 1.0) -> Curve:
     if mode == "type4":
         return Curve("type4", damper="firm/soft", capacity=cap, label=f"SA type 4 firm/soft @{cap:.0%}")
     return Curve("passive", damper=mode, capacity=cap, label=f"passive {mode} @{cap:.0%}")
+
+
+@dataclass(frozen=True)
+class GraphRigKey:
+    """§4.4 with the node graph: rig type 4 (firm/soft), instant and 0.18 s damper.
+
+    Runs plant, controller and sweep nodes in lockstep (1 kHz) in this process, with the
+    loopback-only DDS profile; the two runs are sequential in one process (they share
+    the ROS domain, so they must not overlap).  Returns
+    {switch_time_s: {f_hz: (status, T_acc, switches per period)}}.
+    """
+
+    frequencies_hz: tuple[float, ...]
+    switch_times_s: tuple[float, ...] = (0.0, 0.18)
+
+    def compute(self) -> dict[float, dict[float, tuple[str, float, float]]]:
+        from saq_plant.params import preset
+
+        from .graph import run_graph
+
+        p = preset("rig")
+        law = _rig_curve("type4").make(p)
+        out = {}
+        for ts in self.switch_times_s:
+            run = run_graph(p, law, [2 * math.pi * f for f in self.frequencies_hz], RIG_A_M,
+                            switch_time_s=ts, max_periods=200)
+            out[ts] = {f: (r.status, r.T_acc, r.switches_per_period) for f, r in zip(self.frequencies_hz, run.results)}
+        return out
+
+    def cost(self) -> float:
+        return 50.0
 
 
 @dataclass(frozen=True)
@@ -193,6 +226,7 @@ def required_inputs(
     for f_hz in (1.0, 1.5, 1.8):
         K[f"hist_rig_t4_{f_hz:g}"] = HistoryKey("rig", _rig_curve("type4"), 2 * math.pi * f_hz, RIG_A_M)
         K[f"hist_rigf_t4_{f_hz:g}"] = HistoryKey("rig", _rig_curve("type4"), 2 * math.pi * f_hz, RIG_A_M, 8.6)
+    K["graph_rig_t4"] = GraphRigKey(GRAPH_RIG_HZ, (0.0, SWITCH_TIME_S))
     if only is not None:
         K = {k: v for k, v in K.items() if k in set(only)}
     return K
@@ -845,7 +879,8 @@ def f_correlation(inp: Mapping[str, Any]) -> Finding:
     )
 
 
-@_finding(*[f"hist_rig_t4_{f:g}" for f in (1.0, 1.5, 1.8)], *[f"hist_rigf_t4_{f:g}" for f in (1.0, 1.5, 1.8)])
+@_finding(*[f"hist_rig_t4_{f:g}" for f in (1.0, 1.5, 1.8)], *[f"hist_rigf_t4_{f:g}" for f in (1.0, 1.5, 1.8)],
+          "graph_rig_t4")
 def f_switching_limit(inp: Mapping[str, Any]) -> Finding:
     nums: dict[str, Any] = {}
     counts = []
@@ -863,31 +898,44 @@ def f_switching_limit(inp: Mapping[str, Any]) -> Finding:
     nums["limit 1/(3·0.18 s) [Hz] (thesis: 3 switchings per period)"] = _r(f_lim3)
     if n_typ:
         nums[f"limit 1/({n_typ}·0.18 s) [Hz] (SAQ count)"] = _r(1.0 / (n_typ * SWITCH_TIME_S))
-    try:
-        import importlib
-
-        importlib.import_module("saq_sweep.graph")
-        graph = "importable (finite switching-time run not automated here)"
-    except ImportError:
-        graph = "pending: saq_sweep.graph not importable"
-    nums["graph engine (switch time 0.18 s)"] = graph
-    verdict = "agrees" if counts and all(c == 3 for c in counts) else ("partly" if counts else "pending")
+    inst, slow = inp["graph_rig_t4"][0.0], inp["graph_rig_t4"][SWITCH_TIME_S]
+    loss_at: list[float] = []
+    for f in GRAPH_RIG_HZ:
+        (s0, a0, n0), (s1, a1, n1) = inst[f], slow[f]
+        if s0 == "converged" and s1 == "converged":
+            ratio = a1 / a0
+            nums[f"graph @{f:g} Hz: T_acc 180 ms / instant, switches per period (instant, 180 ms)"] = (
+                f"{ratio:.3g}, {n0:.2g}, {n1:.2g}")
+            if ratio > 1.1:
+                loss_at.append(f)
+        else:
+            nums[f"graph @{f:g} Hz: status instant / 180 ms"] = f"{s0} / {s1}"
+    onset = min(loss_at) if loss_at else math.nan
+    nums["graph: lowest frequency with > 10 % loss of T_acc [Hz]"] = _r(onset)
+    thesis_onset = 1.0 / (3 * SWITCH_TIME_S)
+    if counts and all(c == 3 for c in counts) and math.isfinite(onset) and abs(onset - thesis_onset) < 0.2:
+        verdict = "agrees"
+    elif math.isfinite(onset):
+        verdict = "partly"  # a switching-time limit exists, at another frequency
+    else:
+        verdict = "disagrees"
     reason = ""
-    if verdict != "agrees" and counts:
+    if verdict != "agrees":
         reason = (
-            f"SAQ's ideal type 4 switches {n_typ} times per period: Φ = -z·vr changes sign at every zero of z and "
-            "of vr, which for a nearly harmonic response is 4 times a period (spacing ≈ T/4, not T/3). With 4 "
-            f"switchings of 0.18 s each the limit is {1 / (4 * SWITCH_TIME_S):.2f} Hz; the thesis' 1.8 Hz follows "
-            "from its count of 3. The effect of a finite switching time on the response needs the graph engine"
-            + (" (pending)." if graph.startswith("pending") else ".")
+            f"SAQ's type 4 switches {n_typ} times per period: Φ = -z·vr changes sign at every zero of z and of vr, "
+            "which for a nearly harmonic response is 4 times a period (spacing ≈ T/4, not T/3). With 4 switchings "
+            f"of 0.18 s each the limit is {1 / (4 * SWITCH_TIME_S):.2f} Hz, and the node graph with the 180 ms "
+            f"actuator indeed loses the SA benefit from {onset:g} Hz on (T_acc > 1.1 × the instant actuator's); "
+            "the thesis' 1.8 Hz follows from its count of 3"
         )
     return Finding(
         "switching_limit", "§4.4, §4.6",
         "\"during every period of oscillation, the condition function crosses a zero value three times ... each "
         "switching requires 180ms ... the maximum operating frequency for SA-type 4 suspension is limited to 1.8 Hz\"",
         nums, verdict,
-        "count sign changes of Φ in one steady-state period of rig type 4 (firm/soft) at 1, 1.5, 1.8 Hz; agrees if "
-        "all counts are 3",
+        "count sign changes of Φ in one steady-state period of rig type 4 (firm/soft) at 1, 1.5, 1.8 Hz, and run the "
+        "node graph with an instant and a 180 ms damper; agrees if all counts are 3 and the 180 ms run loses "
+        "> 10 % in T_acc first within 0.2 Hz of 1/(3·0.18 s); partly if a loss appears elsewhere",
         reason,
     )
 

@@ -102,6 +102,7 @@ def run_graph(
     own = context is None
     ctx = Context() if own else context
     if own:
+        ensure_loopback_dds()  # before the DDS participant exists
         rclpy.init(context=ctx)
     nodes: list[Any] = []
     try:
@@ -178,3 +179,17 @@ def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Tran
         }
     }
     return result, extra
+
+
+def ensure_loopback_dds() -> None:
+    """Use SAQ's loopback-only Fast DDS profile unless the caller chose one.
+
+    The in-process graph needs no network; keeping discovery on 127.0.0.1 by default
+    makes ``saq sweep --engine graph``, ``saq demo`` and ``saq figures`` safe on any host.
+    """
+    import os
+    from importlib import resources
+
+    if not os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
+        profile = resources.files("saq_sweep") / "dds" / "loopback.xml"
+        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(profile)
