@@ -432,9 +432,9 @@ def compute_figure(spec: FigureSpec, cache: dict[Any, Any] | None = None) -> Fig
         r = _get(cache, key)
         label = key.curve.label
         if isinstance(key, SettledSweepKey):
-            n_np = sum(1 for st in r.status if st == "not_converged")
-            label += f"; last of {key.periods} periods" + (f", {n_np}/{len(r.status)} not periodic" if n_np else "")
-            r = dataclasses.replace(r, status=tuple("converged" if st == "not_converged" else st for st in r.status))
+            n_np = sum(1 for st in r.status if st != "converged")
+            if n_np:
+                label += f"; {n_np}/{len(r.status)} not periodic within {key.periods} periods"
         runs.append(dataclasses.replace(r, label=label))
     return FigureData(spec, runs=tuple(runs), natural_frequencies_rad_s=nat)
 
