@@ -172,3 +172,29 @@ def test_packaged_dds_profile_is_the_project_profile() -> None:
     shipped = (resources.files("saq_sweep") / "dds" / "loopback.xml").read_text()
     project = (Path(__file__).resolve().parents[1] / "config" / "dds" / "loopback.xml").read_text()
     assert shipped == project
+
+
+@pytest.mark.parametrize(
+    "pkg, exe, bad",
+    [("saq_plant", "plant", "preset:=moon"), ("saq_controller", "controller", "law:=type9")],
+)
+def test_ros2_run_resolution_and_real_launch(pkg: str, exe: str, bad: str) -> None:
+    """What ``ros2 run PKG EXE`` does: find PKG's prefix in the ament index (AMENT_PREFIX_PATH
+    = the venv) and start ``lib/PKG/EXE``; a bad parameter stops it with one line."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix)
+    prefix = subprocess.run(
+        [sys.executable, "-c", f"from ament_index_python.packages import get_package_prefix as g; print(g('{pkg}'))"],
+        capture_output=True, text=True, env=env, timeout=60, check=True,
+    ).stdout.strip()
+    assert Path(prefix).resolve() == Path(sys.prefix).resolve()
+    launcher = Path(prefix) / "lib" / pkg / exe
+    assert os.access(launcher, os.X_OK)
+    proc = subprocess.run([str(launcher), "--ros-args", "-p", bad], capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 2, proc.stderr[-1500:]
+    errors = [ln for ln in proc.stderr.splitlines() if "error" in ln.lower()]
+    assert len(errors) == 1 and "Traceback" not in proc.stderr
