@@ -129,12 +129,15 @@ def _refine_extremum(seg: Segment, i: int, form: np.ndarray) -> float:
         dt = float(seg.times[a + 1] - seg.times[a])
         if dt <= 0.0:
             continue
+        # dq/dt at both samples from the states themselves (exact): only intervals where it
+        # changes sign hold an interior extremum, and only those need the Taylor series.
+        d0 = float(seg.states[a] @ dform)
+        d1 = float(seg.states[a + 1] @ dform)
+        if d0 == 0.0 or (d0 > 0) == (d1 > 0):
+            continue
         W = seg.mode.taylor @ seg.states[a]
         cq = W @ form
         cd = W @ dform
-        d0, d1 = _poly(cd, 0.0), _poly(cd, dt)
-        if d0 == 0.0 or (d0 > 0) == (d1 > 0):
-            continue
         t_ext = _poly_root(cd, 0.0, dt, d0, d1)  # safeguarded Newton on dq/dt
         best = max(best, abs(_poly(cq, t_ext)))
     return best
