@@ -826,8 +826,15 @@ def spin_events(node: Any, until: Any = None) -> None:
         executor.shutdown(timeout_sec=1.0)
 
 
-def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq") -> int:
-    """Init, build the node (one clear line on bad parameters), spin, shut down."""
+def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq", *,
+             work: Any = None, errors: tuple[type[BaseException], ...] = ()) -> int:
+    """Init, build the node (one clear line on bad parameters), run it, shut down.
+
+    ``work(node)`` runs the node (default: spin until shutdown) and may return an exit
+    status; ``errors`` are further start-up exceptions reported as one line.  The Jazzy
+    pattern: KeyboardInterrupt / ExternalShutdownException end quietly, the node is
+    destroyed and rclpy shut down on every path.
+    """
     import sys
 
     from rclpy.exceptions import (
@@ -840,17 +847,17 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
         try:
             node = node_factory()
         except (ParameterError, ValueError, ParameterException, InvalidParameterValueException,
-                InvalidParameterTypeException) as exc:
+                InvalidParameterTypeException, *errors) as exc:
             print(f"{label}: error: {exc}", file=sys.stderr)
             return 2
-        spin_events(node)
+        status = (work or spin_events)(node)
+        return int(status) if status is not None else 0
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        return 0
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
 
 
 def main(args: list[str] | None = None) -> int:

@@ -37,7 +37,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import rclpy
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.task import Future
@@ -308,48 +307,37 @@ class SweepNode(Node):
         super().destroy_node()
 
 
+def _run_schedule(node: SweepNode) -> int:
+    """Spin until the schedule is done; write the CSV and print the results."""
+    from saq_plant.node import spin_events
+
+    spin_events(node, until=node.done)
+    if not node.done.done():
+        return 1  # shut down (SIGINT/SIGTERM) before the schedule was done; bag finalized on destroy
+    node.close_bag()
+    from .steady import Transmissibility
+
+    csv = Transmissibility.from_results(node.results).to_csv()
+    path = str(node.get_parameter("csv_path").value)
+    if path:
+        from pathlib import Path
+
+        from .cli import write_atomic
+
+        write_atomic(Path(path), csv)
+    for r in node.results:
+        print(f"{r.omega_rad_s!r},{r.T_acc!r},{r.T_susp!r},{r.T_tire!r},{r.status},{r.periods},"
+              f"switches_per_period={r.switches_per_period:g}")
+    sim_s, wall_s = node.lockstep_rate()
+    print(f"# lockstep sim_s={sim_s:.6f} wall_s={wall_s:.6f}")
+    return 0
+
+
 def main(args: list[str] | None = None) -> int:
     """``ros2 run saq_sweep sweep --ros-args -p bag_path:=out/bag -p omegas:='8,30'``.
 
     Spins until the schedule is done; the bag is finalized on every exit path.
     """
-    import sys
+    from saq_plant.node import run_node
 
-    from rclpy.exceptions import InvalidParameterValueException, ParameterException
-    from rclpy.executors import ExternalShutdownException
-
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = SweepNode()
-        except (ValueError, ParameterException, InvalidParameterValueException) as exc:
-            print(f"sweep: error: {exc}", file=sys.stderr)
-            return 2
-        from saq_plant.node import spin_events
-
-        spin_events(node, until=node.done)
-        if not node.done.done():
-            return 1  # shut down (SIGINT/SIGTERM) before the schedule was done; bag finalized below
-        node.close_bag()
-        from .steady import Transmissibility
-
-        csv = Transmissibility.from_results(node.results).to_csv()
-        path = str(node.get_parameter("csv_path").value)
-        if path:
-            from .cli import write_atomic
-            from pathlib import Path
-
-            write_atomic(Path(path), csv)
-        for r in node.results:
-            print(f"{r.omega_rad_s!r},{r.T_acc!r},{r.T_susp!r},{r.T_tire!r},{r.status},{r.periods},"
-                  f"switches_per_period={r.switches_per_period:g}")
-        sim_s, wall_s = node.lockstep_rate()
-        print(f"# lockstep sim_s={sim_s:.6f} wall_s={wall_s:.6f}")
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SweepNode, args, "sweep", work=_run_schedule)

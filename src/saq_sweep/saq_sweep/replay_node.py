@@ -235,35 +235,26 @@ def _overrides(ns: Any) -> list[Any]:
     return out
 
 
+def _replay(node: ReplayNode) -> int:
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    count = node.run(executor)
+    node.get_logger().info(f"replay: published {count} messages from {node.config.bag}")
+    return 0
+
+
 def main(args: list[str] | None = None) -> int:
     """``ros2 run saq_sweep replay BAG [--rate 2.0] [--remap A:=B] [--ros-args ...]``"""
     import sys
 
-    import rclpy
-    from rclpy.exceptions import InvalidParameterValueException, ParameterException
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.utilities import remove_ros_args
+    from saq_plant.node import run_node
 
     from .bagio import BagError
 
     argv = list(sys.argv if args is None else ["replay", *args])
     ns = _parse_cli(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
-    node = None
-    try:
-        try:
-            node = ReplayNode(parameter_overrides=_overrides(ns))
-        except (ValueError, BagError, ParameterException, InvalidParameterValueException) as exc:
-            print(f"replay: error: {exc}", file=sys.stderr)
-            return 2
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        count = node.run(executor)
-        node.get_logger().info(f"replay: published {count} messages from {node.config.bag}")
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(lambda: ReplayNode(parameter_overrides=_overrides(ns)), argv, "replay",
+                    work=_replay, errors=(BagError,))
