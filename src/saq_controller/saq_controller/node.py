@@ -36,7 +36,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from saq_plant.node import read_joint_state_position
+from saq_plant.cdr import FixedLayout, read_joint_state_position
 
 from .laws import Law, LawError, LawSettings, make_law
 
@@ -183,8 +183,10 @@ class ControllerNode(Node):
         self._pub = self.create_publisher(Float64MultiArray, "/saq/damper_cmd", q)
         self.create_subscription(JointState, "/saq/measurements", self._on_meas, q, raw=True)
         self._answered_t = -1
-        self._msg = Float64MultiArray()
-        self._msg.layout.dim = [MultiArrayDimension(label="mode,coefficient_Ns_m,force_N,seq", size=4, stride=4)]
+        msg = Float64MultiArray(data=[0.0] * 4)
+        msg.layout.dim = [MultiArrayDimension(label="mode,coefficient_Ns_m,force_N,seq", size=4, stride=4)]
+        self._lay_cmd = FixedLayout(msg, ("data",))  # packed CDR (saq_plant.cdr)
+        self._cmd_raw = self._lay_cmd.pack((0.0, 0.0, 0.0, -1.0))
         self.commands_sent = 0
         self.get_logger().info(f"controller: law {self.config.law_name} {self.config.law.gains()}")
 
@@ -202,11 +204,11 @@ class ControllerNode(Node):
                     "/saq/measurements needs 4 channels (z, tire, vr, x1ddot): got "
                     f"{len(p)}; ignoring", throttle_duration_sec=5.0)
                 return
-            self._msg.data = self.core.command(t, p[0], p[2], p[3])
+            self._cmd_raw = self._lay_cmd.pack(self.core.command(t, p[0], p[2], p[3]))
             self._answered_t = t
         # t == answered: a re-sent measurement gets the same answer, no re-integration
         try:
-            self._pub.publish(self._msg)
+            self._pub.publish(self._cmd_raw)
         except RCLError:
             if self.context.ok():
                 raise

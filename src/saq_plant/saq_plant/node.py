@@ -65,6 +65,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from .cdr import FixedLayout, read_float64_array, read_joint_state_position  # noqa: F401 (re-exported)
+
 from .engine import C, ONE, S, V1, V2, X1, X2
 from .params import PRESETS, ParameterError, QuarterCarParams
 from .stepper import FAILSAFE_KINDS, DamperCommand, PlantStepper
@@ -182,64 +184,6 @@ class PlantConfig:
             republish_s=float(values.get("republish_s", 0.05)),
             publish_every=int(values.get("publish_every", 10)),
         )
-
-
-# -- raw CDR readers for the two lockstep messages --------------------------------------
-# The lockstep exchange subscribes with ``raw=True`` and reads the few numbers it needs
-# straight from the serialized bytes (XCDR1 little endian, what rmw_fastrtps sends):
-# about 1-2 us instead of 8-11 us for rclpy's conversion to a Python message object.
-# Anything else (big endian, a layout these readers do not expect) falls back to
-# rclpy.serialization.deserialize_message.
-_U32 = struct.Struct("<I")
-_STAMP = struct.Struct("<iI")
-
-
-def _align(off: int, n: int) -> int:
-    # CDR alignment is relative to the body, which starts after the 4-byte encapsulation
-    return off + (-(off - 4)) % n
-
-
-def _skip_string(raw: bytes, off: int) -> int:
-    off = _align(off, 4)
-    (n,) = _U32.unpack_from(raw, off)
-    return off + 4 + n
-
-
-def read_float64_array(raw: bytes) -> tuple[float, ...]:
-    """``data`` of a serialized std_msgs/Float64MultiArray."""
-    if raw[:2] != b"\x00\x01":
-        from rclpy.serialization import deserialize_message
-
-        return tuple(deserialize_message(raw, Float64MultiArray).data)
-    (ndim,) = _U32.unpack_from(raw, 4)
-    off = 8
-    for _ in range(ndim):
-        off = _skip_string(raw, off)  # label
-        off = _align(off, 4) + 8  # size, stride
-    off = _align(off, 4) + 4  # data_offset
-    (n,) = _U32.unpack_from(raw, off)
-    off = _align(off + 4, 8)
-    return struct.unpack_from(f"<{n}d", raw, off)
-
-
-def read_joint_state_position(raw: bytes) -> tuple[int, tuple[float, ...]]:
-    """(stamp ns, ``position``) of a serialized sensor_msgs/JointState."""
-    if raw[:2] != b"\x00\x01":
-        from rclpy.serialization import deserialize_message
-
-        m = deserialize_message(raw, JointState)
-        return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, tuple(m.position)
-    sec, nsec = _STAMP.unpack_from(raw, 4)
-    off = _skip_string(raw, 12)  # frame_id
-    off = _align(off, 4)
-    (nn,) = _U32.unpack_from(raw, off)
-    off += 4
-    for _ in range(nn):
-        off = _skip_string(raw, off)
-    off = _align(off, 4)
-    (n,) = _U32.unpack_from(raw, off)
-    off = _align(off + 4, 8)
-    return sec * 1_000_000_000 + nsec, struct.unpack_from(f"<{n}d", raw, off)
 
 
 _SETTING_OF_MODE = {0: "soft", 1: "firm", 2: "normal"}
@@ -657,18 +601,23 @@ class PlantNode(Node):
         self._pending_segment: tuple[int, float, float, float] | None = None
         self._last_progress = time.monotonic()
         self._last_publish = 0.0
-        # preallocated messages (filled in place every period)
-        self._m_clock = Clock()
-        self._m_imu = Imu()
-        self._m_imu.orientation.w = 0.0
-        self._m_imu.orientation_covariance[0] = -1.0
-        self._m_meas = JointState(name=list(MEASUREMENT_CHANNELS))
-        self._m_meas.velocity = [0.0] * len(MEASUREMENT_CHANNELS)  # kept filled (saq_sweep.encoding)
-        self._m_meas.effort = [0.0] * len(MEASUREMENT_CHANNELS)
-        self._stamp = Time()
-        self._m_js = JointState(name=["sprung", "unsprung", "base"])
+        # Message templates: every period's messages are packed into the CDR bytes of a
+        # fixed layout (saq_plant.cdr: decodes like rclpy's serializer, 5-8x faster)
         self._m_peaks = Float64MultiArray()
         self._m_peaks.layout.dim = [MultiArrayDimension(label=PERIOD_PEAKS_LABEL, size=11, stride=11)]
+        meas = JointState(name=list(MEASUREMENT_CHANNELS))
+        meas.position = [0.0] * len(MEASUREMENT_CHANNELS)
+        meas.velocity = [0.0] * len(MEASUREMENT_CHANNELS)  # kept filled (saq_sweep.encoding)
+        meas.effort = [0.0] * len(MEASUREMENT_CHANNELS)
+        self._lay_meas = FixedLayout(meas, ("header.stamp", "position"))
+        self._lay_clock = FixedLayout(Clock(), ("clock",))
+        imu = Imu()
+        imu.orientation.w = 0.0
+        imu.orientation_covariance[0] = -1.0
+        self._lay_imu = FixedLayout(imu, ("header.stamp", "linear_acceleration.z"))
+        js = JointState(name=["sprung", "unsprung", "base"])
+        js.position, js.velocity, js.effort = [0.0] * 3, [0.0] * 3, [0.0] * 3
+        self._lay_js = FixedLayout(js, ("header.stamp", "position", "velocity", "effort"))
         period = min(self.config.republish_s, self.config.failsafe_timeout_s / 4.0, 0.05)
         self._watchdog = self.create_timer(period, self._on_watchdog)
         self._failsafe_timer = None
@@ -685,29 +634,20 @@ class PlantNode(Node):
         core = self.core
         y = core.y
         stamp_ns = core.stamp_ns
-        sec, nsec = divmod(stamp_ns, 1_000_000_000)
-        t = self._stamp
-        t.sec, t.nanosec = sec, nsec
-        acc = core.last_acc
+        acc = float(core.last_acc)
         x3 = core.stepper.amplitude * y[S]
-        m = self._m_meas
-        m.header.stamp = t
-        m.position = [float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), float(acc)]
-        self._pub_meas.publish(m)
+        self._pub_meas.publish(self._lay_meas.pack(
+            stamp_ns, (float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), acc)))
         if full is None:
             full = core.k % self.config.publish_every == 0
         if full:
-            self._m_clock.clock = t
-            self._pub_clock.publish(self._m_clock)
-            self._m_imu.header.stamp = t
-            self._m_imu.linear_acceleration.z = float(acc)
-            self._pub_imu.publish(self._m_imu)
-            js = self._m_js
-            js.header.stamp = t
-            js.position = [float(y[X1]), float(y[X2]), float(x3)]
-            js.velocity = [float(y[V1]), float(y[V2]), float(core.stepper.amplitude * core.stepper.omega * y[C])]
-            js.effort = [float(core.last_force), 0.0, 0.0]
-            self._pub_js.publish(js)
+            self._pub_clock.publish(self._lay_clock.pack(stamp_ns))
+            self._pub_imu.publish(self._lay_imu.pack(stamp_ns, acc))
+            st = core.stepper
+            self._pub_js.publish(self._lay_js.pack(
+                stamp_ns, (float(y[X1]), float(y[X2]), float(x3)),
+                (float(y[V1]), float(y[V2]), float(st.amplitude * st.omega * y[C])),
+                (float(core.last_force), 0.0, 0.0)))
         self._last_publish = time.monotonic()
 
     # -- callbacks ---------------------------------------------------------------

@@ -162,6 +162,8 @@ class SweepNode(Node):
         for topic, msgtype in {**TOPICS, PERIOD_PEAKS_TOPIC: FLOAT64_ARRAY}.items():
             if topic in _OWN_TOPICS:
                 continue  # recorded when published (the last end marker must not race the close)
+            if self._bag is None and topic != PERIOD_PEAKS_TOPIC:
+                continue  # without a bag only the window reports are needed
             cls = getattr(importlib.import_module(types[msgtype]), msgtype.rsplit("/", 1)[1])
             sub = self.create_subscription(cls, topic, self._recorder(topic), q, raw=True)
             if topic == PERIOD_PEAKS_TOPIC:
