@@ -7,6 +7,10 @@ ideal engine's rate (``saq_sweep.steady.steady_state``: integrated periods / wal
 Wall time runs from the first lockstep step (one process) or the first window report
 (three processes) to the end: DDS discovery (~0.5-2 s) is excluded and printed.
 
+A bare two-process rclpy ping-pong (same transport, QoS, executor and message, no
+work) is printed beside the three-process rate: its round trips per second bound any
+multi-process lockstep at 1 kHz on the machine.
+
 Accuracy (``--table``): the graph's transmissibilities vs the ideal engine's per law,
 frequency and control rate (no actuator delay), with both statuses.
 
@@ -80,7 +84,89 @@ def throughput(a: argparse.Namespace) -> int:
     print(f"  ideal engine         {ideal:10.1f}")
     print(f"  graph, 1 process     {one:10.2f}   (without bag: {one_nobag:.2f}; start-up {startup:.2f} s)   target >= 10")
     print(f"  graph, 3 processes   {three:10.2f}   (start-up + first window {three_start:.2f} s)   target >= 5")
+    if not a.no_three:
+        ceiling = echo_ceiling()
+        print(f"  ceiling, 2 processes {ceiling / 1000.0:10.2f}   (bare rclpy ping-pong, {ceiling:.0f} round trips/s, "
+              f"no physics, law or recorder: the most any multi-process lockstep at 1 kHz can reach here)")
     return 0
+
+
+def echo(role: str, n: int) -> int:
+    """Bare lockstep ceiling: a two-process rclpy ping-pong with nothing else to do.
+
+    The same transport, QoS, EventsExecutor and raw 4-double Float64MultiArray as the
+    plant/controller exchange, but no physics, no law, no recorder: ``n`` round trips
+    per wall second is the most lockstep periods per second any three-process graph
+    can reach here, i.e. the real-time-factor ceiling at 1 kHz is n_per_s / 1000.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import serialize_message
+    from rclpy.task import Future
+    from std_msgs.msg import Float64MultiArray
+
+    rclpy.init()
+    node = Node(f"saq_bench_{role}")
+    q = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+    out_topic, in_topic = ("/saq_bench/ping", "/saq_bench/pong") if role == "ping" else ("/saq_bench/pong", "/saq_bench/ping")
+    pub = node.create_publisher(Float64MultiArray, out_topic, q)
+    done = Future()
+    count = [0, 0.0]
+    warm = 50
+
+    def on_msg(raw: bytes) -> None:
+        if role == "pong":
+            pub.publish(raw)
+            return
+        count[0] += 1
+        if count[0] == warm:
+            count[1] = time.perf_counter()
+        if count[0] == warm + n:
+            dt = time.perf_counter() - count[1]
+            print(f"# echo round_trips={n} wall_s={dt:.6f}", flush=True)
+            done.set_result(True)
+            return
+        pub.publish(raw)
+
+    node.create_subscription(Float64MultiArray, in_topic, on_msg, q, raw=True)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        if role == "ping":
+            deadline = time.monotonic() + 30.0
+            while (pub.get_subscription_count() == 0 or node.count_publishers(in_topic) == 0) and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            executor.spin_once(timeout_sec=0.5)  # let the match settle both ways
+            pub.publish(serialize_message(Float64MultiArray(data=[1.0, 2.0, 3.0, 4.0])))
+        deadline = time.monotonic() + 120.0  # the pong runs until SIGINT (or this)
+        while not done.done() and time.monotonic() < deadline and rclpy.ok():
+            executor.spin_until_future_complete(done, timeout_sec=0.2)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def echo_ceiling(n: int = 5000) -> float:
+    """Round trips per second of :func:`echo` between two fresh processes (nan on failure)."""
+    me = [sys.executable, os.path.abspath(__file__)]
+    pong = subprocess.Popen(me + ["--echo", "pong"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        out = subprocess.run(me + ["--echo", "ping", "--echo-n", str(n)], capture_output=True, text=True, timeout=180)
+    finally:
+        pong.send_signal(2)
+        try:
+            pong.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pong.kill()
+    m = re.search(r"# echo round_trips=(\d+) wall_s=([0-9.]+)", out.stdout)
+    return int(m.group(1)) / float(m.group(2)) if m else math.nan
 
 
 def accuracy_table(a: argparse.Namespace) -> int:
@@ -132,7 +218,11 @@ def main() -> int:
     ap.add_argument("--omegas", default="8.16,30")
     ap.add_argument("--rates", default="250,1000,4000")
     ap.add_argument("--max-periods", type=int, default=400)
+    ap.add_argument("--echo", choices=("ping", "pong"), help=argparse.SUPPRESS)  # echo_ceiling's processes
+    ap.add_argument("--echo-n", type=int, default=5000, help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.echo:
+        return echo(a.echo, a.echo_n)
     return accuracy_table(a) if a.table else throughput(a)
 
 

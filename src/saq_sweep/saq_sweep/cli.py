@@ -28,6 +28,8 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 #: with ``set_defaults(func=...)``; module top levels import only argparse/pathlib.
 _PLUGIN_COMMANDS = ("saq_sweep.report_cmd", "saq_sweep.figures_cmd", "saq_sweep.replay_cmd", "saq_sweep.rigbag_cmd")
 
+_BUILTIN_COMMANDS = ("sweep", "demo", "damper-fit")
+
 LAW_NAMES = ("passive", "type1", "type2", "type2star", "type3", "type4")
 PRESET_NAMES = ("chalasani", "rig", "vehicle")
 
@@ -123,6 +125,8 @@ def add_sweep_options(p: argparse.ArgumentParser) -> None:
                    help="base displacement amplitude A in m, x3 = A sin ωt (default 0.01)")
     p.add_argument("--max-periods", dest="max_periods", type=int, default=400,
                    help="periods before a frequency is reported not_converged (default 400)")
+    p.add_argument("--jobs", type=int, default=0, metavar="N",
+                   help="ideal engine: frequencies are solved by N processes (default 0: one per CPU; 1: serial)")
     p.add_argument("--history", type=_positive("history"), action="append", default=[], metavar="OMEGA",
                    help="also write one steady-state period at OMEGA rad/s (repeatable)")
     p.add_argument("--control-rate", dest="control_rate", type=_positive("control-rate"), default=None,
@@ -132,19 +136,27 @@ def add_sweep_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, help="output folder (must not exist or be empty)")
 
 
-def build_parser() -> _Parser:
+def build_parser(only: str | None = None) -> _Parser:
+    """The ``saq`` parser; ``only``: just that built-in sub-command (start-up time: the
+    plug-in sub-commands' modules and parsers are skipped when ``saq sweep`` runs)."""
     parser = _Parser(prog="saq", description="SAQ: semi-active quarter-car lab (Rengarajan 1991).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    sw = sub.add_parser("sweep", help="transmissibility sweep", description="Transmissibility sweep: writes DIR/transmissibility.csv and DIR/run.yaml.")
-    add_sweep_options(sw)
-    demo = sub.add_parser("demo", help="the main job: passive vs types 1, 2*, 3 at the Fig. 3.25 settings")
-    demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder (default out/demo)")
-    demo.add_argument("--engine", choices=("ideal", "graph"), default="graph",
-                      help="graph (default): plant/controller/sweep nodes, bags recorded; ideal: core engine")
-    demo.add_argument("--omega", type=_omega_spec, default=(1.0, 150.0, 12), metavar="START:STOP:N",
-                      help="frequencies, rad/s, log-spaced (default 1:150:12)")
-    fit = sub.add_parser("damper-fit", help="fit Tables A.1-A.3, compare with Table A.4, plot Figs. A.7-A.9")
-    fit.add_argument("--out", type=Path, required=True)
+    if only in (None, "sweep"):
+        sw = sub.add_parser("sweep", help="transmissibility sweep",
+                            description="Transmissibility sweep: writes DIR/transmissibility.csv and DIR/run.yaml.")
+        add_sweep_options(sw)
+    if only in (None, "demo"):
+        demo = sub.add_parser("demo", help="the main job: passive vs types 1, 2*, 3 at the Fig. 3.25 settings")
+        demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder (default out/demo)")
+        demo.add_argument("--engine", choices=("ideal", "graph"), default="graph",
+                          help="graph (default): plant/controller/sweep nodes, bags recorded; ideal: core engine")
+        demo.add_argument("--omega", type=_omega_spec, default=(1.0, 150.0, 12), metavar="START:STOP:N",
+                          help="frequencies, rad/s, log-spaced (default 1:150:12)")
+    if only in (None, "damper-fit"):
+        fit = sub.add_parser("damper-fit", help="fit Tables A.1-A.3, compare with Table A.4, plot Figs. A.7-A.9")
+        fit.add_argument("--out", type=Path, required=True)
+    if only is not None:
+        return parser
     for module_name in _PLUGIN_COMMANDS:
         import importlib
 
@@ -245,12 +257,14 @@ def _history_csv(hist: Any) -> str:
 
 
 def run_sweep(args: argparse.Namespace) -> int:
-    import yaml
+    from .runyaml import dump_yaml  # not PyYAML: its import alone is ~12 ms of start-up
 
     _check_out(args.out)
     params = resolve_params(args)
     law = resolve_law(args, params)
     start, stop, n = args.omega
+    if args.jobs < 0:
+        raise CliError(f"--jobs: must be >= 0 (got {args.jobs})")
     if args.max_periods < 2:
         raise CliError(f"--max-periods: must be >= 2 (got {args.max_periods})")
     if args.steps_per_period is not None and args.steps_per_period < 8:
@@ -262,14 +276,16 @@ def run_sweep(args: argparse.Namespace) -> int:
 
         result, extra = run_graph_sweep(args, params, law)
     else:
+        from .forkmap import default_jobs, fork_map
         from .steady import log_omegas, steady_state, Transmissibility
 
-        omegas = log_omegas(start, stop, n)
-        results = [
-            steady_state(params, law, float(w), args.amplitude, zero_finder=args.zero_finder,
-                         max_periods=args.max_periods, steps_per_period=args.steps_per_period)
-            for w in omegas
-        ]
+        omegas = [float(w) for w in log_omegas(start, stop, n)]
+
+        def solve(w: float) -> Any:
+            return steady_state(params, law, w, args.amplitude, zero_finder=args.zero_finder,
+                                max_periods=args.max_periods, steps_per_period=args.steps_per_period)
+
+        results = fork_map(solve, omegas, args.jobs or default_jobs())
         result = Transmissibility.from_results(results, label=args.law)
         extra = {}
     files: dict[str, str] = {"transmissibility.csv": result.to_csv()}
@@ -306,7 +322,7 @@ def run_sweep(args: argparse.Namespace) -> int:
         "versions": _versions(),
         **extra,
     }
-    files["run.yaml"] = yaml.safe_dump(run, sort_keys=False)
+    files["run.yaml"] = dump_yaml(run)
     for name, text in files.items():
         write_atomic(args.out / name, text)
     print(f"saq sweep: wrote {args.out / 'transmissibility.csv'} and {args.out / 'run.yaml'} "
@@ -336,8 +352,8 @@ def run_damper_fit(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
     cmd = argv[0] if argv and not argv[0].startswith("-") else ""
+    parser = build_parser(cmd if cmd in _BUILTIN_COMMANDS else None)
     prog = f"saq {cmd}".strip()
     try:
         args = parser.parse_args(argv)

@@ -1,0 +1,39 @@
+"""saq_sweep.forkmap: the forked map equals the serial map, in order, and fails loudly."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from saq_sweep.forkmap import fork_map
+
+
+def _square_with_pid(x: int) -> tuple[int, int]:
+    return x * x, os.getpid()
+
+
+def test_results_in_order_and_computed_by_several_processes():
+    items = list(range(23))
+    out = fork_map(_square_with_pid, items, jobs=3)
+    assert [v for v, _ in out] == [x * x for x in items]
+    pids = {pid for _, pid in out}
+    assert os.getpid() in pids and len(pids) == 3  # the parent computes a share too
+
+
+def test_serial_fallback_and_more_jobs_than_items():
+    assert fork_map(lambda x: -x, [1, 2], jobs=1) == [-1, -2]
+    assert fork_map(lambda x: -x, [1, 2], jobs=8) == [-1, -2]
+    assert fork_map(lambda x: -x, [], jobs=4) == []
+
+
+def test_a_worker_exception_is_raised_in_the_parent():
+    def boom(x: int) -> int:
+        if x == 5:
+            raise ValueError(f"omega: bad value {x}")
+        return x
+
+    with pytest.raises(ValueError, match="omega: bad value 5"):
+        fork_map(boom, list(range(8)), jobs=4)  # 5 is in a child's share (5 % 4 = 1)
+    with pytest.raises(ValueError, match="omega: bad value 5"):
+        fork_map(boom, list(range(8)), jobs=5)  # ... and here in the parent's (5 % 5 = 0)
