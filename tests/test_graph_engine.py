@@ -47,7 +47,7 @@ def _rel(g, i):
     ("passive", (8.16, 30.0)),
     ("type1", (8.16, 30.0)),
     ("type2", (8.16, 30.0)),      # 30 rad/s: the ideal engine reports chattering
-    ("type2star", (8.16,)),       # 30 rad/s: sampling error O(dt), see the rate test below
+    ("type2star", (8.16, 30.0)),  # with predicted switch timing (the default); see below
     ("type3", (8.16, 30.0)),
     ("type4", (8.16, 30.0)),
 ])
@@ -73,10 +73,13 @@ def test_graph_reproduces_ideal_engine_at_1kHz(ros_context, law_name, omegas):
             assert math.isnan(g.T_acc)
 
 
-def test_sampling_error_shrinks_with_control_rate(ros_context):
-    """Type 2* at 30 rad/s: the difference to the ideal engine is the ZOH delay of the
-    sampled on-off law, O(dt): at 4 kHz less than half the 1 kHz error, and within 2 %.
-    (At 250 Hz the peaks wander by more than ``block_spread``: not_converged.)"""
+def test_sampling_error_shrinks_with_control_rate_and_predicted_switching_removes_it(ros_context):
+    """Type 2* at 30 rad/s.  ``sampled`` switch timing (zero-order hold): the difference
+    to the ideal engine is the delay of the sampled on-off law, O(dt) -- at 4 kHz less
+    than half the 1 kHz error.  ``predicted`` (the default with an instant actuator): the
+    switch falls at the extrapolated zero of Phi inside the period and the velocity
+    estimate knows the commanded force steps -- at 1 kHz a quarter of the sampled 4 kHz
+    error at most, and within 0.5 %."""
     from saq_plant.params import preset
     from saq_sweep.graph import run_graph
     from saq_sweep.steady import steady_state
@@ -85,13 +88,17 @@ def test_sampling_error_shrinks_with_control_rate(ros_context):
     law = _law("type2star", p)
     ideal = steady_state(p, law, 30.0, 0.01)
     assert ideal.converged
-    err = []
-    for rate in (1000.0, 4000.0):
-        g = run_graph(p, law, [30.0], 0.01, control_rate_hz=rate, context=ros_context, timeout_s=400).results[0]
-        assert g.status == "converged"
-        err.append(_rel(g.T_acc, ideal.T_acc))
-    assert err[1] < 0.5 * err[0]
-    assert err[1] < 0.02
+
+    def worst(rate: float, timing: str) -> float:
+        g = run_graph(p, law, [30.0], 0.01, control_rate_hz=rate, switch_timing=timing,
+                      context=ros_context, timeout_s=400).results[0]
+        assert g.status == "converged", (rate, timing, g.status)
+        return max(_rel(g.T_acc, ideal.T_acc), _rel(g.T_susp, ideal.T_susp), _rel(g.T_tire, ideal.T_tire))
+
+    sampled_1k, sampled_4k = worst(1000.0, "sampled"), worst(4000.0, "sampled")
+    predicted_1k = worst(1000.0, "predicted")
+    assert sampled_4k < 0.5 * sampled_1k
+    assert predicted_1k < 0.25 * sampled_4k and predicted_1k < 0.005, (predicted_1k, sampled_1k, sampled_4k)
 
 
 # ------------------------------------------------------------- rig actuator (§4.2, §4.4)

@@ -40,7 +40,10 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
     modes = {row[0] for row in logged}
     assert len(modes) >= 2  # the law really switches: the comparison is not trivial
 
-    ctl = ControllerNode(context=ros_context, config=ControllerConfig(law, "type4", False), node_name="replayed_controller")
+    # the graph's controller configuration: predicted switch timing (7-value commands)
+    assert {len(row) for row in logged} == {7} and any(row[4] > 0 for row in logged)
+    cfg = ControllerConfig(law, "type4", False, switch_timing="predicted", m1_kg=p.m1_kg)
+    ctl = ControllerNode(context=ros_context, config=cfg, node_name="replayed_controller")
     rep = ReplayNode(
         context=ros_context,
         config=ReplayConfig(bag=str(bag), rate=0.0, only=("/saq/measurements",), clock=False,

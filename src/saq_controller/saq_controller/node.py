@@ -12,13 +12,33 @@ measured on the rig: it is obtained by integrating the accelerometer with the
 trapezoidal rule between successive samples, v1[k] = v1[k-1] + (a[k-1] + a[k]) dt / 2,
 optionally through a leaky integrator (first-order high-pass of the integral with
 corner ``v1_leak_hz``; 0 = pure integration, the default: in simulation the plant
-starts at rest and the integral is exact up to the O(dt^2) error at the acceleration
-jumps of the switching instants).  Optional first-order low-pass filters on every input
+starts at rest, and the integral is exact but for the acceleration jumps at switching
+instants, which ``predicted`` switch timing accounts for).  Optional first-order low-pass filters on every input
 (thesis recommendation 5, ``input_filter_hz``; 0 = off, the default).
+
+Switch timing of on-off laws (``switch_timing``):
+
+* ``sampled``: the stage decided at a sample holds for the whole control period (a
+  plain zero-order-hold controller), so a switch comes up to one period late: errors
+  of order omega dt in the peaks (about 3 % for type 2* at 30 rad/s and 1 kHz).
+* ``predicted`` (default, except with the ``rig`` preset, whose 180 ms shutter makes it
+  moot): the controller extrapolates each factor of its condition function Phi
+  (Table 2.1) to first order -- x1' with the accelerometer, z with vr, vr with its
+  backward difference -- and when one reaches zero inside the coming period it sends
+  the switch instant with the next stage; the plant changes the damper there, on the
+  grid dt / ``saq_plant.stepper.SWITCH_SUBSTEPS`` (64), to which the controller rounds.
+  It also integrates x1'' knowing the force steps it commanded: a step DeltaF at time
+  tau in the period makes x1'' jump by -DeltaF/m1 (Eq. 2.7), and the trapezoidal rule,
+  which assumes continuity, is corrected by -DeltaF/m1 (dt/2 - tau); the change of
+  dF/dt at tau (a kink of x1'') is corrected to second order (``_step_correction``).
+  Both assume an instant actuator.  Measured (chalasani, 1 kHz, type 2* at 30 rad/s):
+  window peaks within 0.06 % of the ideal engine, against 1.1-4.6 % with ``sampled``.
 
 Output: ``/saq/damper_cmd`` (``saq_sweep.encoding``): ``[mode, coefficient, force, seq]``
 with ``seq`` = the stamp (ns) of the measurement answered, which the plant uses for the
-lockstep.  Continuous laws (types 1, 3) send the unclipped active force F* (mode 3); the
+lockstep; with ``predicted`` switch timing an on-off law appends
+``[switch_after_s, next_mode, next_coefficient]`` (``switch_after_s`` = -1: no switch
+inside the period).  Continuous laws (types 1, 3) send the unclipped active force F* (mode 3); the
 semi-active device delivers it only while it dissipates and locks up otherwise (§2.5,
 Eq. 2.16).  On-off laws and passive send the viscous coefficient of the current stage
 (mode 1 on, 0 off, 2 passive) or, with Table A.4 damper models, the firm/soft/normal
@@ -37,6 +57,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from saq_plant.cdr import FixedLayout, read_joint_state_position
+from saq_plant.stepper import SWITCH_SUBSTEPS
 
 from .laws import Law, LawError, LawSettings, make_law
 
@@ -59,7 +80,11 @@ CONTROLLER_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | Non
     "capacity": (float, 1.0, "Table A.4 damper capacity scale", (0.01, 1.0)),
     "input_filter_hz": (float, 0.0, "first-order low-pass on every input (Hz); 0 = off", (0.0, 1.0e5)),
     "v1_leak_hz": (float, 0.0, "corner of the leaky accelerometer integrator (Hz); 0 = pure trapezoidal", (0.0, 100.0)),
+    "switch_timing": (str, "", "on-off laws: 'predicted' (switch inside the period at the extrapolated zero of Phi) "
+                      "or 'sampled' (zero-order hold); '' = predicted, sampled with the rig preset", None),
 }
+
+SWITCH_TIMINGS = ("predicted", "sampled")
 
 
 @dataclass(frozen=True)
@@ -69,6 +94,9 @@ class ControllerConfig:
     table_dampers: bool = False
     input_filter_hz: float = 0.0
     v1_leak_hz: float = 0.0
+    switch_timing: str = "sampled"
+    m1_kg: float = 0.0  # sprung mass: force steps -> acceleration steps (predicted timing)
+    m2_kg: float = 0.0  # unsprung mass: force steps -> steps of vr' (predicted timing)
 
     @classmethod
     def from_values(cls, values: dict[str, Any]) -> "ControllerConfig":
@@ -100,8 +128,11 @@ class ControllerConfig:
         settings = LawSettings(zeta=g("zeta"), zeta0=g("zeta0"), alpha=g("alpha"), zeta_on=g("zeta_on"),
                                zeta_off=g("zeta_off"), damper_on=on, damper_off=off)
         law = make_law(law_name, settings, omega1_rad_s=math.sqrt(k1 / m1), m1_kg=m1)
+        timing = str(values.get("switch_timing", "")) or ("sampled" if name == "rig" else "predicted")
+        if timing not in SWITCH_TIMINGS:
+            raise ParameterError(f"switch_timing: must be one of {', '.join(SWITCH_TIMINGS)} (got {timing!r})")
         return cls(law, law_name, bool(damper), float(values.get("input_filter_hz", 0.0)),
-                   float(values.get("v1_leak_hz", 0.0)))
+                   float(values.get("v1_leak_hz", 0.0)), timing, m1, base.m2_kg)
 
 
 class _LowPass:
@@ -130,19 +161,80 @@ class ControllerCore:
         self.v1 = 0.0
         self._a_prev: float | None = None
         self._t_prev: int | None = None
+        self._vr_prev: float | None = None
+        self._dt_prev: float | None = None
         self._filters = [_LowPass(config.input_filter_hz) for _ in range(3)]
         self._leak = 2.0 * math.pi * config.v1_leak_hz
+        self._predict = config.switch_timing == "predicted" and config.law.kind == "on-off" and config.m1_kg > 0.0
+        self._dv1_pending = 0.0  # correction of the coming trapezoidal step (force steps commanded)
+        self._spec_end: Any = None  # force spec in effect at the end of the last period
 
     def signals(self, stamp_ns: int, z: float, vr: float, acc: float) -> dict[str, float]:
         dt = 0.0 if self._t_prev is None else (stamp_ns - self._t_prev) * 1e-9
         fz, fvr, facc = self._filters
         z, vr, acc = fz(z, dt), fvr(vr, dt), facc(acc, dt)
         if self._a_prev is not None and dt > 0.0:
-            self.v1 += 0.5 * (self._a_prev + acc) * dt  # trapezoidal integration of x1''
+            self.v1 += 0.5 * (self._a_prev + acc) * dt + self._dv1_pending  # trapezoidal integration of x1''
             if self._leak > 0.0:
                 self.v1 *= math.exp(-self._leak * dt)
-        self._a_prev, self._t_prev = acc, stamp_ns
-        return {"z": z, "vr": vr, "v1": self.v1}
+        self._dv1_pending = 0.0
+        vr_rate = (vr - self._vr_prev) / dt if self._vr_prev is not None and dt > 0.0 else None
+        self._a_prev, self._t_prev, self._vr_prev = acc, stamp_ns, vr
+        if dt > 0.0:
+            self._dt_prev = dt
+        out = {"z": z, "vr": vr, "v1": self.v1, "acc": acc}
+        if vr_rate is not None:
+            out["vr_rate"] = vr_rate
+        return out
+
+    def _stage(self, on: bool) -> tuple[Any, float, float]:
+        """(force spec, mode code, coefficient) of the law's stage ``on``."""
+        law = self.law
+        spec = law.force_spec(on)
+        code = 2.0 if law.kind == "passive" else (1.0 if on else 0.0)
+        if spec.damper is not None:
+            label = str(getattr(spec.damper, "label", "")).split("@")[0]
+            return spec, {"soft": 0.0, "firm": 1.0, "normal": 2.0}.get(label, code), 0.0
+        return spec, code, float(spec.linear.get("vr", 0.0))
+
+    def _crossing(self, sig: dict[str, float], dt: float) -> float | None:
+        """First zero of a factor of Phi inside (0, dt), each extrapolated to first order,
+        rounded to the plant's switching grid q dt / SWITCH_SUBSTEPS (0 <= q <= 64)."""
+        rates = {"v1": sig["acc"], "z": sig["vr"], "vr": sig.get("vr_rate")}
+        best = None
+        for name in self.law.factors:
+            value, rate = sig[name], rates.get(name)
+            if rate is None or value * rate >= 0.0:
+                continue
+            t = -value / rate
+            if t < dt and (best is None or t < best):
+                best = t
+        if best is None:
+            return None
+        return round(best / dt * SWITCH_SUBSTEPS) * dt / SWITCH_SUBSTEPS  # 0 or dt at the grid's ends
+
+    def _step_correction(self, before: Any, after: Any, at: dict[str, float], vr_rate: float,
+                         tau: float, dt: float) -> float:
+        """Error of the trapezoidal x1' step over a period in which the stage changes from
+        ``before`` to ``after`` at ``tau`` (state ``at``), to second order.
+
+        Eq. 2.7, m1 x1'' = -K1 z - F: the force step dF makes x1'' jump by -dF/m1
+        (trapezoid error -dF/m1 (dt/2 - tau)), and the change of dF/dt -- both the
+        coefficient and vr' change, vr' by -dF (1/m1 + 1/m2) -- makes x1'' kink by
+        -d(F')/m1 (trapezoid error -kink tau (dt - tau) / 2).
+        """
+        m1, m2 = self.config.m1_kg, self.config.m2_kg
+        jump = after.evaluate(at) - before.evaluate(at)
+        out = -jump / m1 * (0.5 * dt - tau)
+        if m2 > 0.0:
+            h = 1e-6 * max(abs(at["vr"]), 1e-3)
+            up, down = dict(at, vr=at["vr"] + h), dict(at, vr=at["vr"] - h)
+            slope_b = (before.evaluate(up) - before.evaluate(down)) / (2 * h)  # dF/dvr
+            slope_a = (after.evaluate(up) - after.evaluate(down)) / (2 * h)
+            vr_rate_after = vr_rate - jump * (1.0 / m1 + 1.0 / m2)
+            kink = -(slope_a * vr_rate_after - slope_b * vr_rate) / m1
+            out -= kink * tau * (dt - tau) / 2.0
+        return out
 
     def command(self, stamp_ns: int, z: float, vr: float, acc: float) -> list[float]:
         """``/saq/damper_cmd`` data for the sample at ``stamp_ns``."""
@@ -153,19 +245,47 @@ class ControllerCore:
             force = law.force_spec(True).evaluate(sig)  # F*, unclipped: the device clips
             return [3.0, 0.0, float(force), seq]
         on = law.is_on(sig)
-        spec = law.force_spec(on)
-        code = 2.0 if law.kind == "passive" else (1.0 if on else 0.0)
-        if spec.damper is not None:
-            label = str(getattr(spec.damper, "label", "")).split("@")[0]
-            code = {"soft": 0.0, "firm": 1.0, "normal": 2.0}.get(label, code)
-            return [code, 0.0, 0.0, seq]
-        return [code, float(spec.linear.get("vr", 0.0)), 0.0, seq]
+        dt = self._dt_prev
+        tau = self._crossing(sig, dt) if self._predict and dt is not None else None
+        if tau is not None and tau <= 0.0:
+            on, tau = not on, None  # the zero lies within half a grid step: switch now
+        elif tau is not None and tau >= dt:  # type: ignore[operator]
+            tau = None  # ... or at the next sample
+        spec, code, coeff = self._stage(on)
+        if not self._predict:
+            return [code, coeff, 0.0, seq]
+        m1 = self.config.m1_kg
+        # Force steps in the coming period, for the v1 integration (module docstring).
+        dv = 0.0
+        if self._spec_end is not None and self._spec_end != spec and dt is not None:
+            dv -= (spec.evaluate(sig) - self._spec_end.evaluate(sig)) / m1 * (0.5 * dt)
+        self._spec_end = spec
+        if tau is None:
+            self._dv1_pending = dv
+            return [code, coeff, 0.0, seq, -1.0, code, coeff]
+        nspec, ncode, ncoeff = self._stage(not on)
+        vr_rate = sig.get("vr_rate", 0.0)
+        at = {"z": sig["z"] + sig["vr"] * tau, "vr": sig["vr"] + vr_rate * tau, "v1": sig["v1"] + sig["acc"] * tau}
+        dv += self._step_correction(spec, nspec, at, vr_rate, tau, dt)
+        self._dv1_pending = dv
+        self._spec_end = nspec
+        return [code, coeff, 0.0, seq, float(tau), ncode, ncoeff]
 
 
 def _qos() -> Any:
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+
+
+COMMAND_LABELS = {4: "mode,coefficient_Ns_m,force_N,seq",
+                  7: "mode,coefficient_Ns_m,force_N,seq,switch_after_s,next_mode,next_coefficient_Ns_m"}
+
+
+def _command_layout(n: int) -> FixedLayout:
+    msg = Float64MultiArray(data=[0.0] * n)
+    msg.layout.dim = [MultiArrayDimension(label=COMMAND_LABELS[n], size=n, stride=n)]
+    return FixedLayout(msg, ("data",))
 
 
 class ControllerNode(Node):
@@ -183,12 +303,11 @@ class ControllerNode(Node):
         self._pub = self.create_publisher(Float64MultiArray, "/saq/damper_cmd", q)
         self.create_subscription(JointState, "/saq/measurements", self._on_meas, q, raw=True)
         self._answered_t = -1
-        msg = Float64MultiArray(data=[0.0] * 4)
-        msg.layout.dim = [MultiArrayDimension(label="mode,coefficient_Ns_m,force_N,seq", size=4, stride=4)]
-        self._lay_cmd = FixedLayout(msg, ("data",))  # packed CDR (saq_plant.cdr)
-        self._cmd_raw = self._lay_cmd.pack((0.0, 0.0, 0.0, -1.0))
+        self._layouts = {n: _command_layout(n) for n in (4, 7)}  # packed CDR (saq_plant.cdr)
+        self._cmd_raw = self._layouts[4].pack((0.0, 0.0, 0.0, -1.0))
         self.commands_sent = 0
-        self.get_logger().info(f"controller: law {self.config.law_name} {self.config.law.gains()}")
+        timing = f", switch timing {self.config.switch_timing}" if self.config.law.kind == "on-off" else ""
+        self.get_logger().info(f"controller: law {self.config.law_name} {self.config.law.gains()}{timing}")
 
     def _on_meas(self, raw: bytes) -> None:
         """One measurement in, one command out (the lockstep exchange of ``saq_plant.node``).
@@ -204,7 +323,8 @@ class ControllerNode(Node):
                     "/saq/measurements needs 4 channels (z, tire, vr, x1ddot): got "
                     f"{len(p)}; ignoring", throttle_duration_sec=5.0)
                 return
-            self._cmd_raw = self._lay_cmd.pack(self.core.command(t, p[0], p[2], p[3]))
+            data = self.core.command(t, p[0], p[2], p[3])
+            self._cmd_raw = self._layouts[len(data)].pack(data)
             self._answered_t = t
         # t == answered: a re-sent measurement gets the same answer, no re-integration
         try:

@@ -69,7 +69,7 @@ from .cdr import FixedLayout, read_float64_array, read_joint_state_position  # n
 
 from .engine import C, ONE, S, V1, V2, X1, X2
 from .params import PRESETS, ParameterError, QuarterCarParams
-from .stepper import FAILSAFE_KINDS, DamperCommand, PlantStepper
+from .stepper import FAILSAFE_KINDS, SWITCH_SUBSTEPS, DamperCommand, PlantStepper
 
 __all__ = [
     "PlantConfig", "PlantCore", "Actuator", "WindowReport", "PLANT_PARAMETERS",
@@ -187,6 +187,18 @@ class PlantConfig:
 
 
 _SETTING_OF_MODE = {0: "soft", 1: "firm", 2: "normal"}
+
+
+def switch_from_data(data: tuple[float, ...] | list[float], damper_model: str,
+                     failsafe: DamperCommand) -> tuple[float, DamperCommand] | None:
+    """(switch_after_s, next command) of a 7-value ``/saq/damper_cmd``, or None.
+
+    ``[mode, coefficient, force, seq, switch_after_s, next_mode, next_coefficient]``:
+    the controller's predicted switch inside the period (``saq_controller.node``).
+    """
+    if len(data) < 7 or not data[4] > 0.0:
+        return None
+    return float(data[4]), command_from_data((data[5], data[6], 0.0, data[3]), damper_model, failsafe)
 
 
 def command_from_data(data: tuple[float, ...] | list[float], damper_model: str, failsafe: DamperCommand) -> DamperCommand:
@@ -468,6 +480,8 @@ class PlantCore:
         self.last_force = 0.0
         self.last_acc = 0.0
         self.failsafe_steps_total = 0
+        self.split_periods = 0  # periods with a switch inside (predicted switch timing)
+        self._sub_steppers: dict[int, _PeakStepper] = {}  # q -> stepper over q dt / SWITCH_SUBSTEPS
 
     @property
     def stamp_ns(self) -> int:
@@ -481,6 +495,8 @@ class PlantCore:
     def start_segment(self, index: int, omega_rad_s: float, amplitude_m: float, phase_rad: float) -> None:
         """New excitation from the next control period on (state kept, phase set)."""
         self.stepper.set_excitation(omega_rad_s, amplitude_m)
+        for sub in self._sub_steppers.values():
+            sub.set_excitation(omega_rad_s, amplitude_m)
         self.y[S], self.y[C], self.y[ONE] = math.sin(phase_rad), math.cos(phase_rad), 1.0
         self.segment_index = int(index)
         self.window_index = 0
@@ -495,10 +511,45 @@ class PlantCore:
         self._win_fs = 0
         self._win_switch0 = self.actuator.switches
 
-    def advance(self, cmd: DamperCommand, *, failsafe: bool = False) -> WindowReport | None:
-        """Integrate one control period under ``cmd`` (through the actuator)."""
+    def _sub_stepper(self, q: int) -> _PeakStepper:
+        sub = self._sub_steppers.get(q)
+        if sub is None:
+            dt = self.config.control_period_s
+            sub = _PeakStepper(self.config.params, q * dt / SWITCH_SUBSTEPS, capacity=self.config.capacity)
+            sub.set_excitation(self.stepper.omega, self.stepper.amplitude)
+            self._sub_steppers[q] = sub
+        sub._device_key = None  # start from the state's own signs (another stepper ran before)
+        return sub
+
+    def _split_step(self, first: DamperCommand, second: DamperCommand, q: int) -> tuple[np.ndarray, float, float, list[float]]:
+        """One control period with the damper switched from ``first`` to ``second`` at
+        q dt / SWITCH_SUBSTEPS: two exact sub-steps, maxima over both."""
+        ya, _, _, pa, _ = self._sub_stepper(q).step_peaks(self.y, first)
+        y, force, acc, pb, _ = self._sub_stepper(SWITCH_SUBSTEPS - q).step_peaks(ya, second)
+        self.stepper._device_key = None  # its remembered signs are not this state's
+        return y, force, acc, [max(a, b) for a, b in zip(pa, pb)]
+
+    def advance(self, cmd: DamperCommand, *, failsafe: bool = False,
+                switch: tuple[float, DamperCommand] | None = None) -> WindowReport | None:
+        """Integrate one control period under ``cmd`` (through the actuator).
+
+        ``switch`` = (after_s, next command): the damper changes to the next command
+        inside the period, at ``after_s`` rounded to dt / SWITCH_SUBSTEPS -- only with an
+        instant actuator (a shutter that needs ``switch_time_s`` ignores it).
+        """
         realised = self.actuator.serve(cmd)
-        y, force, acc, peaks, _ = self.stepper.step_peaks(self.y, realised)
+        q = 0
+        if switch is not None and self.actuator.switch_steps == 0 and realised is cmd:
+            q = int(round(switch[0] / self.config.control_period_s * SWITCH_SUBSTEPS))
+            if not 0 < q < SWITCH_SUBSTEPS or _setting_key(switch[1]) == _setting_key(cmd):
+                q = 0
+        if q:
+            y, force, acc, peaks = self._split_step(realised, switch[1], q)  # type: ignore[index]
+            self.actuator.current = switch[1]  # type: ignore[index]
+            self.actuator.switches += 1
+            self.split_periods += 1
+        else:
+            y, force, acc, peaks, _ = self.stepper.step_peaks(self.y, realised)
         self.y = y
         self.last_force, self.last_acc = force, acc
         self.k += 1
@@ -664,18 +715,19 @@ class PlantNode(Node):
 
     def _on_cmd_data(self, data: tuple[float, ...]) -> None:
         cmd = command_from_data(data, self.config.damper_model, self._failsafe_cmd)
+        switch = switch_from_data(data, self.config.damper_model, self._failsafe_cmd)
         if self.in_failsafe:
             self.in_failsafe = False
             self.get_logger().info(f"commands back at t={self.core.stamp_ns * 1e-9:.3f} s: control resumed")
         if not self._controlled:
             self._controlled = True
             self.first_step_perf = time.perf_counter()
-        self._step(cmd, failsafe=False)
+        self._step(cmd, failsafe=False, switch=switch)
 
-    def _step(self, cmd: DamperCommand, *, failsafe: bool) -> None:
+    def _step(self, cmd: DamperCommand, *, failsafe: bool, switch: tuple[float, DamperCommand] | None = None) -> None:
         if self._pending_segment is not None:
             self._apply_segment()
-        rep = self.core.advance(cmd, failsafe=failsafe)
+        rep = self.core.advance(cmd, failsafe=failsafe, switch=switch)
         self._last_progress = time.monotonic()
         if rep is not None:
             self._waiting_sweep = True

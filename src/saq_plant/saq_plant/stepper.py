@@ -28,9 +28,14 @@ from .dampers import damper_model
 from .engine import C, NSTATE, ONE, S, U, V1, V2, X1, X2, QuarterCarSystem, Simulator
 from .params import QuarterCarParams
 
-__all__ = ["DamperCommand", "PlantStepper", "StepOutput", "FAILSAFE_KINDS"]
+__all__ = ["DamperCommand", "PlantStepper", "StepOutput", "FAILSAFE_KINDS", "SWITCH_SUBSTEPS"]
 
 COMMAND_KINDS = ("viscous", "setting", "force")
+
+#: A damper switch inside a control period (the controller's predicted switch timing)
+#: happens on this sub-grid of the period: at q dt / SWITCH_SUBSTEPS, 0 < q < 64.  The
+#: controller rounds to it too, so that it knows the instant the plant realises.
+SWITCH_SUBSTEPS = 64
 FAILSAFE_KINDS = ("soft", "normal", "firm", "passive")
 
 

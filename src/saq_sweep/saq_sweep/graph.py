@@ -74,6 +74,7 @@ def run_graph(
     block: int = 10,
     block_tol: float = 2e-3,
     block_spread: float | None = None,
+    switch_timing: str | None = None,
 ) -> GraphRun:
     """Compose the three nodes in one executor and run the schedule to the end.
 
@@ -81,6 +82,8 @@ def run_graph(
     a switching time (rig, §4.2) 1.0 -- the shutter's moves are not synchronised with
     the excitation, the response is bounded but not periodic (non-integer switches per
     period), and its steady measure is the envelope: block maxima that no longer change.
+    ``switch_timing`` (``saq_controller.node``): ``predicted`` (default with an instant
+    actuator) or ``sampled`` (default with a switching time).
     """
     import rclpy
     from rclpy.context import Context
@@ -94,6 +97,8 @@ def run_graph(
         switch_time_s = 0.18 if params.name == "rig" else 0.0
     if block_spread is None:
         block_spread = 0.05 if switch_time_s <= 0.0 else 1.0
+    if switch_timing is None:  # a shutter with a switching time cannot act inside a period
+        switch_timing = "sampled" if switch_time_s > 0.0 else "predicted"
     pconf = PlantConfig(params=params, damper_model=_damper_model(law), capacity=capacity,
                         control_period_s=1.0 / control_rate_hz, switch_time_s=switch_time_s,
                         publish_every=publish_every)
@@ -108,7 +113,8 @@ def run_graph(
     try:
         plant = PlantNode(context=ctx, config=pconf)
         nodes.append(plant)
-        ctl = ControllerNode(context=ctx, config=ControllerConfig(law, law.name, _damper_model(law) == "table_a4"))
+        ctl = ControllerNode(context=ctx, config=ControllerConfig(
+            law, law.name, _damper_model(law) == "table_a4", switch_timing=switch_timing, m1_kg=params.m1_kg))
         nodes.append(ctl)
         sweep = SweepNode(context=ctx, config=sconf)
         nodes.append(sweep)
@@ -150,13 +156,15 @@ def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Tran
     rate = args.control_rate if args.control_rate is not None else 1000.0
     bag = Path(args.out) / "bag"
     run = run_graph(params, law, omegas, args.amplitude, bag_dir=bag, control_rate_hz=rate,
-                    switch_time_s=args.switch_time, capacity=args.capacity, max_periods=args.max_periods)
+                    switch_time_s=args.switch_time, capacity=args.capacity, max_periods=args.max_periods,
+                    switch_timing=args.switch_timing)
     result = Transmissibility.from_results(run.results, label=args.law)
     switch = args.switch_time if args.switch_time is not None else (0.18 if params.name == "rig" else 0.0)
     extra = {
         "graph": {
             "control_rate_hz": float(rate),
             "switch_time_s": float(switch),
+            "switch_timing": args.switch_timing or ("sampled" if switch > 0.0 else "predicted"),
             "bag": "bag",
             "messages_recorded": int(run.recorded),
             "control_periods": int(run.steps),

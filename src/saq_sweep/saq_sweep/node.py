@@ -42,6 +42,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.task import Future
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
+from saq_plant.cdr import read_float64_array
+
 from .encoding import EXCITATION_LABEL, FLOAT64_ARRAY, TOPICS, encode_segment
 from .windows import WindowCriteria, judge_windows
 from .steady import SteadyState
@@ -195,7 +197,6 @@ class SweepNode(Node):
         is_peaks = topic == PERIOD_PEAKS_TOPIC
         is_cmd = topic == "/saq/damper_cmd"
         unpack = struct.Struct("<iI").unpack_from
-        unpack_d = struct.Struct("<d").unpack_from
 
         def cb(raw: bytes) -> None:
             if stamped:
@@ -203,8 +204,9 @@ class SweepNode(Node):
                 t = sec * 1_000_000_000 + nsec
                 if t > self._last_clock_ns:
                     self._last_clock_ns = t
-            elif is_cmd and len(raw) >= 12:
-                seq = unpack_d(raw, len(raw) - 8)[0]
+            elif is_cmd:
+                data = read_float64_array(raw)  # [mode, coefficient, force, seq, ...]
+                seq = data[3] if len(data) >= 4 else -1.0
                 t = int(seq) if 0.0 <= seq < 9.2e18 else self._last_clock_ns
             else:
                 t = self._last_clock_ns
