@@ -118,29 +118,43 @@ def test_plant_switches_inside_the_period_only_with_an_instant_actuator():
     assert switch_from_data([1.0, 3000.0, 0.0, 0.0, -1.0, 1.0, 3000.0], "viscous", DamperCommand()) is None
 
 
-def test_lockstep_loop_type2star_30_rad_s_matches_the_ideal_engine():
-    """The graph's exchange without ROS (PlantCore <-> ControllerCore, 1 kHz): with
-    predicted timing the window peaks of type 2* at 30 rad/s stay within 0.5 % of the
-    ideal engine; with sampled timing they do not (O(omega dt) switching delay)."""
+def _lockstep_worst(law_name: str, omega: float, timing: str, windows: int) -> float:
+    """Largest relative difference of the last 20 window peaks to the ideal engine, in
+    the graph's exchange without ROS (PlantCore <-> ControllerCore, 1 kHz)."""
     from saq_controller.laws import LawSettings, make_law
     from saq_sweep.steady import steady_state
 
     p = preset("chalasani")
-    ideal = steady_state(p, make_law("type2star", LawSettings(), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg), 30.0, 0.01)
+    ideal = steady_state(p, make_law(law_name, LawSettings(), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg), omega, 0.01)
     assert ideal.converged
-    ref = np.array([ideal.T_acc, ideal.T_susp, ideal.T_tire]) * 0.01 * 30.0
-    worst = {}
-    for timing in ("predicted", "sampled"):
-        cfg = PlantConfig.from_values({"preset": "chalasani", "control_period_s": DT, "switch_time_s": 0.0})
-        plant, ctl, fs = PlantCore(cfg), _core(timing), cfg.failsafe_command()
-        plant.start_segment(0, 30.0, 0.01, 0.0)
-        peaks = []
-        for _ in range(200 * plant.window_len):
-            y = plant.y
-            data = ctl.command(plant.stamp_ns, y[X1] - y[X2], y[V1] - y[V2], plant.last_acc)
-            rep = plant.advance(command_from_data(data, cfg.damper_model, fs),
-                                switch=switch_from_data(data, cfg.damper_model, fs))
-            if rep is not None:
-                peaks.append(rep.peaks)
-        worst[timing] = float(np.max(np.abs(np.array(peaks[-20:]) / ref - 1.0)))
-    assert worst["predicted"] < 0.005 < worst["sampled"], worst
+    ref = np.array([ideal.T_acc, ideal.T_susp, ideal.T_tire]) * 0.01 * omega
+    cfg = PlantConfig.from_values({"preset": "chalasani", "control_period_s": DT, "switch_time_s": 0.0})
+    plant, fs = PlantCore(cfg), cfg.failsafe_command()
+    ctl = ControllerCore(ControllerConfig.from_values({"law": law_name, "switch_timing": timing}))
+    plant.start_segment(0, omega, 0.01, 0.0)
+    peaks = []
+    for _ in range(windows * plant.window_len):
+        y = plant.y
+        data = ctl.command(plant.stamp_ns, y[X1] - y[X2], y[V1] - y[V2], plant.last_acc)
+        rep = plant.advance(command_from_data(data, cfg.damper_model, fs),
+                            switch=switch_from_data(data, cfg.damper_model, fs))
+        if rep is not None:
+            peaks.append(rep.peaks)
+    return float(np.max(np.abs(np.array(peaks[-20:]) / ref - 1.0)))
+
+
+def test_continuous_law_holds_the_force_demanded_at_mid_period():
+    """Type 3 (Eq. 2.11) at 8.16 rad/s: with ``predicted`` timing the controller holds
+    F* extrapolated to the middle of the period (removing the zero-order hold's mean
+    delay of dt/2): the difference to the ideal engine drops from ~0.5 % to < 0.05 %."""
+    sampled = _lockstep_worst("type3", 8.16, "sampled", 60)
+    predicted = _lockstep_worst("type3", 8.16, "predicted", 60)
+    assert predicted < 0.0005 < 0.002 < sampled, (predicted, sampled)
+
+
+def test_lockstep_loop_type2star_30_rad_s_matches_the_ideal_engine():
+    """Type 2* at 30 rad/s: with predicted timing the window peaks stay within 0.5 % of
+    the ideal engine; with sampled timing they do not (O(omega dt) switching delay)."""
+    predicted = _lockstep_worst("type2star", 30.0, "predicted", 200)
+    sampled = _lockstep_worst("type2star", 30.0, "sampled", 200)
+    assert predicted < 0.005 < sampled, (predicted, sampled)

@@ -33,6 +33,9 @@ Switch timing of on-off laws (``switch_timing``):
   dF/dt at tau (a kink of x1'') is corrected to second order (``_step_correction``).
   Both assume an instant actuator.  Measured (chalasani, 1 kHz, type 2* at 30 rad/s):
   window peaks within 0.06 % of the ideal engine, against 1.1-4.6 % with ``sampled``.
+  Continuous laws (types 1, 3) hold, with ``predicted``, the force demanded at the
+  middle of the coming period (F* at the signals extrapolated by dt/2), which removes
+  the hold's mean delay of dt/2 (type 3 at 8.16 rad/s: 0.5 % -> 0.001 %).
 
 Output: ``/saq/damper_cmd`` (``saq_sweep.encoding``): ``[mode, coefficient, force, seq]``
 with ``seq`` = the stamp (ns) of the measurement answered, which the plant uses for the
@@ -80,8 +83,9 @@ CONTROLLER_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | Non
     "capacity": (float, 1.0, "Table A.4 damper capacity scale", (0.01, 1.0)),
     "input_filter_hz": (float, 0.0, "first-order low-pass on every input (Hz); 0 = off", (0.0, 1.0e5)),
     "v1_leak_hz": (float, 0.0, "corner of the leaky accelerometer integrator (Hz); 0 = pure trapezoidal", (0.0, 100.0)),
-    "switch_timing": (str, "", "on-off laws: 'predicted' (switch inside the period at the extrapolated zero of Phi) "
-                      "or 'sampled' (zero-order hold); '' = predicted, sampled with the rig preset", None),
+    "switch_timing": (str, "", "'predicted': on-off laws switch inside the period at the extrapolated zero of Phi, "
+                      "force laws hold F* of mid-period; 'sampled': plain zero-order hold; '' = predicted "
+                      "(sampled with the rig preset)", None),
 }
 
 SWITCH_TIMINGS = ("predicted", "sampled")
@@ -166,6 +170,8 @@ class ControllerCore:
         self._filters = [_LowPass(config.input_filter_hz) for _ in range(3)]
         self._leak = 2.0 * math.pi * config.v1_leak_hz
         self._predict = config.switch_timing == "predicted" and config.law.kind == "on-off" and config.m1_kg > 0.0
+        # continuous laws: hold the force demanded at the middle of the coming period
+        self._lead = config.switch_timing == "predicted" and config.law.kind == "continuous"
         self._dv1_pending = 0.0  # correction of the coming trapezoidal step (force steps commanded)
         self._spec_end: Any = None  # force spec in effect at the end of the last period
 
@@ -242,7 +248,12 @@ class ControllerCore:
         law = self.law
         seq = float(stamp_ns)
         if law.kind == "continuous":
-            force = law.force_spec(True).evaluate(sig)  # F*, unclipped: the device clips
+            at = sig
+            if self._lead and self._dt_prev is not None:
+                half = 0.5 * self._dt_prev
+                at = {"z": sig["z"] + sig["vr"] * half, "vr": sig["vr"] + sig.get("vr_rate", 0.0) * half,
+                      "v1": sig["v1"] + sig["acc"] * half}
+            force = law.force_spec(True).evaluate(at)  # F*, unclipped: the device clips
             return [3.0, 0.0, float(force), seq]
         on = law.is_on(sig)
         dt = self._dt_prev
