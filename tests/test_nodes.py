@@ -87,13 +87,13 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
     try:
         assert _spin_until(ex, lambda: plant.core.k >= 200)
         assert got["imu"] > 0 and got["meas"] > 0 and ctl.commands_sent >= 200
-        # one lockstep message per period carries all four sensor channels of §4.2;
+        # one lockstep message per period carries the four sensor channels of §4.2 and x1';
         # /saq/imu is decimated (publish_every, default 10)
         from saq_plant.node import MEASUREMENT_CHANNELS
 
         last = got["last"]
-        assert tuple(last.name) == MEASUREMENT_CHANNELS and len(last.position) == 4
-        assert len(last.velocity) == 4 and len(last.effort) == 4  # kept filled
+        assert tuple(last.name) == MEASUREMENT_CHANNELS and len(last.position) == len(MEASUREMENT_CHANNELS) == 5
+        assert len(last.velocity) == 5 and len(last.effort) == 5  # kept filled
         assert got["meas"] >= 5 * got["imu"]
         # the controller dies (is no longer spun): fail-safe within the timeout, sim time goes on
         ex.remove_node(ctl)

@@ -20,7 +20,7 @@ NS = 1_000_000
 def _core(timing: str, **replace_config) -> ControllerCore:
     from dataclasses import replace
 
-    config = ControllerConfig.from_values({"law": "type2star", "switch_timing": timing})
+    config = ControllerConfig.from_values({"law": "type2star", "switch_timing": timing, "v1_source": "accelerometer"})
     return ControllerCore(replace(config, **replace_config))
 
 
@@ -118,7 +118,7 @@ def test_plant_switches_inside_the_period_only_with_an_instant_actuator():
     assert switch_from_data([1.0, 3000.0, 0.0, 0.0, -1.0, 1.0, 3000.0], "viscous", DamperCommand()) is None
 
 
-def _lockstep_worst(law_name: str, omega: float, timing: str, windows: int) -> float:
+def _lockstep_worst(law_name: str, omega: float, timing: str, windows: int, v1_source: str = "accelerometer") -> float:
     """Largest relative difference of the last 20 window peaks to the ideal engine, in
     the graph's exchange without ROS (PlantCore <-> ControllerCore, 1 kHz)."""
     from saq_controller.laws import LawSettings, make_law
@@ -130,12 +130,14 @@ def _lockstep_worst(law_name: str, omega: float, timing: str, windows: int) -> f
     ref = np.array([ideal.T_acc, ideal.T_susp, ideal.T_tire]) * 0.01 * omega
     cfg = PlantConfig.from_values({"preset": "chalasani", "control_period_s": DT, "switch_time_s": 0.0})
     plant, fs = PlantCore(cfg), cfg.failsafe_command()
-    ctl = ControllerCore(ControllerConfig.from_values({"law": law_name, "switch_timing": timing}))
+    ctl = ControllerCore(ControllerConfig.from_values({"law": law_name, "switch_timing": timing, "v1_source": v1_source}))
+    measured_v1 = v1_source == "state"
     plant.start_segment(0, omega, 0.01, 0.0)
     peaks = []
     for _ in range(windows * plant.window_len):
         y = plant.y
-        data = ctl.command(plant.stamp_ns, y[X1] - y[X2], y[V1] - y[V2], plant.last_acc)
+        data = ctl.command(plant.stamp_ns, y[X1] - y[X2], y[V1] - y[V2], plant.last_acc,
+                           float(y[V1]) if measured_v1 else None)
         rep = plant.advance(command_from_data(data, cfg.damper_model, fs),
                             switch=switch_from_data(data, cfg.damper_model, fs))
         if rep is not None:
@@ -158,3 +160,16 @@ def test_lockstep_loop_type2star_30_rad_s_matches_the_ideal_engine():
     predicted = _lockstep_worst("type2star", 30.0, "predicted", 200)
     sampled = _lockstep_worst("type2star", 30.0, "sampled", 200)
     assert predicted < 0.005 < sampled, (predicted, sampled)
+
+
+def test_state_velocity_with_predicted_timing_follows_the_ideal_engine():
+    """``v1_source`` state (the plant's x1', as the analytical laws assume) with
+    predicted timing: sky-hook type 1 at 8.16 rad/s within 0.05 % (its x1' no longer
+    drifts as an integrated accelerometer does: 1.5 %), and type 2* at 150 rad/s --
+    42 samples per excitation period -- within 1 %, where the zero-order hold is more
+    than 5 % off."""
+    assert _lockstep_worst("type1", 8.16, "predicted", 60, "state") < 0.0005
+    assert _lockstep_worst("type1", 8.16, "predicted", 60, "accelerometer") > 0.005
+    predicted = _lockstep_worst("type2star", 150.0, "predicted", 300, "state")
+    sampled = _lockstep_worst("type2star", 150.0, "sampled", 300, "state")
+    assert predicted < 0.01 < 0.05 < sampled, (predicted, sampled)

@@ -7,8 +7,10 @@ sprung-mass acceleration x1'' (accelerometer; also on the decimated ``/saq/imu``
 viewers).  One message each way per period keeps the lockstep exchange at one DDS round
 trip (README, "Topics and message encoding").
 
-The absolute sprung velocity v1 that sky-hook laws need (types 1, 2, 2*) is *not*
-measured on the rig: it is obtained by integrating the accelerometer with the
+The absolute sprung velocity v1 that sky-hook laws need (types 1, 2, 2*, 3) comes from
+``v1_source``: ``state`` -- the plant's exact x1' (fifth measurement channel,
+``sprung_velocity``), as in the analytical model of Chapter 3 -- or ``accelerometer``:
+it is *not* measured on the rig, and is obtained by integrating the accelerometer with the
 trapezoidal rule between successive samples, v1[k] = v1[k-1] + (a[k-1] + a[k]) dt / 2,
 optionally through a leaky integrator (first-order high-pass of the integral with
 corner ``v1_leak_hz``; 0 = pure integration, the default: in simulation the plant
@@ -83,12 +85,15 @@ CONTROLLER_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | Non
     "capacity": (float, 1.0, "Table A.4 damper capacity scale", (0.01, 1.0)),
     "input_filter_hz": (float, 0.0, "first-order low-pass on every input (Hz); 0 = off", (0.0, 1.0e5)),
     "v1_leak_hz": (float, 0.0, "corner of the leaky accelerometer integrator (Hz); 0 = pure trapezoidal", (0.0, 100.0)),
+    "v1_source": (str, "", "x1' of the laws: 'state' (the plant's sprung_velocity channel) or 'accelerometer' "
+                  "(integrated x1''); '' = state (accelerometer with the rig preset)", None),
     "switch_timing": (str, "", "'predicted': on-off laws switch inside the period at the extrapolated zero of Phi, "
                       "force laws hold F* of mid-period; 'sampled': plain zero-order hold; '' = predicted "
                       "(sampled with the rig preset)", None),
 }
 
 SWITCH_TIMINGS = ("predicted", "sampled")
+V1_SOURCES = ("state", "accelerometer")
 
 
 @dataclass(frozen=True)
@@ -98,9 +103,10 @@ class ControllerConfig:
     table_dampers: bool = False
     input_filter_hz: float = 0.0
     v1_leak_hz: float = 0.0
-    switch_timing: str = "sampled"
-    m1_kg: float = 0.0  # sprung mass: force steps -> acceleration steps (predicted timing)
-    m2_kg: float = 0.0  # unsprung mass: force steps -> steps of vr' (predicted timing)
+    switch_timing: str = "predicted"
+    m1_kg: float = 0.0  # sprung mass: force steps -> x1'' steps (predicted timing, accelerometer x1')
+    m2_kg: float = 0.0  # unsprung mass: force steps -> steps of vr' (likewise)
+    v1_source: str = "state"
 
     @classmethod
     def from_values(cls, values: dict[str, Any]) -> "ControllerConfig":
@@ -135,8 +141,11 @@ class ControllerConfig:
         timing = str(values.get("switch_timing", "")) or ("sampled" if name == "rig" else "predicted")
         if timing not in SWITCH_TIMINGS:
             raise ParameterError(f"switch_timing: must be one of {', '.join(SWITCH_TIMINGS)} (got {timing!r})")
+        source = str(values.get("v1_source", "")) or ("accelerometer" if name == "rig" else "state")
+        if source not in V1_SOURCES:
+            raise ParameterError(f"v1_source: must be one of {', '.join(V1_SOURCES)} (got {source!r})")
         return cls(law, law_name, bool(damper), float(values.get("input_filter_hz", 0.0)),
-                   float(values.get("v1_leak_hz", 0.0)), timing, m1, base.m2_kg)
+                   float(values.get("v1_leak_hz", 0.0)), timing, m1, base.m2_kg, source)
 
 
 class _LowPass:
@@ -167,19 +176,25 @@ class ControllerCore:
         self._t_prev: int | None = None
         self._vr_prev: float | None = None
         self._dt_prev: float | None = None
-        self._filters = [_LowPass(config.input_filter_hz) for _ in range(3)]
+        self._filters = [_LowPass(config.input_filter_hz) for _ in range(4)]
         self._leak = 2.0 * math.pi * config.v1_leak_hz
-        self._predict = config.switch_timing == "predicted" and config.law.kind == "on-off" and config.m1_kg > 0.0
+        self._v1_from_state = config.v1_source == "state"
+        self._predict = config.switch_timing == "predicted" and config.law.kind == "on-off"
+        # the integrated x1' accounts for the force steps it commands (needs m1, m2)
+        self._correct_steps = self._predict and not self._v1_from_state and config.m1_kg > 0.0
         # continuous laws: hold the force demanded at the middle of the coming period
         self._lead = config.switch_timing == "predicted" and config.law.kind == "continuous"
         self._dv1_pending = 0.0  # correction of the coming trapezoidal step (force steps commanded)
         self._spec_end: Any = None  # force spec in effect at the end of the last period
 
-    def signals(self, stamp_ns: int, z: float, vr: float, acc: float) -> dict[str, float]:
+    def signals(self, stamp_ns: int, z: float, vr: float, acc: float, v1: float | None = None) -> dict[str, float]:
+        """Law signals from one sample; ``v1``: the measured x1' (``v1_source`` state)."""
         dt = 0.0 if self._t_prev is None else (stamp_ns - self._t_prev) * 1e-9
-        fz, fvr, facc = self._filters
+        fz, fvr, facc, fv1 = self._filters
         z, vr, acc = fz(z, dt), fvr(vr, dt), facc(acc, dt)
-        if self._a_prev is not None and dt > 0.0:
+        if self._v1_from_state and v1 is not None:
+            self.v1 = fv1(v1, dt)
+        elif self._a_prev is not None and dt > 0.0:
             self.v1 += 0.5 * (self._a_prev + acc) * dt + self._dv1_pending  # trapezoidal integration of x1''
             if self._leak > 0.0:
                 self.v1 *= math.exp(-self._leak * dt)
@@ -242,9 +257,10 @@ class ControllerCore:
             out -= kink * tau * (dt - tau) / 2.0
         return out
 
-    def command(self, stamp_ns: int, z: float, vr: float, acc: float) -> list[float]:
-        """``/saq/damper_cmd`` data for the sample at ``stamp_ns``."""
-        sig = self.signals(stamp_ns, z, vr, acc)
+    def command(self, stamp_ns: int, z: float, vr: float, acc: float, v1: float | None = None) -> list[float]:
+        """``/saq/damper_cmd`` data for the sample at ``stamp_ns`` (``v1``: measured x1',
+        used with ``v1_source`` state; without it x1' is integrated from ``acc``)."""
+        sig = self.signals(stamp_ns, z, vr, acc, v1)
         law = self.law
         seq = float(stamp_ns)
         if law.kind == "continuous":
@@ -265,19 +281,20 @@ class ControllerCore:
         spec, code, coeff = self._stage(on)
         if not self._predict:
             return [code, coeff, 0.0, seq]
-        m1 = self.config.m1_kg
+        correct = self._correct_steps and dt is not None
         # Force steps in the coming period, for the v1 integration (module docstring).
         dv = 0.0
-        if self._spec_end is not None and self._spec_end != spec and dt is not None:
-            dv -= (spec.evaluate(sig) - self._spec_end.evaluate(sig)) / m1 * (0.5 * dt)
+        if correct and self._spec_end is not None and self._spec_end != spec:
+            dv -= (spec.evaluate(sig) - self._spec_end.evaluate(sig)) / self.config.m1_kg * (0.5 * dt)
         self._spec_end = spec
         if tau is None:
             self._dv1_pending = dv
             return [code, coeff, 0.0, seq, -1.0, code, coeff]
         nspec, ncode, ncoeff = self._stage(not on)
-        vr_rate = sig.get("vr_rate", 0.0)
-        at = {"z": sig["z"] + sig["vr"] * tau, "vr": sig["vr"] + vr_rate * tau, "v1": sig["v1"] + sig["acc"] * tau}
-        dv += self._step_correction(spec, nspec, at, vr_rate, tau, dt)
+        if correct:
+            vr_rate = sig.get("vr_rate", 0.0)
+            at = {"z": sig["z"] + sig["vr"] * tau, "vr": sig["vr"] + vr_rate * tau, "v1": sig["v1"] + sig["acc"] * tau}
+            dv += self._step_correction(spec, nspec, at, vr_rate, tau, dt)
         self._dv1_pending = dv
         self._spec_end = nspec
         return [code, coeff, 0.0, seq, float(tau), ncode, ncoeff]
@@ -317,8 +334,10 @@ class ControllerNode(Node):
         self._layouts = {n: _command_layout(n) for n in (4, 7)}  # packed CDR (saq_plant.cdr)
         self._cmd_raw = self._layouts[4].pack((0.0, 0.0, 0.0, -1.0))
         self.commands_sent = 0
-        timing = f", switch timing {self.config.switch_timing}" if self.config.law.kind == "on-off" else ""
-        self.get_logger().info(f"controller: law {self.config.law_name} {self.config.law.gains()}{timing}")
+        self._warned_no_v1 = False
+        timing = f", switch timing {self.config.switch_timing}" if self.config.law.kind != "passive" else ""
+        source = f", x1' from {self.config.v1_source}" if "v1" in self.config.law.factors or self.config.law.kind == "continuous" else ""
+        self.get_logger().info(f"controller: law {self.config.law_name} {self.config.law.gains()}{timing}{source}")
 
     def _on_meas(self, raw: bytes) -> None:
         """One measurement in, one command out (the lockstep exchange of ``saq_plant.node``).
@@ -334,7 +353,11 @@ class ControllerNode(Node):
                     "/saq/measurements needs 4 channels (z, tire, vr, x1ddot): got "
                     f"{len(p)}; ignoring", throttle_duration_sec=5.0)
                 return
-            data = self.core.command(t, p[0], p[2], p[3])
+            if len(p) < 5 and self.config.v1_source == "state" and not self._warned_no_v1:
+                self._warned_no_v1 = True  # e.g. a replayed rig recording: integrate instead
+                self.get_logger().warning("/saq/measurements has no sprung_velocity channel: "
+                                          "v1_source state falls back to the integrated accelerometer")
+            data = self.core.command(t, p[0], p[2], p[3], p[4] if len(p) >= 5 else None)
             self._cmd_raw = self._layouts[len(data)].pack(data)
             self._answered_t = t
         # t == answered: a re-sent measurement gets the same answer, no re-integration

@@ -79,8 +79,11 @@ __all__ = [
 
 PERIOD_PEAKS_TOPIC = "/saq/period_peaks"
 #: ``/saq/measurements`` channels (JointState ``name``; values in ``position``): the two
-#: LVDTs, the LVT and the accelerometer of §4.2 -- the controller's only input.
-MEASUREMENT_CHANNELS = ("suspension_deflection", "tire_deflection", "relative_velocity", "sprung_acceleration")
+#: LVDTs, the LVT and the accelerometer of §4.2, and the sprung mass's absolute velocity
+#: x1' from the plant's state (what the analytical laws of Chapter 3 use; a rig would
+#: need an inertial velocity sensor) -- the controller's only input.
+MEASUREMENT_CHANNELS = ("suspension_deflection", "tire_deflection", "relative_velocity", "sprung_acceleration",
+                        "sprung_velocity")
 #: Float64MultiArray data of ``/saq/period_peaks`` (one message per window).
 PERIOD_PEAKS_LABEL = (
     "segment_index,window_index,acc_max_m_s2,z_max_m,tire_max_m,switches,"
@@ -688,7 +691,7 @@ class PlantNode(Node):
         acc = float(core.last_acc)
         x3 = core.stepper.amplitude * y[S]
         self._pub_meas.publish(self._lay_meas.pack(
-            stamp_ns, (float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), acc)))
+            stamp_ns, (float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), acc, float(y[V1]))))
         if full is None:
             full = core.k % self.config.publish_every == 0
         if full:

@@ -134,6 +134,9 @@ def add_sweep_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--switch-timing", dest="switch_timing", choices=("predicted", "sampled"), default=None,
                    help="graph engine, on-off laws: switch inside the control period at the predicted zero of Φ "
                         "(default with an instant actuator) or at samples only (zero-order hold; default with --switch-time > 0)")
+    p.add_argument("--v1-source", dest="v1_source", choices=("state", "accelerometer"), default=None,
+                   help="graph engine: the controller's x1' from the plant's state (default) or integrated from "
+                        "the accelerometer (default with the rig preset, whose rig had no velocity sensor)")
     p.add_argument("--switch-time", dest="switch_time", type=_nonneg("switch-time"), default=None,
                    help="graph engine: damper switching time in s (default 0, rig preset 0.18)")
     p.add_argument("--out", type=Path, required=True, help="output folder (must not exist or be empty)")

@@ -75,6 +75,7 @@ def run_graph(
     block_tol: float = 2e-3,
     block_spread: float | None = None,
     switch_timing: str | None = None,
+    v1_source: str | None = None,
 ) -> GraphRun:
     """Compose the three nodes in one executor and run the schedule to the end.
 
@@ -83,7 +84,8 @@ def run_graph(
     the excitation, the response is bounded but not periodic (non-integer switches per
     period), and its steady measure is the envelope: block maxima that no longer change.
     ``switch_timing`` (``saq_controller.node``): ``predicted`` (default with an instant
-    actuator) or ``sampled`` (default with a switching time).
+    actuator) or ``sampled`` (default with a switching time).  ``v1_source``: ``state``
+    (default) or ``accelerometer`` (default with the rig preset).
     """
     import rclpy
     from rclpy.context import Context
@@ -99,6 +101,8 @@ def run_graph(
         block_spread = 0.05 if switch_time_s <= 0.0 else 1.0
     if switch_timing is None:  # a shutter with a switching time cannot act inside a period
         switch_timing = "sampled" if switch_time_s > 0.0 else "predicted"
+    if v1_source is None:  # the rig of §4.2 has an accelerometer, no velocity sensor
+        v1_source = "accelerometer" if params.name == "rig" else "state"
     pconf = PlantConfig(params=params, damper_model=_damper_model(law), capacity=capacity,
                         control_period_s=1.0 / control_rate_hz, switch_time_s=switch_time_s,
                         publish_every=publish_every)
@@ -114,7 +118,8 @@ def run_graph(
         plant = PlantNode(context=ctx, config=pconf)
         nodes.append(plant)
         ctl = ControllerNode(context=ctx, config=ControllerConfig(
-            law, law.name, _damper_model(law) == "table_a4", switch_timing=switch_timing, m1_kg=params.m1_kg))
+            law, law.name, _damper_model(law) == "table_a4", switch_timing=switch_timing, m1_kg=params.m1_kg,
+            m2_kg=params.m2_kg, v1_source=v1_source))
         nodes.append(ctl)
         sweep = SweepNode(context=ctx, config=sconf)
         nodes.append(sweep)
@@ -157,7 +162,7 @@ def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Tran
     bag = Path(args.out) / "bag"
     run = run_graph(params, law, omegas, args.amplitude, bag_dir=bag, control_rate_hz=rate,
                     switch_time_s=args.switch_time, capacity=args.capacity, max_periods=args.max_periods,
-                    switch_timing=args.switch_timing)
+                    switch_timing=args.switch_timing, v1_source=args.v1_source)
     result = Transmissibility.from_results(run.results, label=args.law)
     switch = args.switch_time if args.switch_time is not None else (0.18 if params.name == "rig" else 0.0)
     extra = {
@@ -165,6 +170,7 @@ def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Tran
             "control_rate_hz": float(rate),
             "switch_time_s": float(switch),
             "switch_timing": args.switch_timing or ("sampled" if switch > 0.0 else "predicted"),
+            "v1_source": args.v1_source or ("accelerometer" if params.name == "rig" else "state"),
             "bag": "bag",
             "messages_recorded": int(run.recorded),
             "control_periods": int(run.steps),
