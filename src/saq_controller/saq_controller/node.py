@@ -37,7 +37,10 @@ Switch timing of on-off laws (``switch_timing``):
   window peaks within 0.06 % of the ideal engine, against 1.1-4.6 % with ``sampled``.
   Continuous laws (types 1, 3) hold, with ``predicted``, the force demanded at the
   middle of the coming period (F* at the signals extrapolated by dt/2), which removes
-  the hold's mean delay of dt/2 (type 3 at 8.16 rad/s: 0.5 % -> 0.001 %).
+  the hold's mean delay of dt/2 (type 3 at 8.16 rad/s: 0.5 % -> 0.001 %); where the
+  extrapolated F* changes sign inside the period, the command changes there (on the
+  grid), each part holding its own mid value, so that the device's sign test
+  (F* vr > 0) sees the right sign on both sides.
 
 Output: ``/saq/damper_cmd`` (``saq_sweep.encoding``): ``[mode, coefficient, force, seq]``
 with ``seq`` = the stamp (ns) of the measurement answered, which the plant uses for the
@@ -234,6 +237,23 @@ class ControllerCore:
             return None
         return round(best / dt * SWITCH_SUBSTEPS) * dt / SWITCH_SUBSTEPS  # 0 or dt at the grid's ends
 
+    def _force_command(self, spec: Any, sig: dict[str, float], dt: float, seq: float) -> list[float]:
+        """Continuous law, predicted timing: F* extrapolated to first order over the coming
+        period; held at its mid-period value, or -- when F* changes sign inside the period
+        -- at the mid values of the two parts, with the change at the zero (on the grid)."""
+        rate = {"z": sig["vr"], "vr": sig.get("vr_rate", 0.0), "v1": sig["acc"]}
+
+        def force_at(t: float) -> float:
+            return float(spec.evaluate({k: sig[k] + rate[k] * t for k in ("z", "vr", "v1")}))
+
+        f0, f1 = force_at(0.0), force_at(dt)
+        if f0 * f1 < 0.0:
+            q = round(f0 / (f0 - f1) * SWITCH_SUBSTEPS)
+            if 0 < q < SWITCH_SUBSTEPS:
+                tau = q * dt / SWITCH_SUBSTEPS
+                return [3.0, 0.0, force_at(0.5 * tau), seq, tau, 3.0, force_at(0.5 * (tau + dt))]
+        return [3.0, 0.0, force_at(0.5 * dt), seq, -1.0, 3.0, 0.0]
+
     def _step_correction(self, before: Any, after: Any, at: dict[str, float], vr_rate: float,
                          tau: float, dt: float) -> float:
         """Error of the trapezoidal x1' step over a period in which the stage changes from
@@ -264,13 +284,11 @@ class ControllerCore:
         law = self.law
         seq = float(stamp_ns)
         if law.kind == "continuous":
-            at = sig
-            if self._lead and self._dt_prev is not None:
-                half = 0.5 * self._dt_prev
-                at = {"z": sig["z"] + sig["vr"] * half, "vr": sig["vr"] + sig.get("vr_rate", 0.0) * half,
-                      "v1": sig["v1"] + sig["acc"] * half}
-            force = law.force_spec(True).evaluate(at)  # F*, unclipped: the device clips
-            return [3.0, 0.0, float(force), seq]
+            spec = law.force_spec(True)  # F*, unclipped: the device clips
+            dt = self._dt_prev
+            if not self._lead or dt is None:
+                return [3.0, 0.0, float(spec.evaluate(sig)), seq]
+            return self._force_command(spec, sig, dt, seq)
         on = law.is_on(sig)
         dt = self._dt_prev
         tau = self._crossing(sig, dt) if self._predict and dt is not None else None

@@ -197,10 +197,13 @@ def switch_from_data(data: tuple[float, ...] | list[float], damper_model: str,
     """(switch_after_s, next command) of a 7-value ``/saq/damper_cmd``, or None.
 
     ``[mode, coefficient, force, seq, switch_after_s, next_mode, next_coefficient]``:
-    the controller's predicted switch inside the period (``saq_controller.node``).
+    the controller's predicted switch inside the period (``saq_controller.node``);
+    with ``next_mode`` 3 (force), ``next_coefficient`` is the next force in N.
     """
     if len(data) < 7 or not data[4] > 0.0:
         return None
+    if int(data[5]) == 3:  # force command: next_coefficient carries the force (N)
+        return float(data[4]), DamperCommand("force", force_N=float(data[6]))
     return float(data[4]), command_from_data((data[5], data[6], 0.0, data[3]), damper_model, failsafe)
 
 
