@@ -17,6 +17,7 @@ frequency and control rate (no actuator delay), with both statuses.
     FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/loopback.xml ROS_DOMAIN_ID=190 \\
         .venv/bin/python benchmarks/bench_graph.py [--windows 100] [--no-three] [--publish-every 10]
     ... benchmarks/bench_graph.py --table [--rates 250,1000,4000] [--laws passive,type1,...]
+        [--switch-timing predicted|sampled] [--v1-source state|accelerometer]
 """
 from __future__ import annotations
 
@@ -187,7 +188,8 @@ def accuracy_table(a: argparse.Namespace) -> int:
         runs = {}
         for rate in rates:
             t0 = time.perf_counter()
-            runs[rate] = run_graph(p, law, omegas, 0.01, control_rate_hz=rate, max_periods=a.max_periods)
+            runs[rate] = run_graph(p, law, omegas, 0.01, control_rate_hz=rate, max_periods=a.max_periods,
+                                   switch_timing=a.switch_timing, v1_source=a.v1_source)
             print(f"# {name} {rate:g} Hz: wall {time.perf_counter() - t0:.1f} s, rtf {runs[rate].realtime_factor:.2f}",
                   file=sys.stderr, flush=True)
         for i, w in enumerate(omegas):
@@ -218,6 +220,10 @@ def main() -> int:
     ap.add_argument("--omegas", default="8.16,30")
     ap.add_argument("--rates", default="250,1000,4000")
     ap.add_argument("--max-periods", type=int, default=400)
+    ap.add_argument("--switch-timing", choices=("predicted", "sampled"), default=None,
+                    help="--table: the controller's switch timing (default: the graph's default, predicted)")
+    ap.add_argument("--v1-source", choices=("state", "accelerometer"), default=None,
+                    help="--table: where the controller's x1' comes from (default: state)")
     ap.add_argument("--echo", choices=("ping", "pong"), help=argparse.SUPPRESS)  # echo_ceiling's processes
     ap.add_argument("--echo-n", type=int, default=5000, help=argparse.SUPPRESS)
     a = ap.parse_args()
