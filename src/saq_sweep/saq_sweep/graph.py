@@ -79,7 +79,7 @@ def run_graph(
 ) -> GraphRun:
     """Compose the three nodes in one executor and run the schedule to the end.
 
-    ``block_spread`` (see ``saq_sweep.node``): default 5 % with an instant actuator; with
+    ``block_spread`` (see ``saq_sweep.node``): default 2 % with an instant actuator; with
     a switching time (rig, §4.2) 1.0 -- the shutter's moves are not synchronised with
     the excitation, the response is bounded but not periodic (non-integer switches per
     period), and its steady measure is the envelope: block maxima that no longer change.
@@ -98,7 +98,7 @@ def run_graph(
     if switch_time_s is None:
         switch_time_s = 0.18 if params.name == "rig" else 0.0
     if block_spread is None:
-        block_spread = 0.05 if switch_time_s <= 0.0 else 1.0
+        block_spread = 0.02 if switch_time_s <= 0.0 else 1.0
     if switch_timing is None:  # a shutter with a switching time cannot act inside a period
         switch_timing = "sampled" if switch_time_s > 0.0 else "predicted"
     if v1_source is None:  # the rig of §4.2 has an accelerometer, no velocity sensor

@@ -11,7 +11,7 @@ the excitation period gives a quasi-periodic response: the peaks then wander wit
 narrow band of O(omega dt) (measured: < 0.3 % for types 1 and 4, 2.6 % for type 2* at
 30 rad/s, 1 kHz); the segment is also accepted when the maxima over the last ``block``
 windows and over the ``block`` windows before agree within ``block_tol`` *and* the
-peaks inside the last block spread by less than ``block_spread`` (5 %) -- the reported
+peaks inside the last block spread by less than ``block_spread`` (2 %) -- the reported
 peaks are then the block maxima.  A response that wanders more is not periodic (type 3
 at 30 rad/s: 46 % spread; the ideal engine finds its periodic orbit unstable, |mu| =
 1.06) and is not accepted.  After ``max_periods`` windows it is ``not_converged``.
@@ -64,7 +64,7 @@ SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
     "tol": (float, 1e-4, "relative tolerance of the steady test", (1e-12, 1.0)),
     "block": (int, 10, "windows per block of the quasi-periodic steady test", (1, 10000)),
     "block_tol": (float, 2e-3, "relative tolerance of the quasi-periodic (block maxima) test", (1e-12, 1.0)),
-    "block_spread": (float, 0.05, "largest relative spread (max - min) / max of the peaks inside the last block "
+    "block_spread": (float, 0.02, "largest relative spread (max - min) / max of the peaks inside the last block "
                      "the quasi-periodic test accepts", (0.0, 1.0)),
     "bag_path": (str, "", "bag directory to write ('' = no bag)", None),
     "csv_path": (str, "", "transmissibility.csv to write when done ('' = print only)", None),
@@ -81,7 +81,7 @@ class SweepConfig:
     block: int = 10
     bag_path: str = ""
     block_tol: float = 2e-3
-    block_spread: float = 0.05
+    block_spread: float = 0.02
 
     def __post_init__(self) -> None:
         if not self.omegas or any(not (math.isfinite(w) and w > 0) for w in self.omegas):
@@ -114,7 +114,7 @@ class SweepConfig:
         return cls(omegas, float(v.get("amplitude_m", 0.01)), int(v.get("settle_periods", 2)),
                    int(v.get("max_periods", 400)), float(v.get("tol", 1e-4)), int(v.get("block", 10)),
                    str(v.get("bag_path", "")), float(v.get("block_tol", 2e-3)),
-                   float(v.get("block_spread", 0.05)))
+                   float(v.get("block_spread", 0.02)))
 
 
 @dataclass

@@ -30,7 +30,7 @@ class WindowCriteria:
     tol: float = 1e-4
     block: int = 10
     block_tol: float = 2e-3
-    block_spread: float = 0.05
+    block_spread: float = 0.02
     settle_periods: int = 2
     max_periods: int = 400
 
