@@ -142,6 +142,8 @@ BAD_CASES = {
     "unknown-preset": (lambda t: _replace(BASE, "--preset", "tesla"), "preset"),
     "malformed-yaml": (lambda t: BASE + ["--params", _yaml(t, "m1_kg: [1,\n")], "params"),
     "yaml-unknown-key": (lambda t: BASE + ["--params", _yaml(t, "preset: rig\nmass_kg: 3\n")], "mass_kg"),
+    "jobs-negative": (lambda t: BASE + ["--jobs", "-1"], "--jobs"),
+    "unknown-switch-timing": (lambda t: BASE + ["--switch-timing", "late"], "switch-timing"),
 }
 
 

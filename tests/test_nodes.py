@@ -135,6 +135,17 @@ def test_plant_rejects_invalid_parameters(ros_context, overrides):
     assert overrides[0][0] in str(info.value)
 
 
+@pytest.mark.parametrize("name, value", [("switch_timing", "late"), ("v1_source", "gps")])
+def test_controller_rejects_unknown_timing_or_velocity_source(ros_context, name, value):
+    from rclpy.parameter import Parameter
+    from saq_controller.node import ControllerNode
+    from saq_plant.params import ParameterError
+
+    with pytest.raises(ParameterError, match=f"^{name}: must be one of"):
+        ControllerNode(context=ros_context, parameter_overrides=[Parameter("law", value="type2star"),
+                                                                Parameter(name, value=value)])
+
+
 def test_cli_rejects_unknown_law_in_one_line(repo_root, tmp_path):
     import os
     import subprocess
