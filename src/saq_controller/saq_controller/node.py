@@ -237,14 +237,20 @@ class ControllerCore:
             return None
         return round(best / dt * SWITCH_SUBSTEPS) * dt / SWITCH_SUBSTEPS  # 0 or dt at the grid's ends
 
+    @staticmethod
+    def _ahead(sig: dict[str, float], t: float) -> dict[str, float]:
+        """The law signals ``t`` seconds after the sample, to first order: z' = vr,
+        x1'' from the accelerometer, vr' from the backward difference of vr."""
+        return {"z": sig["z"] + sig["vr"] * t, "vr": sig["vr"] + sig.get("vr_rate", 0.0) * t,
+                "v1": sig["v1"] + sig["acc"] * t}
+
     def _force_command(self, spec: Any, sig: dict[str, float], dt: float, seq: float) -> list[float]:
         """Continuous law, predicted timing: F* extrapolated to first order over the coming
         period; held at its mid-period value, or -- when F* changes sign inside the period
         -- at the mid values of the two parts, with the change at the zero (on the grid)."""
-        rate = {"z": sig["vr"], "vr": sig.get("vr_rate", 0.0), "v1": sig["acc"]}
 
         def force_at(t: float) -> float:
-            return float(spec.evaluate({k: sig[k] + rate[k] * t for k in ("z", "vr", "v1")}))
+            return float(spec.evaluate(self._ahead(sig, t)))
 
         f0, f1 = force_at(0.0), force_at(dt)
         if f0 * f1 < 0.0:
@@ -310,9 +316,7 @@ class ControllerCore:
             return [code, coeff, 0.0, seq, -1.0, code, coeff]
         nspec, ncode, ncoeff = self._stage(not on)
         if correct:
-            vr_rate = sig.get("vr_rate", 0.0)
-            at = {"z": sig["z"] + sig["vr"] * tau, "vr": sig["vr"] + vr_rate * tau, "v1": sig["v1"] + sig["acc"] * tau}
-            dv += self._step_correction(spec, nspec, at, vr_rate, tau, dt)
+            dv += self._step_correction(spec, nspec, self._ahead(sig, tau), sig.get("vr_rate", 0.0), tau, dt)
         self._dv1_pending = dv
         self._spec_end = nspec
         return [code, coeff, 0.0, seq, float(tau), ncode, ncoeff]

@@ -51,7 +51,6 @@ real time).  A command answering the current step resumes lockstep control (logg
 from __future__ import annotations
 
 import math
-import struct
 import time
 from dataclasses import dataclass
 from typing import Any

@@ -27,7 +27,7 @@ from saq_plant.params import QuarterCarParams
 
 from .steady import Transmissibility
 
-__all__ = ["GraphRun", "run_graph", "graph_sweep", "run_graph_sweep"]
+__all__ = ["GraphRun", "controller_defaults", "run_graph", "graph_sweep", "run_graph_sweep"]
 
 
 class GraphRun:
@@ -54,6 +54,16 @@ class GraphRun:
 def _damper_model(law: Any) -> str:
     spec = law.force_spec(True)
     return "table_a4" if getattr(spec, "damper", None) is not None else "viscous"
+
+
+def controller_defaults(params: QuarterCarParams, switch_time_s: float, switch_timing: str | None,
+                        v1_source: str | None) -> tuple[str, str]:
+    """The controller's switch timing and x1' source where not given: a shutter with a
+    switching time cannot act inside a period (``sampled``), and the rig of §4.2 had an
+    accelerometer, no velocity sensor (``accelerometer``)."""
+    timing = switch_timing or ("sampled" if switch_time_s > 0.0 else "predicted")
+    source = v1_source or ("accelerometer" if params.name == "rig" else "state")
+    return timing, source
 
 
 def run_graph(
@@ -99,10 +109,7 @@ def run_graph(
         switch_time_s = 0.18 if params.name == "rig" else 0.0
     if block_spread is None:
         block_spread = 0.02 if switch_time_s <= 0.0 else 1.0
-    if switch_timing is None:  # a shutter with a switching time cannot act inside a period
-        switch_timing = "sampled" if switch_time_s > 0.0 else "predicted"
-    if v1_source is None:  # the rig of §4.2 has an accelerometer, no velocity sensor
-        v1_source = "accelerometer" if params.name == "rig" else "state"
+    switch_timing, v1_source = controller_defaults(params, switch_time_s, switch_timing, v1_source)
     pconf = PlantConfig(params=params, damper_model=_damper_model(law), capacity=capacity,
                         control_period_s=1.0 / control_rate_hz, switch_time_s=switch_time_s,
                         publish_every=publish_every)
@@ -165,12 +172,13 @@ def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Tran
                     switch_timing=args.switch_timing, v1_source=args.v1_source)
     result = Transmissibility.from_results(run.results, label=args.law)
     switch = args.switch_time if args.switch_time is not None else (0.18 if params.name == "rig" else 0.0)
+    timing, source = controller_defaults(params, switch, args.switch_timing, args.v1_source)
     extra = {
         "graph": {
             "control_rate_hz": float(rate),
             "switch_time_s": float(switch),
-            "switch_timing": args.switch_timing or ("sampled" if switch > 0.0 else "predicted"),
-            "v1_source": args.v1_source or ("accelerometer" if params.name == "rig" else "state"),
+            "switch_timing": timing,
+            "v1_source": source,
             "bag": "bag",
             "messages_recorded": int(run.recorded),
             "control_periods": int(run.steps),
