@@ -114,12 +114,10 @@ class ControllerConfig:
     @classmethod
     def from_values(cls, values: dict[str, Any]) -> "ControllerConfig":
         from saq_plant.dampers import damper_model
-        from saq_plant.params import PRESETS, ParameterError
+        from saq_plant.params import ParameterError, preset
 
         name = str(values.get("preset", "chalasani"))
-        if name not in PRESETS:
-            raise ParameterError(f"preset: unknown preset {name!r} (choose from {', '.join(sorted(PRESETS))})")
-        base = PRESETS[name]
+        base = preset(name)  # ParameterError naming ``preset`` if unknown
         m1 = float(values.get("m1_kg", 0.0)) or base.m1_kg
         k1 = float(values.get("k1_N_m", 0.0)) or base.k1_N_m
         law_name = str(values.get("law", "passive"))

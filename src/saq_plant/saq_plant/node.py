@@ -67,7 +67,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from .cdr import FixedLayout, read_float64_array, read_joint_state_position  # noqa: F401 (re-exported)
 
 from .engine import C, ONE, S, V1, V2, X1, X2
-from .params import PRESETS, ParameterError, QuarterCarParams
+from .params import ParameterError, QuarterCarParams, preset
 from .stepper import FAILSAFE_KINDS, SWITCH_SUBSTEPS, DamperCommand, PlantStepper
 
 __all__ = [
@@ -162,9 +162,7 @@ class PlantConfig:
     def from_values(cls, values: dict[str, Any]) -> "PlantConfig":
         """Build from a name -> value mapping (the ROS parameters); validates everything."""
         name = str(values.get("preset", "chalasani"))
-        if name not in PRESETS:
-            raise ParameterError(f"preset: unknown preset {name!r} (choose from {', '.join(sorted(PRESETS))})")
-        base = PRESETS[name]
+        base = preset(name)  # ParameterError naming ``preset`` if unknown
         kw = {}
         for key in ("m1_kg", "m2_kg", "k1_N_m", "k2_N_m"):
             v = float(values.get(key, 0.0))
