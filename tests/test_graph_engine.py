@@ -258,7 +258,7 @@ def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_comp
         # 30 rad/s: 100 windows of 210 ms (21 s simulated); after the kill the plant runs
         # on the fail-safe damper in about real time
         sweep = subprocess.Popen([_exe("sweep"), "--ros-args", "-p", "omegas:=30", "-p", "max_periods:=100",
-                                  "-p", "tol:=1e-12", "-p", "block:=1000", "-p", f"bag_path:={bag}"],
+                                  "-p", "min_segment_s:=0.0", "-p", "tol:=1e-12", "-p", "block:=1000", "-p", f"bag_path:={bag}"],
                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=_env())
         time.sleep(4.0)  # discovery and a few simulated seconds in lockstep
         assert sweep.poll() is None and "FAIL-SAFE" not in plant_log.read_text()

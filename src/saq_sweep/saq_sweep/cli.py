@@ -125,6 +125,9 @@ def add_sweep_options(p: argparse.ArgumentParser) -> None:
                    help="base displacement amplitude A in m, x3 = A sin ωt (default 0.01)")
     p.add_argument("--max-periods", dest="max_periods", type=int, default=400,
                    help="periods before a frequency is reported not_converged (default 400)")
+    p.add_argument("--min-segment-s", dest="min_segment_s", type=_nonneg("min-segment-s"), default=120.0,
+                   metavar="S", help="graph engine: simulated seconds a frequency gets at least before it is "
+                   "not_converged, whatever --max-periods says (default 120: slow transients decay in time)")
     p.add_argument("--jobs", type=int, default=0, metavar="N",
                    help="ideal engine: frequencies are solved by N processes (default 0: one per CPU; 1: serial)")
     p.add_argument("--history", type=_positive("history"), action="append", default=[], metavar="OMEGA",

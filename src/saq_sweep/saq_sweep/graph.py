@@ -77,6 +77,7 @@ def run_graph(
     switch_time_s: float | None = None,
     capacity: float = 1.0,
     max_periods: int = 400,
+    min_segment_s: float = 120.0,
     tol: float = 1e-4,
     timeout_s: float = 3600.0,
     context: Any = None,
@@ -114,7 +115,7 @@ def run_graph(
                         control_period_s=1.0 / control_rate_hz, switch_time_s=switch_time_s,
                         publish_every=publish_every)
     sconf = SweepConfig(tuple(float(w) for w in omegas), float(amplitude_m), max_periods=max_periods, tol=tol,
-                        block=block, block_tol=block_tol, block_spread=block_spread, bag_path=str(bag_dir) if bag_dir is not None else "")
+                        min_segment_s=min_segment_s, block=block, block_tol=block_tol, block_spread=block_spread, bag_path=str(bag_dir) if bag_dir is not None else "")
     own = context is None
     ctx = Context() if own else context
     if own:
@@ -169,7 +170,7 @@ def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Tran
     bag = Path(args.out) / "bag"
     run = run_graph(params, law, omegas, args.amplitude, bag_dir=bag, control_rate_hz=rate,
                     switch_time_s=args.switch_time, capacity=args.capacity, max_periods=args.max_periods,
-                    switch_timing=args.switch_timing, v1_source=args.v1_source)
+                    min_segment_s=args.min_segment_s, switch_timing=args.switch_timing, v1_source=args.v1_source)
     result = Transmissibility.from_results(run.results, label=args.law)
     switch = args.switch_time if args.switch_time is not None else (0.18 if params.name == "rig" else 0.0)
     timing, source = controller_defaults(params, switch, args.switch_timing, args.v1_source)
@@ -179,6 +180,7 @@ def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Tran
             "switch_time_s": float(switch),
             "switch_timing": timing,
             "v1_source": source,
+            "min_segment_s": float(args.min_segment_s),
             "bag": "bag",
             "messages_recorded": int(run.recorded),
             "control_periods": int(run.steps),
@@ -193,7 +195,7 @@ def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Tran
             "segments": [
                 {"omega_rad_s": float(r.omega_rad_s), "status": r.status, "periods": int(r.periods),
                  "switches_per_period": float(r.switches_per_period),
-                 "steady_test": r.reason or ("two successive windows" if r.converged else "")}
+                 "steady_test": r.reason}
                 for r in run.results
             ],
             "startup_s": float(run.startup_s),

@@ -5,16 +5,18 @@ log-spaced, or an explicit ``omegas`` list) at amplitude ``amplitude_m``.  For e
 frequency it starts a *segment* on ``/saq/excitation`` and then answers every window
 report of the plant (``/saq/period_peaks``: continuous maxima over >= one excitation
 period, see ``saq_plant.node``) with either "go on" (same segment) or the next segment.
-A frequency is steady when two successive windows' peaks of |x1''|, |x1 - x2|, |x2 - x3|
-agree within ``tol`` (relative).  A sampled controller whose period is not a divisor of
-the excitation period gives a quasi-periodic response: the peaks then wander within a
-narrow band of O(omega dt) (measured: < 0.3 % for types 1 and 4, 2.6 % for type 2* at
-30 rad/s, 1 kHz); the segment is also accepted when the maxima over the last ``block``
-windows and over the ``block`` windows before agree within ``block_tol`` *and* the
-peaks inside the last block spread by less than ``block_spread`` (2 %) -- the reported
-peaks are then the block maxima.  A response that wanders more is not periodic (type 3
-at 30 rad/s: 46 % spread; the ideal engine finds its periodic orbit unstable, |mu| =
-1.06) and is not accepted.  After ``max_periods`` windows it is ``not_converged``.
+A frequency is steady by the rule of ``saq_sweep.windows`` (the same rule judges a
+recorded bag in ``saq report``): three successive windows' peaks of |x1''|, |x1 - x2|,
+|x2 - x3| agree within ``tol`` (relative) and their geometric extrapolation leaves less
+than 0.1 % to go; or -- a sampled controller whose period is not a divisor of the
+excitation period leaves the response quasi-periodic, its peaks wandering in a narrow
+band (measured at 1 kHz with predicted switch timing: < 0.03 % for most laws, 0.8 %
+for type 2* at 150 rad/s) -- the maxima over each of the last five blocks of ``block``
+windows agree within ``block_tol`` and the peaks inside the last block spread by less
+than ``block_spread`` (2 %); the reported peaks are then the block maxima.  A response
+that wanders more is not periodic (type 3 at 30 rad/s: ~30 % spread; the ideal engine
+finds its periodic orbit unstable) and is not accepted.  After ``max_periods`` windows
+and at least ``min_segment_s`` of simulated time it is ``not_converged``.
 Transmissibilities (§3.2) are T = peak / (A omega), as in ``saq_sweep.steady``.
 
 The sweep starts once it sees both directions to the plant matched (its
@@ -61,6 +63,7 @@ SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
     "amplitude_m": (float, 0.01, "base amplitude A (m), x3 = A sin wt", (1e-9, 10.0)),
     "settle_periods": (int, 2, "windows always integrated before the steady test", (1, 100000)),
     "max_periods": (int, 400, "windows before a frequency is not_converged", (2, 1000000)),
+    "min_segment_s": (float, 120.0, "simulated seconds a frequency gets at least before it is not_converged", (0.0, 1e7)),
     "tol": (float, 1e-4, "relative tolerance of the steady test", (1e-12, 1.0)),
     "block": (int, 10, "windows per block of the quasi-periodic steady test", (1, 10000)),
     "block_tol": (float, 2e-3, "relative tolerance of the quasi-periodic (block maxima) test", (1e-12, 1.0)),
@@ -82,6 +85,7 @@ class SweepConfig:
     bag_path: str = ""
     block_tol: float = 2e-3
     block_spread: float = 0.02
+    min_segment_s: float = 120.0
 
     def __post_init__(self) -> None:
         if not self.omegas or any(not (math.isfinite(w) and w > 0) for w in self.omegas):
@@ -92,7 +96,7 @@ class SweepConfig:
         """The steady-state rule (recorded in each segment's start marker for ``saq report``)."""
         return WindowCriteria(tol=self.tol, block=self.block, block_tol=self.block_tol,
                               block_spread=self.block_spread, settle_periods=self.settle_periods,
-                              max_periods=self.max_periods)
+                              max_periods=self.max_periods, min_segment_s=self.min_segment_s)
 
     @classmethod
     def from_values(cls, v: dict[str, Any]) -> "SweepConfig":
@@ -114,7 +118,7 @@ class SweepConfig:
         return cls(omegas, float(v.get("amplitude_m", 0.01)), int(v.get("settle_periods", 2)),
                    int(v.get("max_periods", 400)), float(v.get("tol", 1e-4)), int(v.get("block", 10)),
                    str(v.get("bag_path", "")), float(v.get("block_tol", 2e-3)),
-                   float(v.get("block_spread", 0.02)))
+                   float(v.get("block_spread", 0.02)), float(v.get("min_segment_s", 120.0)))
 
 
 @dataclass

@@ -5,10 +5,38 @@ of |x1''|, |x1 - x2| and |x2 - x3| (``/saq/period_peaks``).  The sweep node deci
 them when a frequency is steady; ``saq report`` applies the very same rule to the windows
 recorded in a bag, so that a report of a graph bag reproduces the run's CSV.
 
-Rule: converged when the last two windows agree within ``tol``; or -- a sampled
-controller makes the response only quasi-periodic -- when the maxima over the last
-``block`` windows agree with those over the ``block`` before within ``block_tol`` and
-the peaks inside the last block spread less than ``block_spread``.
+Rule: converged when each of the last ``periodic_windows`` (3) windows agrees with the
+one before within ``tol`` and the distance still to go, extrapolated geometrically from
+the last three windows, is below ``extrapolated_tol``; or -- a sampled
+controller makes the response only quasi-periodic -- when the maxima over each of the
+last ``drift_blocks`` blocks of ``block`` windows (more if needed to span ``drift_s``
+seconds) agree with those of the last block within ``block_tol`` and the peaks inside the last block spread less than
+``block_spread``.
+
+Why several blocks: a slowly decaying transient that beats against the forced response
+(type 3's "off" stage has no damping: at 95-150 rad/s it decays by 1/e in ~7 s, 100-180
+periods) also spreads the peaks inside a block, and two successive block maxima can
+agree within ``block_tol`` while the envelope is still 2.5 % above its steady value.
+The blocks compared therefore span at least ``drift_blocks`` blocks and ``drift_s``
+seconds (10 s: over that span a 7 s transient moves the envelope by 3/4 of its distance
+to go, so ``block_tol`` holds it to ~0.3 %); a truly quasi-periodic envelope does not
+drift at all.
+
+A frequency is given up as ``not_converged`` only after ``max_periods`` windows *and*
+``min_segment_s`` of simulated time: transients decay in time, not in excitation
+periods (type 3 at 150 rad/s needs ~100 s, 2 400 periods), while 400 periods at 1 rad/s
+are 42 minutes.
+
+Why the extrapolation: a transient that decays by a factor r per period changes the
+peaks by e (1 - r) while it is still e away from steady.  At 150 rad/s the sprung mode
+(~1 Hz, Table 3.1) needs ~30 excitation periods to decay by 1/e, so two windows agree
+within 1e-4 while the peaks are still 0.3 % off.  The last two changes d1, d2 give
+r = d1/d2 and the distance to go, d1 r/(1 - r) (Aitken's Delta^2 estimate); a growing or
+alternating change with |r| >= 1 does not pass unless it is below 1 % of ``tol``.
+
+Why three windows: a transient that still swings by 100 % from window to window can
+bring two successive windows within 1e-4 by coincidence (type 3 at 95 rad/s, window 19
+of a sweep, all three peaks at once); three in a row do not.
 """
 
 from __future__ import annotations
@@ -33,6 +61,11 @@ class WindowCriteria:
     block_spread: float = 0.02
     settle_periods: int = 2
     max_periods: int = 400
+    drift_blocks: int = 5
+    extrapolated_tol: float = 1e-3
+    periodic_windows: int = 3
+    min_segment_s: float = 120.0
+    drift_s: float = 10.0
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -40,7 +73,48 @@ class WindowCriteria:
     @classmethod
     def from_mapping(cls, d: Mapping[str, Any]) -> "WindowCriteria":
         names = cls.__dataclass_fields__
-        return cls(**{k: type(getattr(cls, k))(v) for k, v in d.items() if k in names})
+        values = {k: type(getattr(cls, k))(v) for k, v in d.items() if k in names}
+        # criteria recorded before these tests existed: two blocks, no extrapolation
+        values.setdefault("drift_blocks", 2)
+        values.setdefault("extrapolated_tol", math.inf)
+        values.setdefault("periodic_windows", 2)
+        values.setdefault("min_segment_s", 0.0)
+        values.setdefault("drift_s", 0.0)
+        return cls(**values)
+
+
+def _to_go(P: Sequence[np.ndarray], tol: float) -> float:
+    """Largest relative distance to the steady state, extrapolated from the last three
+    windows as a geometric decay, Aitken's Delta^2 (inf where |r| >= 1)."""
+    if len(P) < 3:
+        return math.inf
+    scale = np.maximum(np.abs(P[-1]), 1e-300)
+    d1 = (P[-1] - P[-2]) / scale
+    d2 = (P[-2] - P[-3]) / scale
+    tiny = np.abs(d1) < 1e-2 * tol
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(d2 != 0.0, d1 / d2, np.inf)
+        to_go = np.where(np.abs(r) < 1.0, np.abs(d1 * r / (1.0 - r)), np.inf)
+    return float(np.max(np.where(tiny, np.abs(d1), to_go)))
+
+
+def _periodic(P: Sequence[np.ndarray], c: WindowCriteria) -> bool:
+    """Each of the last ``periodic_windows`` windows within ``tol`` of the one before, and
+    the extrapolated distance to go below ``extrapolated_tol``."""
+    m = max(2, c.periodic_windows)
+    if len(P) < m:
+        return False
+    for j in range(1, m):
+        a, b = P[-j], P[-j - 1]
+        if not np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < c.tol:
+            return False
+    return math.isinf(c.extrapolated_tol) or _to_go(P, c.tol) < c.extrapolated_tol
+
+
+def _drift_blocks(c: WindowCriteria, omega_rad_s: float) -> int:
+    """Blocks whose maxima must agree: ``drift_blocks``, or more to span ``drift_s``."""
+    windows = c.drift_s * omega_rad_s / (2.0 * math.pi)
+    return max(2, c.drift_blocks, math.ceil(windows / c.block))
 
 
 def judge_windows(
@@ -58,18 +132,19 @@ def judge_windows(
     best = None
     reason = ""
     if n >= max(2, c.settle_periods + 1):
-        a, b = P[-1], P[-2]
-        if np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < c.tol:
-            best = a
-        elif c.block > 1 and n >= 2 * c.block + c.settle_periods:
+        if _periodic(P, c):
+            best = P[-1]
+            reason = f"periodic: {max(2, c.periodic_windows)} successive windows within {c.tol:g}"
+        elif c.block > 1 and n >= (blocks := _drift_blocks(c, omega_rad_s)) * c.block + c.settle_periods:
             last = np.array(P[-c.block:])
             a = np.max(last, axis=0)
-            b = np.max(P[-2 * c.block:-c.block], axis=0)
+            earlier = np.array([np.max(P[-(j + 1) * c.block:-j * c.block], axis=0) for j in range(1, blocks)])
+            drift = float(np.max(np.abs(a - earlier) / np.maximum(np.abs(earlier), 1e-300)))
             spread = float(np.max((a - np.min(last, axis=0)) / np.maximum(np.abs(a), 1e-300)))
-            if np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < c.block_tol and spread < c.block_spread:
+            if drift < c.block_tol and spread < c.block_spread:
                 best = a
-                reason = (f"quasi-periodic: maxima over {c.block} windows (peaks spread "
-                          f"{100 * spread:.2g} % inside the block)")
+                reason = (f"quasi-periodic: maxima over {c.block} windows, {blocks} blocks agreeing "
+                          f"(peaks spread {100 * spread:.2g} % inside the block)")
     k = min(len(switches), c.block)
     sw = float(np.mean(list(switches)[-k:])) if k else math.nan
     if best is not None:
@@ -79,7 +154,7 @@ def judge_windows(
     if P and not np.all(np.isfinite(P[-1])):
         return SteadyState(omega_rad_s, amplitude_m, "diverged", n, math.nan, math.nan, math.nan,
                            reason="non-finite response")
-    if n >= c.max_periods:
+    if n >= c.max_periods and n * 2.0 * math.pi / omega_rad_s >= c.min_segment_s:
         return SteadyState(omega_rad_s, amplitude_m, "not_converged", n, math.nan, math.nan, math.nan,
-                           reason=f"periods still differ after {c.max_periods} periods", switches_per_period=sw)
+                           reason=f"periods still differ after {n} periods", switches_per_period=sw)
     return None
