@@ -15,7 +15,7 @@ Accuracy (``--table``): the graph's transmissibilities vs the ideal engine's per
 frequency and control rate (no actuator delay), with both statuses.
 
     FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/loopback.xml ROS_DOMAIN_ID=190 \\
-        .venv/bin/python benchmarks/bench_graph.py [--windows 100] [--no-three] [--publish-every 10]
+        .venv/bin/python benchmarks/bench_graph.py [--windows 100] [--repeat 3] [--no-three] [--publish-every 10]
     ... benchmarks/bench_graph.py --table [--rates 250,1000,4000] [--laws passive,type1,...]
         [--switch-timing predicted|sampled] [--v1-source state|accelerometer]
 """
@@ -39,57 +39,87 @@ def _law(name: str, p):
 
 
 def throughput(a: argparse.Namespace) -> int:
+    """Each case ``--repeat`` times, interleaved (the machine's speed drifts between
+    runs); the best run is the least disturbed estimate, the range shows the noise."""
     from saq_plant.params import preset
     from saq_sweep.graph import run_graph
     from saq_sweep.steady import steady_state
 
     p = preset("chalasani")
     law = _law(a.law, p)
-    t0 = time.perf_counter()
-    r = steady_state(p, law, a.omega, 0.01, newton=False, tol=0.0, max_periods=a.windows)
-    ideal = r.periods * 2 * math.pi / a.omega / (time.perf_counter() - t0)
-    kw = dict(max_periods=a.windows, tol=1e-300, block=a.windows + 1, publish_every=a.publish_every)
-    with tempfile.TemporaryDirectory() as tmp:
-        # tol 1e-300 and block > windows: exactly `windows` periods (not_converged expected)
-        run = run_graph(p, law, [a.omega], 0.01, bag_dir=Path(tmp) / "bag", **kw)
-        one, startup = run.realtime_factor, run.startup_s
-        one_nobag = run_graph(p, law, [a.omega], 0.01, bag_dir=None, **kw).realtime_factor
-        three = three_start = math.nan
-        if not a.no_three:
-            bindir = Path(sys.executable).parent
-            env = dict(os.environ)
-            procs = [subprocess.Popen([str(bindir / "plant"), "--ros-args", "-p", f"publish_every:={a.publish_every}"],
-                                      stderr=subprocess.DEVNULL, env=env),
-                     subprocess.Popen([str(bindir / "controller"), "--ros-args", "-p", f"law:={a.law}"],
-                                      stderr=subprocess.DEVNULL, env=env)]
-            try:
-                t0 = time.perf_counter()
-                out = subprocess.run([str(bindir / "sweep"), "--ros-args", "-p", f"omegas:={a.omega}",
-                                      "-p", f"max_periods:={a.windows}", "-p", "tol:=1e-12",
-                                      "-p", f"block:={a.windows + 1}", "-p", f"bag_path:={tmp}/bag3"],
-                                     capture_output=True, text=True, timeout=900, env=env)
-                total = time.perf_counter() - t0
-                m = re.search(r"# lockstep sim_s=([0-9.]+) wall_s=([0-9.]+)", out.stdout)
-                if m and float(m.group(2)) > 0:
-                    three = float(m.group(1)) / float(m.group(2))
-                    three_start = total - float(m.group(2))
-            finally:
-                for pr in procs:
-                    pr.send_signal(2)
-                for pr in procs:
-                    pr.wait(timeout=30)
+    # tol 1e-300, block > windows and no minimum segment time: exactly `windows`
+    # periods (not_converged expected)
+    kw = dict(max_periods=a.windows, min_segment_s=0.0, tol=1e-300, block=a.windows + 1, publish_every=a.publish_every)
+    runs: dict[str, list[float]] = {k: [] for k in ("ideal", "one", "one_nobag", "three", "ceiling")}
+    startup = three_start = math.nan
+    for _ in range(a.repeat):
+        t0 = time.perf_counter()
+        r = steady_state(p, law, a.omega, 0.01, newton=False, tol=0.0, max_periods=a.windows)
+        runs["ideal"].append(r.periods * 2 * math.pi / a.omega / (time.perf_counter() - t0))
+        with tempfile.TemporaryDirectory() as tmp:
+            run = run_graph(p, law, [a.omega], 0.01, bag_dir=Path(tmp) / "bag", **kw)
+            runs["one"].append(run.realtime_factor)
+            startup = run.startup_s
+            runs["one_nobag"].append(run_graph(p, law, [a.omega], 0.01, bag_dir=None, **kw).realtime_factor)
+            if not a.no_three:
+                three, three_start = three_processes(a, Path(tmp))
+                runs["three"].append(three)
+                runs["ceiling"].append(echo_ceiling() / 1000.0)
+
+    def cell(key: str, fmt: str = ".2f") -> str:
+        v = [x for x in runs[key] if math.isfinite(x)]
+        if not v:
+            return f"{'nan':>10}"
+        return f"{max(v):10{fmt}}   (runs {', '.join(format(x, fmt) for x in runs[key])})"
+
     load = os.getloadavg()
     print(f"law {a.law}, omega {a.omega} rad/s, {a.windows} periods, 1 kHz lockstep, publish_every "
-          f"{a.publish_every} (sim s per wall s); load {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, "
-          f"{os.cpu_count()} CPUs:")
-    print(f"  ideal engine         {ideal:10.1f}")
-    print(f"  graph, 1 process     {one:10.2f}   (without bag: {one_nobag:.2f}; start-up {startup:.2f} s)   target >= 10")
-    print(f"  graph, 3 processes   {three:10.2f}   (start-up + first window {three_start:.2f} s)   target >= 5")
+          f"{a.publish_every} (sim s per wall s, best of {a.repeat}); load {load[0]:.2f} {load[1]:.2f} "
+          f"{load[2]:.2f}, {os.cpu_count()} CPUs:")
+    print(f"  ideal engine         {cell('ideal', '.0f')}")
+    print(f"  graph, 1 process     {cell('one')}   target >= 10; start-up {startup:.2f} s")
+    print(f"  1 process, no bag    {cell('one_nobag')}")
     if not a.no_three:
-        ceiling = echo_ceiling()
-        print(f"  ceiling, 2 processes {ceiling / 1000.0:10.2f}   (bare rclpy ping-pong, {ceiling:.0f} round trips/s, "
-              f"no physics, law or recorder: the most any multi-process lockstep at 1 kHz can reach here)")
+        print(f"  graph, 3 processes   {cell('three')}   target >= 5; start-up + first window {three_start:.2f} s")
+        print(f"  ceiling, 2 processes {cell('ceiling')}   bare rclpy ping-pong (x 1000 round trips/s), no physics, "
+              "law or recorder: the most any multi-process lockstep at 1 kHz can reach here")
     return 0
+
+
+def three_processes(a: argparse.Namespace, tmp: Path) -> tuple[float, float]:
+    """(sim s per wall s, start-up s) of the plant, controller and sweep console scripts."""
+    bindir = Path(sys.executable).parent
+    env = dict(os.environ)
+    logs = {name: open(tmp / f"{name}.log", "w") for name in ("plant", "controller")}
+    procs = [subprocess.Popen([str(bindir / "plant"), "--ros-args", "-p", f"publish_every:={a.publish_every}"],
+                              stdout=logs["plant"], stderr=subprocess.STDOUT, env=env),
+             subprocess.Popen([str(bindir / "controller"), "--ros-args", "-p", f"law:={a.law}"],
+                              stdout=logs["controller"], stderr=subprocess.STDOUT, env=env)]
+    try:
+        t0 = time.perf_counter()
+        out = subprocess.run([str(bindir / "sweep"), "--ros-args", "-p", f"omegas:={a.omega}",
+                              "-p", f"max_periods:={a.windows}", "-p", "min_segment_s:=0.0", "-p", "tol:=1e-12",
+                              "-p", f"block:={a.windows + 1}", "-p", f"bag_path:={tmp}/bag3"],
+                             capture_output=True, text=True, timeout=900, env=env)
+        total = time.perf_counter() - t0
+    finally:
+        for pr in procs:
+            pr.send_signal(2)
+        for pr, name in zip(procs, logs):
+            try:
+                pr.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                pr.kill()
+                pr.wait(timeout=10)
+                logs[name].close()
+                tail = (tmp / f"{name}.log").read_text(errors="replace").splitlines()[-5:]
+                print(f"# {name} ignored SIGINT for 30 s and was killed; its last lines:", *tail, sep="\n", file=sys.stderr)
+        for f in logs.values():
+            f.close()
+    m = re.search(r"# lockstep sim_s=([0-9.]+) wall_s=([0-9.]+)", out.stdout)
+    if m and float(m.group(2)) > 0:
+        return float(m.group(1)) / float(m.group(2)), total - float(m.group(2))
+    return math.nan, math.nan
 
 
 def echo(role: str, n: int) -> int:
@@ -215,6 +245,7 @@ def main() -> int:
     ap.add_argument("--law", default="passive")
     ap.add_argument("--publish-every", type=int, default=10)
     ap.add_argument("--no-three", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each throughput case (best and all printed)")
     ap.add_argument("--table", action="store_true", help="graph vs ideal per law and control rate")
     ap.add_argument("--laws", default="passive,type1,type2,type2star,type3,type4")
     ap.add_argument("--omegas", default="8.16,30")
