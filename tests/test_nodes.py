@@ -59,6 +59,31 @@ def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
     assert count == run.recorded
 
 
+def test_one_process_recording_keeps_every_lockstep_exchange(ros_context, tmp_path):
+    """In one process the recorder takes the plant's and the controller's messages from
+    their publishers (``saq_plant.node.raw_sender``), not through DDS subscriptions:
+    every control period's measurement and its answering command are in the bag, and
+    ``/saq/joint_states`` every ``publish_every`` periods."""
+    from saq_plant.params import preset
+    from saq_sweep.bagio import BagReader
+    from saq_sweep.graph import IN_PROCESS_TOPICS, run_graph
+
+    p = preset("chalasani")
+    run = run_graph(p, _law("type2star", p), [30.0], 0.01, bag_dir=tmp_path / "bag", context=ros_context,
+                    timeout_s=240)
+    assert run.results[0].status == "converged"
+    dt_ns = 1_000_000
+    with BagReader(tmp_path / "bag") as bag:
+        meas = {int(t) for topic, t, _m in bag.messages("/saq/measurements")}
+        cmds = [m.data for _topic, _t, m in bag.messages("/saq/damper_cmd")]
+        js = {int(t) for _topic, t, _m in bag.messages("/saq/joint_states")}
+        assert IN_PROCESS_TOPICS <= set(bag.topics())
+    assert meas == {k * dt_ns for k in range(run.steps + 1)}
+    assert {int(c[3]) for c in cmds} >= {k * dt_ns for k in range(run.steps)}
+    assert len({c[0] for c in cmds}) == 2  # on and off: the commands are the law's
+    assert js >= {k * dt_ns for k in range(0, run.steps + 1, 10)}
+
+
 def test_nodes_parameters_messages_and_failsafe(ros_context):
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter

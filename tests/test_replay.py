@@ -68,10 +68,20 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
         for n in (rclpy_node, rep, ctl):
             n.destroy_node()
     assert published == n_meas and not rep.lockstep_lost
-    # Every measurement answered once, and the answers equal what the controller logged.
+    # Every measurement answered once, and the answers equal what the controller logged,
+    # stamp by stamp (seq = data[3]).  The in-process recorder also logs the plant's
+    # re-sends of t = 0 from before the controller was matched: re-sent measurements
+    # get the same answer again, never a different one.
     assert len(got) == n_meas
-    k = min(len(got), len(logged))
-    np.testing.assert_array_equal(np.array(got[:k]), np.array(logged[:k]))
+    by_seq: dict[float, set[tuple[float, ...]]] = {}
+    for row in got:
+        by_seq.setdefault(row[3], set()).add(row)
+    assert all(len(answers) == 1 for answers in by_seq.values())
+    logged_by_seq = {row[3]: row for row in logged}
+    common = sorted(set(by_seq) & set(logged_by_seq))
+    assert len(common) >= len(logged) - 1 and len(common) > 100
+    for seq in common:
+        assert by_seq[seq] == {logged_by_seq[seq]}, seq
 
 
 @pytest.mark.timeout(600)

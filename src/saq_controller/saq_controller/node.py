@@ -340,15 +340,17 @@ class ControllerNode(Node):
     """ROS 2 wrapper around :class:`ControllerCore`; answers each measurement once."""
 
     def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
-                 node_name: str = "saq_controller", config: ControllerConfig | None = None) -> None:
+                 node_name: str = "saq_controller", config: ControllerConfig | None = None,
+                 tap: Any = None) -> None:
+        """``tap``: in-process recording (``saq_plant.node.raw_sender``), one-process graph only."""
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
-        from saq_plant.node import declare_and_read
+        from saq_plant.node import declare_and_read, raw_sender
 
         values = declare_and_read(self, CONTROLLER_PARAMETERS)
         self.config = config if config is not None else ControllerConfig.from_values(values)
         self.core = ControllerCore(self.config)
         q = _qos()
-        self._pub = self.create_publisher(Float64MultiArray, "/saq/damper_cmd", q)
+        self._send = raw_sender(self.create_publisher(Float64MultiArray, "/saq/damper_cmd", q), tap)
         self.create_subscription(JointState, "/saq/measurements", self._on_meas, q, raw=True)
         self._answered_t = -1
         self._layouts = {n: _command_layout(n) for n in (4, 7)}  # packed CDR (saq_plant.cdr)
@@ -382,7 +384,7 @@ class ControllerNode(Node):
             self._answered_t = t
         # t == answered: a re-sent measurement gets the same answer, no re-integration
         try:
-            self._pub.publish(self._cmd_raw)
+            self._send(self._cmd_raw)
         except RCLError:
             if self.context.ok():
                 raise

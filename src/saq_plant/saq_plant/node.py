@@ -53,6 +53,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -74,7 +75,31 @@ __all__ = [
     "PlantConfig", "PlantCore", "Actuator", "WindowReport", "PLANT_PARAMETERS",
     "PERIOD_PEAKS_TOPIC", "PERIOD_PEAKS_LABEL", "MEASUREMENT_CHANNELS", "PlantNode", "main",
     "declare_and_read", "command_from_data", "spin_events", "run_node", "excitation_qos",
+    "RecorderTap", "raw_sender",
 ]
+
+#: In-process recording (``saq_sweep.graph``): topic name -> the recorder's callback for
+#: that topic's CDR bytes, or None where the topic is recorded through its subscription.
+RecorderTap = Callable[[str], "Callable[[bytes], None] | None"]
+
+
+def raw_sender(publisher: Any, tap: RecorderTap | None) -> Callable[[bytes], None]:
+    """``publisher.publish`` for CDR bytes, also handing them to an in-process recorder.
+
+    In one process the sweep's recorder would otherwise receive every message through a
+    DDS subscription of its own: one more delivery and executor dispatch per message,
+    a third of the one-process graph's time at 1 kHz.  The bag gets the same bytes."""
+    record = tap(publisher.topic_name) if tap is not None else None
+    if record is None:
+        return publisher.publish
+    publish = publisher.publish
+
+    def send(raw: bytes) -> None:
+        publish(raw)
+        record(raw)
+
+    return send
+
 
 PERIOD_PEAKS_TOPIC = "/saq/period_peaks"
 #: ``/saq/measurements`` channels (JointState ``name``; values in ``position``): the two
@@ -630,17 +655,18 @@ class PlantNode(Node):
     """ROS 2 wrapper around :class:`PlantCore`; see the module docstring."""
 
     def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
-                 node_name: str = "saq_plant", config: PlantConfig | None = None) -> None:
+                 node_name: str = "saq_plant", config: PlantConfig | None = None,
+                 tap: RecorderTap | None = None) -> None:
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [],
                          automatically_declare_parameters_from_overrides=False)
         values = declare_and_read(self, PLANT_PARAMETERS)
         self.config = config if config is not None else PlantConfig.from_values(values)
         self.core = PlantCore(self.config)
         q = _qos()
-        self._pub_clock = self.create_publisher(Clock, "/clock", q)
-        self._pub_imu = self.create_publisher(Imu, "/saq/imu", q)
-        self._pub_meas = self.create_publisher(JointState, "/saq/measurements", q)
-        self._pub_js = self.create_publisher(JointState, "/saq/joint_states", q)
+        self._send_clock = raw_sender(self.create_publisher(Clock, "/clock", q), tap)
+        self._send_imu = raw_sender(self.create_publisher(Imu, "/saq/imu", q), tap)
+        self._send_meas = raw_sender(self.create_publisher(JointState, "/saq/measurements", q), tap)
+        self._send_js = raw_sender(self.create_publisher(JointState, "/saq/joint_states", q), tap)
         self._pub_peaks = self.create_publisher(Float64MultiArray, PERIOD_PEAKS_TOPIC, q)
         self.create_subscription(Float64MultiArray, "/saq/damper_cmd", self._on_cmd, q, raw=True)
         self.create_subscription(Float64MultiArray, "/saq/excitation", self._on_excitation, excitation_qos())
@@ -690,15 +716,15 @@ class PlantNode(Node):
         stamp_ns = core.stamp_ns
         acc = float(core.last_acc)
         x3 = core.stepper.amplitude * y[S]
-        self._pub_meas.publish(self._lay_meas.pack(
+        self._send_meas(self._lay_meas.pack(
             stamp_ns, (float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), acc, float(y[V1]))))
         if full is None:
             full = core.k % self.config.publish_every == 0
         if full:
-            self._pub_clock.publish(self._lay_clock.pack(stamp_ns))
-            self._pub_imu.publish(self._lay_imu.pack(stamp_ns, acc))
+            self._send_clock(self._lay_clock.pack(stamp_ns))
+            self._send_imu(self._lay_imu.pack(stamp_ns, acc))
             st = core.stepper
-            self._pub_js.publish(self._lay_js.pack(
+            self._send_js(self._lay_js.pack(
                 stamp_ns, (float(y[X1]), float(y[X2]), float(x3)),
                 (float(y[V1]), float(y[V2]), float(st.amplitude * st.omega * y[C])),
                 (float(core.last_force), 0.0, 0.0)))

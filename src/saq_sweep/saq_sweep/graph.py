@@ -25,9 +25,13 @@ from typing import Any, Sequence
 
 from saq_plant.params import QuarterCarParams
 
+from .encoding import TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS
 from .steady import Transmissibility
 
-__all__ = ["GraphRun", "controller_defaults", "run_graph", "graph_sweep", "run_graph_sweep"]
+__all__ = ["GraphRun", "IN_PROCESS_TOPICS", "controller_defaults", "run_graph", "graph_sweep", "run_graph_sweep"]
+
+#: Recorded from the publishers in one process (``saq_plant.node.raw_sender``).
+IN_PROCESS_TOPICS = frozenset({TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS})
 
 
 class GraphRun:
@@ -123,14 +127,17 @@ def run_graph(
         rclpy.init(context=ctx)
     nodes: list[Any] = []
     try:
-        plant = PlantNode(context=ctx, config=pconf)
+        # The recorder takes the plant's and the controller's messages from their
+        # publishers (in-process recording: the same bytes, one DDS delivery less each);
+        # the window reports still reach the sweep through its subscription.
+        sweep = SweepNode(context=ctx, config=sconf, in_process_topics=IN_PROCESS_TOPICS)
+        nodes.append(sweep)
+        plant = PlantNode(context=ctx, config=pconf, tap=sweep.tap)
         nodes.append(plant)
         ctl = ControllerNode(context=ctx, config=ControllerConfig(
             law, law.name, _damper_model(law) == "table_a4", switch_timing=switch_timing, m1_kg=params.m1_kg,
-            m2_kg=params.m2_kg, v1_source=v1_source))
+            m2_kg=params.m2_kg, v1_source=v1_source), tap=sweep.tap)
         nodes.append(ctl)
-        sweep = SweepNode(context=ctx, config=sconf)
-        nodes.append(sweep)
         ex = EventsExecutor(context=ctx)
         for n in nodes:
             ex.add_node(n)

@@ -139,7 +139,10 @@ class SweepNode(Node):
     """Schedule + recorder; ``done`` (a Future) completes with the list of SteadyState."""
 
     def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
-                 node_name: str = "saq_sweep", config: SweepConfig | None = None) -> None:
+                 node_name: str = "saq_sweep", config: SweepConfig | None = None,
+                 in_process_topics: frozenset[str] = frozenset()) -> None:
+        """``in_process_topics``: topics whose publishers hand their bytes to :meth:`tap`
+        (the one-process graph); they are recorded from there, not subscribed to."""
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
         from saq_plant.node import declare_and_read
 
@@ -170,6 +173,8 @@ class SweepNode(Node):
                 continue  # recorded when published (the last end marker must not race the close)
             if self._bag is None and topic != PERIOD_PEAKS_TOPIC:
                 continue  # without a bag only the window reports are needed
+            if topic in in_process_topics and topic != PERIOD_PEAKS_TOPIC:
+                continue  # recorded through tap()
             cls = getattr(importlib.import_module(types[msgtype]), msgtype.rsplit("/", 1)[1])
             sub = self.create_subscription(cls, topic, self._recorder(topic), q, raw=True)
             if topic == PERIOD_PEAKS_TOPIC:
@@ -190,6 +195,13 @@ class SweepNode(Node):
                                f"bag {self.config.bag_path or '(none)'}")
 
     # -- recording ---------------------------------------------------------------------
+    def tap(self, topic: str) -> Any:
+        """The recorder callback for ``topic`` (``saq_plant.node.RecorderTap``), or None
+        without a bag or for a topic this node does not record that way."""
+        if self._bag is None or topic in _OWN_TOPICS or topic == PERIOD_PEAKS_TOPIC or topic not in self._handles:
+            return None
+        return self._recorder(topic)
+
     def _recorder(self, topic: str) -> Any:
         """Raw-subscription callback: write the serialized bytes as received.
 
