@@ -7,11 +7,24 @@ recorded in a bag, so that a report of a graph bag reproduces the run's CSV.
 
 Rule: converged when each of the last ``periodic_windows`` (3) windows agrees with the
 one before within ``tol`` and the distance still to go, extrapolated geometrically from
-the last three windows, is below ``extrapolated_tol``; or -- a sampled
-controller makes the response only quasi-periodic -- when the maxima over each of the
-last ``drift_blocks`` blocks of ``block`` windows (more if needed to span ``drift_s``
-seconds) agree with those of the last block within ``block_tol`` and the peaks inside the last block spread less than
-``block_spread``.
+the last three windows, is below ``extrapolated_tol``; or -- a sampled controller makes
+the response only quasi-periodic -- when the maxima over each of the last
+``drift_blocks`` blocks of ``block`` windows (more if needed to span ``drift_s``
+seconds) agree with those of the last block within ``block_tol`` and the peaks inside
+the last block spread less than ``block_spread``.  A frequency is given up as
+``not_converged`` only after ``max_periods`` windows *and* ``min_segment_s`` of
+simulated time.
+
+Why three windows: a transient that still swings by 100 % from window to window can
+bring two successive windows within 1e-4 by coincidence (type 3 at 95 rad/s, window 19
+of a sweep, all three peaks at once); three in a row do not.
+
+Why the extrapolation: a transient that decays by a factor r per period changes the
+peaks by e (1 - r) while it is still e away from steady.  At 150 rad/s the sprung mode
+(~1 Hz, Table 3.1) needs ~30 excitation periods to decay by 1/e, so two windows agree
+within 1e-4 while the peaks are still 0.3 % off.  The last two changes d1, d2 give
+r = d1/d2 and the distance to go, d1 r/(1 - r) (Aitken's Delta^2 estimate); a growing or
+alternating change with |r| >= 1 does not pass unless it is below 1 % of ``tol``.
 
 Why several blocks: a slowly decaying transient that beats against the forced response
 (type 3's "off" stage has no damping: at 95-150 rad/s it decays by 1/e in ~7 s, 100-180
@@ -22,21 +35,9 @@ seconds (10 s: over that span a 7 s transient moves the envelope by 3/4 of its d
 to go, so ``block_tol`` holds it to ~0.3 %); a truly quasi-periodic envelope does not
 drift at all.
 
-A frequency is given up as ``not_converged`` only after ``max_periods`` windows *and*
-``min_segment_s`` of simulated time: transients decay in time, not in excitation
-periods (type 3 at 150 rad/s needs ~100 s, 2 400 periods), while 400 periods at 1 rad/s
-are 42 minutes.
-
-Why the extrapolation: a transient that decays by a factor r per period changes the
-peaks by e (1 - r) while it is still e away from steady.  At 150 rad/s the sprung mode
-(~1 Hz, Table 3.1) needs ~30 excitation periods to decay by 1/e, so two windows agree
-within 1e-4 while the peaks are still 0.3 % off.  The last two changes d1, d2 give
-r = d1/d2 and the distance to go, d1 r/(1 - r) (Aitken's Delta^2 estimate); a growing or
-alternating change with |r| >= 1 does not pass unless it is below 1 % of ``tol``.
-
-Why three windows: a transient that still swings by 100 % from window to window can
-bring two successive windows within 1e-4 by coincidence (type 3 at 95 rad/s, window 19
-of a sweep, all three peaks at once); three in a row do not.
+Why a time floor: transients decay in time, not in excitation periods (type 3 at
+150 rad/s is steady after ~1 200 periods, 52 s), while 400 periods at 1 rad/s are
+42 minutes.
 """
 
 from __future__ import annotations
