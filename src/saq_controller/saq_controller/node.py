@@ -99,6 +99,12 @@ SWITCH_TIMINGS = ("predicted", "sampled")
 V1_SOURCES = ("state", "accelerometer")
 
 
+def default_v1_source(preset_name: str) -> str:
+    """x1' where ``v1_source`` is not given: the rig of §4.2 had an accelerometer and no
+    velocity sensor; elsewhere the plant's state, as the laws of Chapter 3 assume."""
+    return "accelerometer" if preset_name == "rig" else "state"
+
+
 @dataclass(frozen=True)
 class ControllerConfig:
     law: Law
@@ -142,7 +148,7 @@ class ControllerConfig:
         timing = str(values.get("switch_timing", "")) or ("sampled" if name == "rig" else "predicted")
         if timing not in SWITCH_TIMINGS:
             raise ParameterError(f"switch_timing: must be one of {', '.join(SWITCH_TIMINGS)} (got {timing!r})")
-        source = str(values.get("v1_source", "")) or ("accelerometer" if name == "rig" else "state")
+        source = str(values.get("v1_source", "")) or default_v1_source(name)
         if source not in V1_SOURCES:
             raise ParameterError(f"v1_source: must be one of {', '.join(V1_SOURCES)} (got {source!r})")
         return cls(law, law_name, bool(damper), float(values.get("input_filter_hz", 0.0)),

@@ -65,9 +65,10 @@ def controller_defaults(params: QuarterCarParams, switch_time_s: float, switch_t
     """The controller's switch timing and x1' source where not given: a shutter with a
     switching time cannot act inside a period (``sampled``), and the rig of §4.2 had an
     accelerometer, no velocity sensor (``accelerometer``)."""
+    from saq_controller.node import default_v1_source
+
     timing = switch_timing or ("sampled" if switch_time_s > 0.0 else "predicted")
-    source = v1_source or ("accelerometer" if params.name == "rig" else "state")
-    return timing, source
+    return timing, v1_source or default_v1_source(params.name)
 
 
 def run_graph(

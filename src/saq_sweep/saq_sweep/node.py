@@ -198,7 +198,7 @@ class SweepNode(Node):
     def tap(self, topic: str) -> Any:
         """The recorder callback for ``topic`` (``saq_plant.node.RecorderTap``), or None
         without a bag or for a topic this node does not record that way."""
-        if self._bag is None or topic in _OWN_TOPICS or topic == PERIOD_PEAKS_TOPIC or topic not in self._handles:
+        if topic in _OWN_TOPICS or topic == PERIOD_PEAKS_TOPIC or topic not in self._handles:  # no bag: no handles
             return None
         return self._recorder(topic)
 
