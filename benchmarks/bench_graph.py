@@ -32,29 +32,32 @@ import time
 from pathlib import Path
 
 
-def _law(name: str, p):
-    from saq_controller.laws import LawSettings, make_law
+def _law(name: str):
+    """The law with its default gains, as the graph takes it (``.build`` for the ideal engine)."""
+    from saq_controller.laws import LawChoice
 
-    return make_law(name, LawSettings(), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    return LawChoice.of(name)
 
 
 def throughput(a: argparse.Namespace) -> int:
     """Each case ``--repeat`` times, interleaved (the machine's speed drifts between
     runs); the best run is the least disturbed estimate, the range shows the noise."""
     from saq_plant.params import preset
-    from saq_sweep.graph import run_graph
+    from saq_sweep.graph import GraphOptions, run_graph
     from saq_sweep.steady import steady_state
 
     p = preset("chalasani")
-    law = _law(a.law, p)
+    law = _law(a.law)
+    ideal_law = law.build(omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
     # tol 1e-300, block > windows and no minimum segment time: exactly `windows`
     # periods (not_converged expected)
-    kw = dict(max_periods=a.windows, min_segment_s=0.0, tol=1e-300, block=a.windows + 1, publish_every=a.publish_every)
+    kw = dict(options=GraphOptions(max_periods=a.windows, min_segment_s=0.0, tol=1e-300, block=a.windows + 1,
+                                   publish_every=a.publish_every))
     runs: dict[str, list[float]] = {k: [] for k in ("ideal", "one", "one_nobag", "three", "ceiling")}
     startup = three_start = math.nan
     for _ in range(a.repeat):
         t0 = time.perf_counter()
-        r = steady_state(p, law, a.omega, 0.01, newton=False, tol=0.0, max_periods=a.windows)
+        r = steady_state(p, ideal_law, a.omega, 0.01, newton=False, tol=0.0, max_periods=a.windows)
         runs["ideal"].append(r.periods * 2 * math.pi / a.omega / (time.perf_counter() - t0))
         with tempfile.TemporaryDirectory() as tmp:
             run = run_graph(p, law, [a.omega], 0.01, bag_dir=Path(tmp) / "bag", **kw)
@@ -203,7 +206,7 @@ def echo_ceiling(n: int = 5000) -> float:
 def accuracy_table(a: argparse.Namespace) -> int:
     """Graph vs ideal, per law and control rate (markdown table on stdout)."""
     from saq_plant.params import preset
-    from saq_sweep.graph import run_graph
+    from saq_sweep.graph import GraphOptions, run_graph
     from saq_sweep.steady import steady_state
 
     p = preset("chalasani")
@@ -213,13 +216,15 @@ def accuracy_table(a: argparse.Namespace) -> int:
           " | ".join(f"{r:g} Hz: status, dT_acc, dT_susp, dT_tire" for r in rates) + " |")
     print("|---|---|---|---|" + "---|" * len(rates))
     for name in a.laws.split(","):
-        law = _law(name, p)
-        ideal = [steady_state(p, law, w, 0.01) for w in omegas]
+        law = _law(name)
+        ideal_law = law.build(omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+        ideal = [steady_state(p, ideal_law, w, 0.01) for w in omegas]
         runs = {}
         for rate in rates:
             t0 = time.perf_counter()
-            runs[rate] = run_graph(p, law, omegas, 0.01, control_rate_hz=rate, max_periods=a.max_periods,
-                                   switch_timing=a.switch_timing, v1_source=a.v1_source)
+            runs[rate] = run_graph(p, law, omegas, 0.01, options=GraphOptions(
+                control_rate_hz=rate, max_periods=a.max_periods, switch_timing=a.switch_timing,
+                v1_source=a.v1_source))
             print(f"# {name} {rate:g} Hz: wall {time.perf_counter() - t0:.1f} s, rtf {runs[rate].realtime_factor:.2f}",
                   file=sys.stderr, flush=True)
         for i, w in enumerate(omegas):
@@ -247,7 +252,7 @@ def main() -> int:
     ap.add_argument("--no-three", action="store_true")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each throughput case (best and all printed)")
     ap.add_argument("--table", action="store_true", help="graph vs ideal per law and control rate")
-    ap.add_argument("--laws", default="passive,type1,type2,type2star,type3,type4")
+    ap.add_argument("--laws", default=None, help="comma-separated (default: every law of the registry)")
     ap.add_argument("--omegas", default="8.16,30")
     ap.add_argument("--rates", default="250,1000,4000")
     ap.add_argument("--max-periods", type=int, default=400)
@@ -260,6 +265,10 @@ def main() -> int:
     a = ap.parse_args()
     if a.echo:
         return echo(a.echo, a.echo_n)
+    if a.laws is None:
+        from saq_controller.laws import LAWS
+
+        a.laws = ",".join(LAWS)
     return accuracy_table(a) if a.table else throughput(a)
 
 

@@ -90,7 +90,7 @@ def test_sweep_writes_csv_and_run_yaml(tmp_path):
 
 def test_sweep_same_numbers_as_library(tmp_path):
     """The CSV carries the library's numbers (repr round-trip), e.g. passive zeta = 0.25."""
-    from saq_controller.laws import LawSettings, make_law
+    from saq_controller.laws import make_law
     from saq_sweep.steady import steady_state
 
     out = tmp_path / "o"
@@ -98,7 +98,7 @@ def test_sweep_same_numbers_as_library(tmp_path):
                "--omega", "5:50:3", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     p = preset("chalasani")
-    lw = make_law("passive", LawSettings(zeta=0.25), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    lw = make_law("passive", {"zeta": 0.25}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
     for r in _rows(out / "transmissibility.csv"):
         ref = steady_state(p, lw, float(r["omega_rad_s"]), 0.01)
         assert float(r["T_acc"]) == ref.T_acc and float(r["T_tire"]) == ref.T_tire

@@ -22,7 +22,7 @@ import math
 import numpy as np
 import pytest
 
-from saq_controller.laws import LawSettings, make_law
+from saq_controller.laws import make_law
 from saq_plant.dampers import NISSAN_300ZX, damper_model
 from saq_plant.engine import QuarterCarSystem
 from saq_plant.params import PRESETS, preset
@@ -47,7 +47,7 @@ def closed_form_T(p, c_Ns_m: float, omega: float) -> tuple[float, float, float]:
 
 
 def _passive(zeta: float):
-    return make_law("passive", LawSettings(zeta=zeta), omega1_rad_s=P.omega1_rad_s, m1_kg=P.m1_kg)
+    return make_law("passive", {"zeta": zeta}, omega1_rad_s=P.omega1_rad_s, m1_kg=P.m1_kg)
 
 
 @pytest.mark.parametrize("zeta", [0.05, 0.25, 1.0])
@@ -98,7 +98,7 @@ def test_bilinear_passive_dissipates_and_is_grid_independent(setting):
     F_d (x1' - x2') is >= 0 at every history sample (a passive damper only dissipates),
     and the 50 mm amplitude drives |vr| past both break velocities (both slopes used).
     """
-    law = make_law("passive", LawSettings(damper_on=damper_model(setting)),
+    law = make_law("passive", dampers={"damper": damper_model(setting)},
                    omega1_rad_s=P.omega1_rad_s, m1_kg=P.m1_kg)
     d = NISSAN_300ZX[setting]
     A = 0.05

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from saq_controller.laws import LawSettings, make_law
+from saq_controller.laws import make_law
 from saq_plant.dampers import damper_model
 from saq_plant.engine import QuarterCarSystem, Simulator
 from saq_plant.params import preset
@@ -26,7 +26,8 @@ T_NAMES = ("T_acc", "T_susp", "T_tire")
 
 
 def law(name: str, **gains):
-    return make_law(name, LawSettings(**gains), omega1_rad_s=P.omega1_rad_s, m1_kg=P.m1_kg)
+    dampers = {k: gains.pop(k) for k in ("damper", "damper_on", "damper_off") if k in gains}
+    return make_law(name, gains, omega1_rad_s=P.omega1_rad_s, m1_kg=P.m1_kg, dampers=dampers)
 
 
 def rel(a: float, b: float) -> float:

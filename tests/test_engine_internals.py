@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from saq_controller.laws import LawSettings, make_law
+from saq_controller.laws import make_law
 from saq_plant.engine import V1, V2, X1, X2, expm
 from saq_plant.params import preset
 from saq_plant.stepper import DamperCommand, PlantStepper
@@ -24,7 +24,7 @@ def test_expm_matches_scipy(scale: float) -> None:
     assert np.max(np.abs(expm(A, d) - ref)) <= 1e-12 * np.max(np.abs(ref))
 
 
-def _lockstep_tacc(law_name: str, settings: LawSettings, omega: float, dt: float, periods: int) -> float:
+def _lockstep_tacc(law_name: str, settings: dict, omega: float, dt: float, periods: int) -> float:
     """Pure-Python lockstep loop: controller samples every dt, plant integrates exactly."""
     p = preset("chalasani")
     law = make_law(law_name, settings, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
@@ -53,9 +53,9 @@ def test_sky_hook_lockstep_approaches_ideal_as_control_rate_rises() -> None:
     force converges to the ideal engine as the control period shrinks."""
     p = preset("chalasani")
     w = p.omega1_rad_s
-    ideal = steady_state(p, make_law("type1", LawSettings(zeta=0.707), omega1_rad_s=w, m1_kg=p.m1_kg), w, 0.01).T_acc
-    err_1k = abs(_lockstep_tacc("type1", LawSettings(zeta=0.707), w, 1e-3, 30) / ideal - 1.0)
-    err_4k = abs(_lockstep_tacc("type1", LawSettings(zeta=0.707), w, 2.5e-4, 30) / ideal - 1.0)
+    ideal = steady_state(p, make_law("type1", {"zeta": 0.707}, omega1_rad_s=w, m1_kg=p.m1_kg), w, 0.01).T_acc
+    err_1k = abs(_lockstep_tacc("type1", {"zeta": 0.707}, w, 1e-3, 30) / ideal - 1.0)
+    err_4k = abs(_lockstep_tacc("type1", {"zeta": 0.707}, w, 2.5e-4, 30) / ideal - 1.0)
     assert err_1k < 0.02
     assert err_4k < err_1k
 
@@ -63,18 +63,18 @@ def test_sky_hook_lockstep_approaches_ideal_as_control_rate_rises() -> None:
 def test_passive_stepper_matches_ideal() -> None:
     p = preset("chalasani")
     w = 20.0
-    ideal = steady_state(p, make_law("passive", LawSettings(zeta=0.25), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg), w, 0.01).T_acc
+    ideal = steady_state(p, make_law("passive", {"zeta": 0.25}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg), w, 0.01).T_acc
     # end-of-step samples at 10 kHz: within the sampling error of the peak
-    assert abs(_lockstep_tacc("passive", LawSettings(zeta=0.25), w, 1e-4, 40) / ideal - 1.0) < 1e-4
+    assert abs(_lockstep_tacc("passive", {"zeta": 0.25}, w, 1e-4, 40) / ideal - 1.0) < 1e-4
 
 
 def test_commands_follow_law_kind() -> None:
     p = preset("chalasani")
     sig = {"z": -0.01, "vr": -0.1, "v1": 0.2}  # type 1 "off" stage (v1 * vr < 0)
-    t1 = make_law("type1", LawSettings(zeta=0.707), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    t1 = make_law("type1", {"zeta": 0.707}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
     kind, value, _ = t1.command(sig)
     assert kind == "force" and value == pytest.approx(t1.c_Ns_m * 0.2)  # demanded force, even when off
     assert t1.force(sig) == 0.0  # while the ideal law's force is zero
-    t4 = make_law("type4", LawSettings(zeta_on=0.707, zeta_off=0.05), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    t4 = make_law("type4", {"zeta_on": 0.707, "zeta_off": 0.05}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
     kind, value, _ = t4.command(sig)  # -z*vr = -0.001 < 0: off
     assert kind == "viscous" and value == pytest.approx(t4.c_off_Ns_m)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from saq_sweep import findings as F
-from saq_sweep.figures import Curve, HistoryKey, SweepKey, _params, probe_omegas
+from saq_sweep.figures import Curve, HistoryKey, SweepKey, params_for, probe_omegas
 
 pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
 
@@ -69,7 +69,7 @@ def test_tire_deflection_types_1_and_3_inferior_low_and_at_wheel_hop() -> None:
 
 def test_type2_chatters_instead_of_diverging() -> None:
     """Explained disagreement: type 2 slides on x1' = 0 (chattering), it never grows."""
-    p = _params("chalasani", 0.0)
+    p = params_for("chalasani", 0.0)
     law = Curve("type2", (("zeta", 0.707),)).make(p)
     sw = SweepKey("chalasani", Curve("type2", (("zeta", 0.707),)), (2.0, 30.0, 100.0), 0.01).compute()
     assert sw.status[0] == "converged"
@@ -80,7 +80,7 @@ def test_type2_chatters_instead_of_diverging() -> None:
 
 def test_type3_alpha_above_one_only_dissipates_and_stays_bounded() -> None:
     """Explained disagreement: no negative damping -- F_d·vr >= 0 and a bounded, converged response."""
-    wn1, wn2 = _params("chalasani", 0.0).natural_frequencies_rad_s()
+    wn1, wn2 = params_for("chalasani", 0.0).natural_frequencies_rad_s()
     c = Curve("type3", (("alpha", 1.5),), opts=(("max_periods", 60),))
     w = math.sqrt(wn1 * wn2)
     long = F.LongRunKey("chalasani", c, w, 0.01, periods=40).compute()
@@ -96,7 +96,7 @@ def test_type3_alpha_above_one_only_dissipates_and_stays_bounded() -> None:
 
 def test_rig_highly_damped_single_peak_and_firm_worst() -> None:
     """§4.6: single peak between the natural frequencies; firm > normal > soft in acceleration."""
-    rig = _params("rig", 0.0)
+    rig = params_for("rig", 0.0)
     wn1, wn2 = rig.natural_frequencies_rad_s()
     om = tuple(np.geomspace(2.0, 62.8, 14))
     peaks = {}
@@ -119,7 +119,7 @@ def test_type4_rig_switches_four_times_per_period() -> None:
 
 def test_probe_grid_bands() -> None:
     om, sl = probe_omegas("chalasani")
-    wn1, wn2 = _params("chalasani", 0.0).natural_frequencies_rad_s()
+    wn1, wn2 = params_for("chalasani", 0.0).natural_frequencies_rad_s()
     assert om[sl["n1"]][1] == pytest.approx(wn1)
     assert om[sl["n2"]][1] == pytest.approx(wn2)
     assert list(om) == sorted(om)

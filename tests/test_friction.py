@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from saq_controller.laws import LawSettings, make_law
+from saq_controller.laws import make_law
 from saq_plant.dampers import damper_model
 from saq_plant.params import RIG_GUIDE_FRICTION_N, preset
 from saq_sweep.steady import steady_state
@@ -18,23 +18,23 @@ from saq_sweep.steady import steady_state
 A_RIG = 6.35e-3  # 12.7 mm peak-to-peak (§4.2)
 
 
-def _rig_history(law_name: str, settings: LawSettings, omega: float):
+def _rig_history(law_name: str, dampers: dict, omega: float):
     p = preset("rig").with_friction(RIG_GUIDE_FRICTION_N)
-    law = make_law(law_name, settings, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    law = make_law(law_name, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg, dampers=dampers)
     r = steady_state(p, law, omega, A_RIG, history=True)
     assert r.status == "converged", r.reason
     return p, r
 
 
 @pytest.mark.parametrize(
-    "law_name, settings",
+    "law_name, dampers",
     [
-        ("passive", LawSettings(damper_on=damper_model("soft"))),
-        ("type4", LawSettings(damper_on=damper_model("firm"), damper_off=damper_model("soft"))),
+        ("passive", {"damper": damper_model("soft")}),
+        ("type4", {"damper_on": damper_model("firm"), "damper_off": damper_model("soft")}),
     ],
 )
-def test_stick_slip_bounds_and_dissipation(law_name: str, settings: LawSettings) -> None:
-    p, r = _rig_history(law_name, settings, 2.0)  # below the 3 rad/s break of §4.4
+def test_stick_slip_bounds_and_dissipation(law_name: str, dampers: dict) -> None:
+    p, r = _rig_history(law_name, dampers, 2.0)  # below the 3 rad/s break of §4.4
     h = r.history
     half = 0.5 * p.friction_N
     # Friction never exceeds its level, and opposes motion (dissipates) when slipping.
@@ -54,8 +54,8 @@ def test_friction_matters_at_low_frequency_only() -> None:
     """§4.4: friction dominates the measured response below ~3 rad/s, not above."""
     p0 = preset("rig")
     pf = p0.with_friction(RIG_GUIDE_FRICTION_N)
-    soft = LawSettings(damper_on=damper_model("soft"))
-    law = make_law("passive", soft, omega1_rad_s=p0.omega1_rad_s, m1_kg=p0.m1_kg)
+    soft = {"damper": damper_model("soft")}
+    law = make_law("passive", omega1_rad_s=p0.omega1_rad_s, m1_kg=p0.m1_kg, dampers=soft)
     rel = {}
     for w in (1.5, 30.0):
         with_f = steady_state(pf, law, w, A_RIG)

@@ -25,16 +25,21 @@ BIN = Path(sys.executable).parent
 SRC = Path(__file__).resolve().parents[1] / "src"
 
 
-def _law(name, params, **kw):
-    from saq_controller.laws import LawSettings, make_law
+def _law(name, **gains):
+    """The law as the graph takes it (``LawChoice``); ``.build(...)`` for the ideal engine."""
+    from saq_controller.laws import LawChoice
 
-    return make_law(name, LawSettings(**kw), omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
+    return LawChoice.of(name, gains)
 
 
-def _rig_type4(params):
-    from saq_plant.dampers import damper_model
+def _built(choice, params):
+    return choice.build(omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
 
-    return _law("type4", params, damper_on=damper_model("firm", 1.0), damper_off=damper_model("soft", 1.0))
+
+def _rig_type4():
+    from saq_controller.laws import LawChoice
+
+    return LawChoice.of("type4", damper="firm")  # Table A.4: firm on, soft off
 
 
 def _rel(g, i):
@@ -59,11 +64,11 @@ def test_graph_reproduces_ideal_engine_at_1kHz(ros_context, law_name, omegas):
     from saq_sweep.steady import steady_state
 
     p = preset("chalasani")
-    law = _law(law_name, p)
+    law = _law(law_name)
     run = run_graph(p, law, list(omegas), 0.01, context=ros_context, timeout_s=400)
     assert len(run.results) == len(omegas)
     for g in run.results:
-        ideal = steady_state(p, law, g.omega_rad_s, 0.01)
+        ideal = steady_state(p, _built(law, p), g.omega_rad_s, 0.01)
         if ideal.converged:
             assert g.status == "converged", (law_name, g.omega_rad_s, g.status)
             for gv, iv in ((g.T_acc, ideal.T_acc), (g.T_susp, ideal.T_susp), (g.T_tire, ideal.T_tire)):
@@ -81,16 +86,16 @@ def test_sampling_error_shrinks_with_control_rate_and_predicted_switching_remove
     estimate knows the commanded force steps -- at 1 kHz a quarter of the sampled 4 kHz
     error at most, and within 0.5 %."""
     from saq_plant.params import preset
-    from saq_sweep.graph import run_graph
+    from saq_sweep.graph import GraphOptions, run_graph
     from saq_sweep.steady import steady_state
 
     p = preset("chalasani")
-    law = _law("type2star", p)
-    ideal = steady_state(p, law, 30.0, 0.01)
+    law = _law("type2star")
+    ideal = steady_state(p, _built(law, p), 30.0, 0.01)
     assert ideal.converged
 
     def worst(rate: float, timing: str) -> float:
-        g = run_graph(p, law, [30.0], 0.01, control_rate_hz=rate, switch_timing=timing,
+        g = run_graph(p, law, [30.0], 0.01, options=GraphOptions(control_rate_hz=rate, switch_timing=timing),
                       context=ros_context, timeout_s=400).results[0]
         assert g.status == "converged", (rate, timing, g.status)
         return max(_rel(g.T_acc, ideal.T_acc), _rel(g.T_susp, ideal.T_susp), _rel(g.T_tire, ideal.T_tire))
@@ -108,15 +113,15 @@ def test_rig_switching_time_loses_the_sa_benefit_at_high_frequency(ros_context):
     little at 0.5-1 Hz and costs a lot above the switching limit; completed switches per
     period can never exceed T / 0.18 s."""
     from saq_plant.params import preset
-    from saq_sweep.graph import run_graph
+    from saq_sweep.graph import GraphOptions, run_graph
 
     p = preset("rig")
-    law = _rig_type4(p)
+    law = _rig_type4()
     hz = (0.5, 1.0, 2.0, 3.0)
     omegas = [2 * math.pi * f for f in hz]
-    kw = dict(control_rate_hz=1000.0, max_periods=120, context=ros_context, timeout_s=400)
-    instant = run_graph(p, law, omegas, 0.00635, switch_time_s=0.0, **kw).results
-    slow = run_graph(p, law, omegas, 0.00635, switch_time_s=0.18, **kw).results
+    kw = dict(context=ros_context, timeout_s=400)
+    instant = run_graph(p, law, omegas, 0.00635, options=GraphOptions(switch_time_s=0.0, max_periods=120), **kw).results
+    slow = run_graph(p, law, omegas, 0.00635, options=GraphOptions(switch_time_s=0.18, max_periods=120), **kw).results
     for f, a, b in zip(hz, instant, slow):
         assert a.status == "converged" and b.status == "converged", (f, a.status, b.status)
         assert math.isfinite(b.switches_per_period)
@@ -202,7 +207,7 @@ def test_three_processes_write_the_same_csv_as_one(ros_context, tmp_path):
 
     p = preset("chalasani")
     omegas = (8.16, 20.0, 40.0)
-    one = run_graph(p, _law("type3", p), list(omegas), 0.01, context=ros_context, timeout_s=300)
+    one = run_graph(p, _law("type3"), list(omegas), 0.01, context=ros_context, timeout_s=300)
     csv_one = Transmissibility.from_results(one.results).to_csv()
     assert all(r.converged for r in one.results)
 

@@ -19,10 +19,15 @@ def _spin_until(ex, cond, timeout_s=60.0):
     return cond()
 
 
-def _law(name, params, **kw):
-    from saq_controller.laws import LawSettings, make_law
+def _law(name, **gains):
+    """The law as the graph takes it (``LawChoice``); ``.build(...)`` for the ideal engine."""
+    from saq_controller.laws import LawChoice
 
-    return make_law(name, LawSettings(**kw), omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
+    return LawChoice.of(name, gains)
+
+
+def _built(choice, params):
+    return choice.build(omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
 
 
 def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
@@ -33,10 +38,10 @@ def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
     from saq_sweep.steady import steady_state
 
     p = preset("chalasani")
-    law = _law("passive", p)
+    law = _law("passive")
     run = run_graph(p, law, [8.16, 30.0], 0.01, bag_dir=tmp_path / "bag", context=ros_context, timeout_s=240)
     for r in run.results:
-        ideal = steady_state(p, law, r.omega_rad_s, 0.01)
+        ideal = steady_state(p, _built(law, p), r.omega_rad_s, 0.01)
         assert r.status == "converged"
         for g, i in ((r.T_acc, ideal.T_acc), (r.T_susp, ideal.T_susp), (r.T_tire, ideal.T_tire)):
             assert abs(g / i - 1) < 0.02
@@ -69,7 +74,7 @@ def test_one_process_recording_keeps_every_lockstep_exchange(ros_context, tmp_pa
     from saq_sweep.graph import IN_PROCESS_TOPICS, run_graph
 
     p = preset("chalasani")
-    run = run_graph(p, _law("type2star", p), [30.0], 0.01, bag_dir=tmp_path / "bag", context=ros_context,
+    run = run_graph(p, _law("type2star"), [30.0], 0.01, bag_dir=tmp_path / "bag", context=ros_context,
                     timeout_s=240)
     assert run.results[0].status == "converged"
     dt_ns = 1_000_000
@@ -188,12 +193,13 @@ def test_cli_rejects_unknown_law_in_one_line(repo_root, tmp_path):
 
 def test_lockstep_is_deterministic(ros_context):
     from saq_plant.params import preset
-    from saq_sweep.graph import run_graph
+    from saq_sweep.graph import GraphOptions, run_graph
 
     p = preset("chalasani")
-    law = _law("type4", p)
-    a = run_graph(p, law, [20.0], 0.01, context=ros_context, max_periods=60, timeout_s=200)
-    b = run_graph(p, law, [20.0], 0.01, context=ros_context, max_periods=60, timeout_s=200)
+    law = _law("type4")
+    options = GraphOptions(max_periods=60)
+    a = run_graph(p, law, [20.0], 0.01, context=ros_context, options=options, timeout_s=200)
+    b = run_graph(p, law, [20.0], 0.01, context=ros_context, options=options, timeout_s=200)
     assert [(r.T_acc, r.T_susp, r.T_tire, r.periods) for r in a.results] == \
         [(r.T_acc, r.T_susp, r.T_tire, r.periods) for r in b.results]
     assert all(math.isfinite(r.T_acc) for r in a.results) or a.results[0].status != "converged"

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from saq_controller.laws import LawSettings, make_law
+from saq_controller.laws import LawChoice
 from saq_plant.params import preset
 
 
@@ -24,15 +24,17 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Float64MultiArray
 
-    from saq_controller.node import ControllerConfig, ControllerNode
+    from rclpy.parameter import Parameter
+
+    from saq_controller.node import ControllerNode
     from saq_sweep.bagio import BagReader
-    from saq_sweep.graph import run_graph
+    from saq_sweep.graph import GraphOptions, run_graph
     from saq_sweep.replay_node import ReplayConfig, ReplayNode
 
     p = preset("chalasani")
-    law = make_law("type4", LawSettings(zeta_on=0.707, zeta_off=0.05), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    law = LawChoice.of("type4", {"zeta_on": 0.707, "zeta_off": 0.05})
     bag = tmp_path / "graph_bag"
-    run_graph(p, law, [25.0], 0.01, bag_dir=bag, context=ros_context, max_periods=60)
+    run_graph(p, law, [25.0], 0.01, bag_dir=bag, context=ros_context, options=GraphOptions(max_periods=60))
     with BagReader(bag) as reader:
         logged = [tuple(m.data) for _, _, m in reader.messages("/saq/damper_cmd")]
         n_meas = reader.count("/saq/measurements")
@@ -42,8 +44,8 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
 
     # the graph's controller configuration: predicted switch timing (7-value commands)
     assert {len(row) for row in logged} == {7} and any(row[4] > 0 for row in logged)
-    cfg = ControllerConfig(law, "type4", False, switch_timing="predicted", m1_kg=p.m1_kg)
-    ctl = ControllerNode(context=ros_context, config=cfg, node_name="replayed_controller")
+    overrides = [Parameter(k, value=v) for k, v in {**law.ros_parameters(), "switch_timing": "predicted"}.items()]
+    ctl = ControllerNode(context=ros_context, parameter_overrides=overrides, node_name="replayed_controller")
     rep = ReplayNode(
         context=ros_context,
         config=ReplayConfig(bag=str(bag), rate=0.0, only=("/saq/measurements",), clock=False,
@@ -88,7 +90,7 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
 def test_model_validation_against_synthetic_rig_recording(tmp_path, ros_context) -> None:
     """(b): the recorded base motion drives the plant; with the model that made the
     (noise-free) recording, the model's transmissibility matches the measured one."""
-    from saq_plant.dampers import damper_model
+    from saq_sweep.graph import GraphOptions
     from saq_sweep.report import TopicMapping
     from saq_sweep.rigbag import NoiseLevels, RigRun, generate_rig_bag
     from saq_sweep.validate import validate_model
@@ -100,9 +102,9 @@ def test_model_validation_against_synthetic_rig_recording(tmp_path, ros_context)
                      noise=NoiseLevels(0.0, 0.0, 0.0, 0.0, 0.0), record_periods=6)
     mapping = TopicMapping.from_yaml(Path(__file__).resolve().parents[1] / "bags" / "rig_mapping.yaml")
     p = preset("rig")
-    law = make_law("passive", LawSettings(damper_on=damper_model("firm")), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    law = LawChoice.of("passive", damper="firm")
     v = validate_model(tmp_path / "rig" / "synthetic_passive_firm", p, law, tmp_path / "val",
-                       mapping=mapping, context=ros_context, switch_time_s=0.0)
+                       mapping=mapping, context=ros_context, options=GraphOptions(switch_time_s=0.0))
     assert abs(v.amplitude_m - 6.35e-3) < 1e-5
     ok = [s == "converged" for s in v.measured.status]
     assert sum(ok) == 2

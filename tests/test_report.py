@@ -349,13 +349,13 @@ def test_write_report_and_plots(bags, tmp_path):
 
 
 def test_history_plots(tmp_path):
-    from saq_controller.laws import LawSettings, make_law
+    from saq_controller.laws import make_law
     from saq_plant.params import preset
     from saq_sweep.history_plots import plot_lissajous, plot_time_history
     from saq_sweep.steady import steady_state
 
     p = preset('chalasani')
-    law = make_law('type1', LawSettings(zeta=0.25), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    law = make_law('type1', {'zeta': 0.25}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
     r = steady_state(p, law, 0.5 * p.omega1_rad_s, 0.01, history=True)
     assert r.history is not None
     h = plot_time_history(r.history, tmp_path / 'hist.png')
@@ -398,8 +398,8 @@ def test_cli_several_bags_overlaid(bags, tmp_path):
 
 
 def test_report_cmd_imports_light():
-    """report_cmd's top level imports only argparse/pathlib/typing."""
-    code = ('import sys; import saq_sweep.report_cmd; '
+    """report_cmd's top level (with the CLI's shared helpers) imports no numerics."""
+    code = ('import sys; import saq_sweep.cli.report_cmd; '
             'bad = [m for m in ("numpy", "rosbags", "matplotlib", "saq_sweep.report") if m in sys.modules]; '
             'print(bad); sys.exit(1 if bad else 0)')
     r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from saq_controller.laws import LawSettings, make_law
+from saq_controller.laws import LawChoice
 from saq_plant.params import preset
 
 
@@ -16,7 +16,7 @@ def test_report_of_graph_bag_reproduces_the_run(tmp_path, ros_context) -> None:
     from saq_sweep.steady import Transmissibility
 
     p = preset("chalasani")
-    law = make_law("type4", LawSettings(zeta_on=0.707, zeta_off=0.05), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    law = LawChoice.of("type4", {"zeta_on": 0.707, "zeta_off": 0.05})
     bag = tmp_path / "bag"
     run = run_graph(p, law, [8.16, 30.0], 0.01, bag_dir=bag, context=ros_context)
     swept = Transmissibility.from_results(run.results)

@@ -131,7 +131,7 @@ def test_switching_time_180_ms(small):
 
 
 def test_report_recovers_ideal_transmissibility(small):
-    from saq_controller.laws import LawSettings, make_law
+    from saq_controller.laws import make_law
     from saq_plant.dampers import damper_model
     from saq_plant.params import preset
     from saq_sweep.report import TopicMapping, analyze_bag
@@ -144,7 +144,7 @@ def test_report_recovers_ideal_transmissibility(small):
     assert all(q.converged for q in rep.segments)
     assert all(q.amplitude_m == pytest.approx(6.35e-3, rel=2e-3) for q in rep.segments)
     p = preset('rig').with_friction(8.6)
-    law = make_law('passive', LawSettings(damper_on=damper_model('firm')),
+    law = make_law('passive', dampers={'damper': damper_model('firm')},
                    omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
     ideal = sweep(p, law, 2 * math.pi * np.array([2.0, 3.0, 5.0]), 6.35e-3)
     for name in ('T_acc', 'T_susp', 'T_tire'):
@@ -162,7 +162,7 @@ def test_generate_refuses_non_empty_out(tmp_path):
 
 def test_make_rig_bag_command(tmp_path, monkeypatch, capsys):
     from saq_sweep import cli
-    from saq_sweep.rigbag_cmd import register, run
+    from saq_sweep.cli.rigbag_cmd import register, run
 
     small_runs = (RigRun('passive_soft', 'passive', (3.0,), setting='soft'),)
     monkeypatch.setattr(rigbag, 'generate_rig_bag', functools.partial(generate_rig_bag, runs=small_runs))
@@ -174,9 +174,7 @@ def test_make_rig_bag_command(tmp_path, monkeypatch, capsys):
     assert info['seed'] == 3 and info['synthetic'] is True
     with pytest.raises(cli.CliError, match='not empty'):
         run(argparse.Namespace(out=out, seed=0))
-    # registered as a plug-in sub-command (temporarily, whether or not cli lists it)
-    if 'saq_sweep.rigbag_cmd' not in cli._PLUGIN_COMMANDS:
-        monkeypatch.setattr(cli, '_PLUGIN_COMMANDS', cli._PLUGIN_COMMANDS + ('saq_sweep.rigbag_cmd',))
+    assert cli.COMMANDS['make-rig-bag'] == 'rigbag_cmd'
     assert cli.main(['make-rig-bag', '--out', str(out)]) == 2
     assert 'saq make-rig-bag: error: --out:' in capsys.readouterr().err
     assert callable(register)

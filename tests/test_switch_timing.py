@@ -121,11 +121,11 @@ def test_plant_switches_inside_the_period_only_with_an_instant_actuator():
 def _lockstep_worst(law_name: str, omega: float, timing: str, windows: int, v1_source: str = "accelerometer") -> float:
     """Largest relative difference of the last 20 window peaks to the ideal engine, in
     the graph's exchange without ROS (PlantCore <-> ControllerCore, 1 kHz)."""
-    from saq_controller.laws import LawSettings, make_law
+    from saq_controller.laws import make_law
     from saq_sweep.steady import steady_state
 
     p = preset("chalasani")
-    ideal = steady_state(p, make_law(law_name, LawSettings(), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg), omega, 0.01)
+    ideal = steady_state(p, make_law(law_name, {}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg), omega, 0.01)
     assert ideal.converged
     ref = np.array([ideal.T_acc, ideal.T_susp, ideal.T_tire]) * 0.01 * omega
     cfg = PlantConfig.from_values({"preset": "chalasani", "control_period_s": DT, "switch_time_s": 0.0})

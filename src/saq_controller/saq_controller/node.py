@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -67,7 +68,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from saq_plant.cdr import FixedLayout, read_joint_state_position
 from saq_plant.stepper import SWITCH_SUBSTEPS
 
-from .laws import Law, LawError, LawSettings, make_law
+from .laws import LAWS, Law, LawChoice, law_class
 
 __all__ = ["ControllerConfig", "ControllerCore", "ControllerNode", "CONTROLLER_PARAMETERS", "main"]
 
@@ -75,34 +76,29 @@ _NAN = float("nan")
 RCLError = _rclpy.RCLError
 
 CONTROLLER_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
-    "law": (str, "passive", "SA law: passive, type1, type2, type2star, type3, type4 (Table 2.1, §3.4.2)", None),
+    "law": (str, "passive", f"SA law: {', '.join(LAWS)} (saq laws lists each with its gains)", None),
     "preset": (str, "chalasani", "parameter set whose m1 and w1 scale the gains (c = 2 zeta w1 m1)", None),
     "m1_kg": (float, 0.0, "sprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
     "k1_N_m": (float, 0.0, "suspension stiffness (N/m); 0 = preset value", (0.0, 1.0e8)),
-    "zeta": (float, -1.0, "zeta of passive/type1/type2/type2star; -1 = law default", (-1.0, 100.0)),
-    "zeta0": (float, -1.0, "parallel passive zeta0 of type2star; -1 = default", (-1.0, 100.0)),
-    "alpha": (float, -1.0, "tuning factor alpha of type3 (Eq. 2.11); -1 = default", (-1.0, 100.0)),
-    "zeta_on": (float, -1.0, "zeta_on of type4 (Eq. 2.12); -1 = default", (-1.0, 100.0)),
-    "zeta_off": (float, -1.0, "zeta_off of type4; -1 = default", (-1.0, 100.0)),
-    "damper": (str, "", "Table A.4 damper models: '' (viscous), or firm/normal/soft (passive), any of them for type4 (firm on / soft off)", None),
+    "m2_kg": (float, 0.0, "unsprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
+    "damper": (str, "", "Table A.4 damper models: '' (viscous) or firm/normal/soft, for the laws that take them "
+               "(saq laws)", None),
     "capacity": (float, 1.0, "Table A.4 damper capacity scale", (0.01, 1.0)),
     "input_filter_hz": (float, 0.0, "first-order low-pass on every input (Hz); 0 = off", (0.0, 1.0e5)),
     "v1_leak_hz": (float, 0.0, "corner of the leaky accelerometer integrator (Hz); 0 = pure trapezoidal", (0.0, 100.0)),
     "v1_source": (str, "", "x1' of the laws: 'state' (the plant's sprung_velocity channel) or 'accelerometer' "
-                  "(integrated x1''); '' = state (accelerometer with the rig preset)", None),
+                  "(integrated x1''); '' = the preset's hardware (accelerometer on the rig)", None),
     "switch_timing": (str, "", "'predicted': on-off laws switch inside the period at the extrapolated zero of Phi, "
-                      "force laws hold F* of mid-period; 'sampled': plain zero-order hold; '' = predicted "
-                      "(sampled with the rig preset)", None),
+                      "force laws hold F* of mid-period; 'sampled': plain zero-order hold; '' = the preset's "
+                      "hardware (sampled with the rig's 180 ms damper)", None),
 }
 
-SWITCH_TIMINGS = ("predicted", "sampled")
-V1_SOURCES = ("state", "accelerometer")
 
-
-def default_v1_source(preset_name: str) -> str:
-    """x1' where ``v1_source`` is not given: the rig of §4.2 had an accelerometer and no
-    velocity sensor; elsewhere the plant's state, as the laws of Chapter 3 assume."""
-    return "accelerometer" if preset_name == "rig" else "state"
+def law_parameters(law: type[Law]) -> dict[str, tuple[type, Any, str, tuple[float, float] | None]]:
+    """The gain parameters of ``law``, declared after ``law`` is read: each with the law's
+    default and range from the registry, so ``ros2 param get`` shows the value in use."""
+    return {g.name: (float, g.default, f"{g.symbol} ({g.unit}) of {law.name}: {g.help}", (g.low, g.high))
+            for g in law.gain_schema}
 
 
 @dataclass(frozen=True)
@@ -118,41 +114,29 @@ class ControllerConfig:
     v1_source: str = "state"
 
     @classmethod
-    def from_values(cls, values: dict[str, Any]) -> "ControllerConfig":
-        from saq_plant.dampers import damper_model
-        from saq_plant.params import ParameterError, preset
+    def from_values(cls, values: Mapping[str, Any]) -> "ControllerConfig":
+        """From ROS parameter values (or any mapping: missing keys take the defaults);
+        the law's gains under their registry names."""
+        from saq_plant.params import ParameterError, V1_SOURCES, SWITCH_TIMINGS, hardware_profile, preset
 
         name = str(values.get("preset", "chalasani"))
         base = preset(name)  # ParameterError naming ``preset`` if unknown
         m1 = float(values.get("m1_kg", 0.0)) or base.m1_kg
         k1 = float(values.get("k1_N_m", 0.0)) or base.k1_N_m
-        law_name = str(values.get("law", "passive"))
-
-        def g(key: str) -> float | None:
-            v = float(values.get(key, -1.0))
-            return None if v < 0.0 else v
-
-        damper = str(values.get("damper", ""))
-        on = off = None
-        if damper:
-            cap = float(values.get("capacity", 1.0))
-            if law_name == "passive":
-                on = damper_model(damper, cap)
-            elif law_name == "type4":
-                on, off = damper_model("firm", cap), damper_model("soft", cap)
-            else:
-                raise LawError(f"damper: damper models apply to passive and type4, not {law_name}")
-        settings = LawSettings(zeta=g("zeta"), zeta0=g("zeta0"), alpha=g("alpha"), zeta_on=g("zeta_on"),
-                               zeta_off=g("zeta_off"), damper_on=on, damper_off=off)
-        law = make_law(law_name, settings, omega1_rad_s=math.sqrt(k1 / m1), m1_kg=m1)
-        timing = str(values.get("switch_timing", "")) or ("sampled" if name == "rig" else "predicted")
+        m2 = float(values.get("m2_kg", 0.0)) or base.m2_kg
+        law_cls = law_class(str(values.get("law", "passive")))
+        gains = {g.name: values[g.name] for g in law_cls.gain_schema if g.name in values}
+        choice = LawChoice.of(law_cls.name, gains, str(values.get("damper", "")), float(values.get("capacity", 1.0)))
+        law = choice.build(omega1_rad_s=math.sqrt(k1 / m1), m1_kg=m1)
+        hardware = hardware_profile(name)
+        timing = str(values.get("switch_timing", "")) or hardware.switch_timing
         if timing not in SWITCH_TIMINGS:
             raise ParameterError(f"switch_timing: must be one of {', '.join(SWITCH_TIMINGS)} (got {timing!r})")
-        source = str(values.get("v1_source", "")) or default_v1_source(name)
+        source = str(values.get("v1_source", "")) or hardware.v1_source
         if source not in V1_SOURCES:
             raise ParameterError(f"v1_source: must be one of {', '.join(V1_SOURCES)} (got {source!r})")
-        return cls(law, law_name, bool(damper), float(values.get("input_filter_hz", 0.0)),
-                   float(values.get("v1_leak_hz", 0.0)), timing, m1, base.m2_kg, source)
+        return cls(law, law_cls.name, bool(choice.damper), float(values.get("input_filter_hz", 0.0)),
+                   float(values.get("v1_leak_hz", 0.0)), timing, m1, m2, source)
 
 
 class _LowPass:
@@ -210,10 +194,20 @@ class ControllerCore:
         self._a_prev, self._t_prev, self._vr_prev = acc, stamp_ns, vr
         if dt > 0.0:
             self._dt_prev = dt
-        out = {"z": z, "vr": vr, "v1": self.v1, "acc": acc}
+        # every signal of saq_plant.signals.SIGNALS: x2' = x1' - vr (estimate plus LVT)
+        out = {"z": z, "vr": vr, "v1": self.v1, "v2": self.v1 - vr, "acc": acc}
         if vr_rate is not None:
             out["vr_rate"] = vr_rate
         return out
+
+    @staticmethod
+    def signal_rates(sig: Mapping[str, float]) -> dict[str, float | None]:
+        """d/dt of each law signal from one sample: z' = vr, x1'' from the accelerometer,
+        vr' from the backward difference of vr (None before the second sample), and
+        x2'' = x1'' - vr'."""
+        vr_rate = sig.get("vr_rate")
+        return {"v1": sig["acc"], "z": sig["vr"], "vr": vr_rate,
+                "v2": None if vr_rate is None else sig["acc"] - vr_rate}
 
     def _stage(self, on: bool) -> tuple[Any, float, float]:
         """(force spec, mode code, coefficient) of the law's stage ``on``."""
@@ -228,7 +222,7 @@ class ControllerCore:
     def _crossing(self, sig: dict[str, float], dt: float) -> float | None:
         """First zero of a factor of Phi inside (0, dt), each extrapolated to first order,
         rounded to the plant's switching grid q dt / SWITCH_SUBSTEPS (0 <= q <= 64)."""
-        rates = {"v1": sig["acc"], "z": sig["vr"], "vr": sig.get("vr_rate")}
+        rates = self.signal_rates(sig)
         best = None
         for name in self.law.factors:
             value, rate = sig[name], rates.get(name)
@@ -245,8 +239,9 @@ class ControllerCore:
     def _ahead(sig: dict[str, float], t: float) -> dict[str, float]:
         """The law signals ``t`` seconds after the sample, to first order: z' = vr,
         x1'' from the accelerometer, vr' from the backward difference of vr."""
-        return {"z": sig["z"] + sig["vr"] * t, "vr": sig["vr"] + sig.get("vr_rate", 0.0) * t,
-                "v1": sig["v1"] + sig["acc"] * t}
+        vr_rate = sig.get("vr_rate", 0.0)
+        return {"z": sig["z"] + sig["vr"] * t, "vr": sig["vr"] + vr_rate * t,
+                "v1": sig["v1"] + sig["acc"] * t, "v2": sig["v2"] + (sig["acc"] - vr_rate) * t}
 
     def _force_command(self, spec: Any, sig: dict[str, float], dt: float, seq: float) -> list[float]:
         """Continuous law, predicted timing: F* extrapolated to first order over the coming
@@ -346,14 +341,14 @@ class ControllerNode(Node):
     """ROS 2 wrapper around :class:`ControllerCore`; answers each measurement once."""
 
     def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
-                 node_name: str = "saq_controller", config: ControllerConfig | None = None,
-                 tap: Any = None) -> None:
+                 node_name: str = "saq_controller", tap: Any = None) -> None:
         """``tap``: in-process recording (``saq_plant.node.raw_sender``), one-process graph only."""
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
         from saq_plant.node import declare_and_read, raw_sender
 
         values = declare_and_read(self, CONTROLLER_PARAMETERS)
-        self.config = config if config is not None else ControllerConfig.from_values(values)
+        values.update(declare_and_read(self, law_parameters(law_class(str(values["law"])))))
+        self.config = ControllerConfig.from_values(values)
         self.core = ControllerCore(self.config)
         q = _qos()
         self._send = raw_sender(self.create_publisher(Float64MultiArray, "/saq/damper_cmd", q), tap)
@@ -364,7 +359,8 @@ class ControllerNode(Node):
         self.commands_sent = 0
         self._warned_no_v1 = False
         timing = f", switch timing {self.config.switch_timing}" if self.config.law.kind != "passive" else ""
-        source = f", x1' from {self.config.v1_source}" if "v1" in self.config.law.factors or self.config.law.kind == "continuous" else ""
+        absolute = {"v1", "v2"} & set(self.config.law.signals)
+        source = f", x1' from {self.config.v1_source}" if absolute else ""
         self.get_logger().info(f"controller: law {self.config.law_name} {self.config.law.gains()}{timing}{source}")
 
     def _on_meas(self, raw: bytes) -> None:

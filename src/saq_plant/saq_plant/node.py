@@ -68,7 +68,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from .cdr import FixedLayout, read_float64_array, read_joint_state_position  # noqa: F401 (re-exported)
 
 from .engine import C, ONE, S, V1, V2, X1, X2
-from .params import ParameterError, QuarterCarParams, preset
+from .params import PRESETS, ParameterError, QuarterCarParams, hardware_profile, preset
 from .stepper import FAILSAFE_KINDS, SWITCH_SUBSTEPS, DamperCommand, PlantStepper
 
 __all__ = [
@@ -128,7 +128,7 @@ PLANT_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
     "capacity": (float, 1.0, "Table A.4 damper capacity scale (Figs. 4.10-4.21)", (0.01, 1.0)),
     "integration_step_s": (float, 0.0, "max internal integration step (s); 0 = automatic (the engine splits the control period as needed)", (0.0, 0.1)),
     "control_period_s": (float, 0.001, "control period: one lockstep exchange (s); 1 kHz default", (1.0e-5, 1.0)),
-    "switch_time_s": (float, -1.0, "damper switching time (s); -1 = preset default (rig 0.18 s, §4.2; else 0)", (-1.0, 10.0)),
+    "switch_time_s": (float, -1.0, "damper switching time (s); -1 = the preset's hardware (rig 0.18 s, §4.2; else 0)", (-1.0, 10.0)),
     "failsafe_mode": (str, "normal", "damper when commands stop: normal, soft, firm (Table A.4) or passive", None),
     "failsafe_zeta": (float, 0.25, "damping ratio of the passive fail-safe coefficient", (0.0, 10.0)),
     "failsafe_timeout_s": (float, 0.5, "wall-clock time without commands before fail-safe (s)", (0.001, 3600.0)),
@@ -178,6 +178,18 @@ class PlantConfig:
     def period_ns(self) -> int:
         return int(round(self.control_period_s * 1e9))
 
+    def ros_parameters(self) -> dict[str, Any]:
+        """The node parameters that give this configuration (the one-process graph): the
+        masses and stiffnesses explicitly, so that parameters of no preset are exact."""
+        p = self.params
+        return {"preset": p.name if p.name in PRESETS else "chalasani", "m1_kg": p.m1_kg, "m2_kg": p.m2_kg,
+                "k1_N_m": p.k1_N_m, "k2_N_m": p.k2_N_m, "friction_N": p.friction_N,
+                "damper_model": self.damper_model, "capacity": float(self.capacity),
+                "integration_step_s": float(self.integration_step_s), "control_period_s": float(self.control_period_s),
+                "switch_time_s": float(self.switch_time_s), "failsafe_mode": self.failsafe_mode,
+                "failsafe_zeta": float(self.failsafe_zeta), "failsafe_timeout_s": float(self.failsafe_timeout_s),
+                "republish_s": float(self.republish_s), "publish_every": int(self.publish_every)}
+
     def failsafe_command(self) -> DamperCommand:
         if self.failsafe_mode == "passive":
             return DamperCommand("viscous", coefficient_Ns_m=self.params.c_from_zeta(self.failsafe_zeta))
@@ -195,7 +207,7 @@ class PlantConfig:
         params = QuarterCarParams(**kw, friction_N=float(values.get("friction_N", 0.0)), name=name)
         st = float(values.get("switch_time_s", -1.0))
         if st < 0.0:
-            st = 0.18 if name == "rig" else 0.0
+            st = hardware_profile(name).switch_time_s
         return cls(
             params=params,
             damper_model=str(values.get("damper_model", "viscous")),
@@ -655,12 +667,11 @@ class PlantNode(Node):
     """ROS 2 wrapper around :class:`PlantCore`; see the module docstring."""
 
     def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
-                 node_name: str = "saq_plant", config: PlantConfig | None = None,
-                 tap: RecorderTap | None = None) -> None:
+                 node_name: str = "saq_plant", tap: RecorderTap | None = None) -> None:
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [],
                          automatically_declare_parameters_from_overrides=False)
         values = declare_and_read(self, PLANT_PARAMETERS)
-        self.config = config if config is not None else PlantConfig.from_values(values)
+        self.config = PlantConfig.from_values(values)
         self.core = PlantCore(self.config)
         q = _qos()
         self._send_clock = raw_sender(self.create_publisher(Clock, "/clock", q), tap)

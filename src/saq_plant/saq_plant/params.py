@@ -29,6 +29,11 @@ from typing import Any
 __all__ = [
     "QuarterCarParams",
     "PRESETS",
+    "HardwareProfile",
+    "hardware_profile",
+    "switch_timing_for",
+    "SWITCH_TIMINGS",
+    "V1_SOURCES",
     "RIG_GUIDE_FRICTION_N",
     "ParameterError",
     "preset",
@@ -108,6 +113,50 @@ PRESETS: Mapping[str, QuarterCarParams] = MappingProxyType(
         "vehicle": QuarterCarParams(264.0, 44.0, 24500.0, 175000.0, name="vehicle"),
     }
 )
+
+
+#: How the controller times an on-off switch: inside the control period at the predicted
+#: zero of Phi, or at samples only (zero-order hold); see ``saq_controller.node``.
+SWITCH_TIMINGS = ("predicted", "sampled")
+#: Where the controller's x1' comes from: the plant's state or the integrated accelerometer.
+V1_SOURCES = ("state", "accelerometer")
+
+
+def switch_timing_for(switch_time_s: float) -> str:
+    """The default switch timing for a damper that needs ``switch_time_s`` per switch: a
+    shutter with a switching time cannot act inside a control period (``sampled``); an
+    instant actuator switches at the predicted instant (``predicted``)."""
+    return "sampled" if switch_time_s > 0.0 else "predicted"
+
+
+@dataclass(frozen=True)
+class HardwareProfile:
+    """What a preset's hardware implies for the node graph's defaults.
+
+    ``switch_time_s``: damper switching time (the rig's Nissan 300ZX damper needs 180 ms,
+    §4.2); ``v1_source``: the rig had an accelerometer and no velocity sensor (§4.2), so
+    its controller integrates x1''; ``guide_friction_N``: the rig's measured guide
+    friction (Eq. 5.1), offered as ``--friction`` but not on by default.
+    """
+
+    switch_time_s: float = 0.0
+    v1_source: str = "state"
+    guide_friction_N: float = 0.0
+
+    @property
+    def switch_timing(self) -> str:
+        return switch_timing_for(self.switch_time_s)
+
+
+HARDWARE: Mapping[str, HardwareProfile] = MappingProxyType(
+    {"rig": HardwareProfile(switch_time_s=0.18, v1_source="accelerometer", guide_friction_N=RIG_GUIDE_FRICTION_N)}
+)
+
+
+def hardware_profile(name: str) -> HardwareProfile:
+    """The hardware of parameter set ``name`` (an ideal instant actuator and the plant's
+    x1' for every set but ``rig``)."""
+    return HARDWARE.get(name, HardwareProfile())
 
 
 def preset(name: str) -> QuarterCarParams:

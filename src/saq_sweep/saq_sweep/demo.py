@@ -4,21 +4,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from saq_controller.laws import LawSettings, make_law
+from saq_controller.laws import LawChoice
+from saq_plant.atomic import write_atomic
 from saq_plant.params import preset
 
-from .cli import write_atomic
 from .plotting import plot_transmissibility
 from .steady import log_omegas, sweep
 
 __all__ = ["DEMO_CASES", "run_demo"]
 
-#: (file stem, law, settings, legend label) -- Figs. 3.25-3.27.
+#: (law with its gains, legend label) -- Figs. 3.25-3.27; each law's files are named after it.
 DEMO_CASES = (
-    ("passive", "passive", LawSettings(zeta=0.25), "passive ζ=0.25"),
-    ("type1", "type1", LawSettings(zeta=0.707), "SA type 1 ζ=0.707"),
-    ("type2star", "type2star", LawSettings(zeta=0.707, zeta0=0.16), "SA type 2* ζ=0.707 ζ₀=0.16"),
-    ("type3", "type3", LawSettings(alpha=1.0), "SA type 3 α=1.0"),
+    (LawChoice("passive", (("zeta", 0.25),)), "passive ζ=0.25"),
+    (LawChoice("type1", (("zeta", 0.707),)), "SA type 1 ζ=0.707"),
+    (LawChoice("type2star", (("zeta", 0.707), ("zeta0", 0.16))), "SA type 2* ζ=0.707 ζ₀=0.16"),
+    (LawChoice("type3", (("alpha", 1.0),)), "SA type 3 α=1.0"),
 )
 
 
@@ -49,12 +49,13 @@ def run_demo(out: Path, *, engine: str = "graph", omega: tuple[float, float, int
     if engine == "graph":
         from .graph import graph_sweep
 
-    for stem, law_name, settings, label in DEMO_CASES:
-        law = make_law(law_name, settings, omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
+    for choice, label in DEMO_CASES:
+        stem = choice.name
+        law = choice.build(omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
         ideal = sweep(params, law, omegas, 0.01, label=f"{label} (ideal)")
         if engine == "graph":
             bag = out / "bags" / stem
-            result = graph_sweep(params, law, omegas, 0.01, label=label, bag_dir=bag)
+            result = graph_sweep(params, choice, omegas, 0.01, label=label, bag_dir=bag)
             write_atomic(out / f"{stem}_ideal_transmissibility.csv", ideal.to_csv())
         else:
             result = ideal

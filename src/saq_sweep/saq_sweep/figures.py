@@ -8,7 +8,7 @@ amplitude) and which panel to draw.  Computing is separate from plotting:
   and steady-state histories the figure needs;
 * ``plot_figure(data, path)`` draws one PNG.
 
-``run_all(out_dir, jobs)`` computes every distinct sweep once (cache key: preset,
+``saq_sweep.reproduce.run_all(out_dir, jobs)`` computes every distinct sweep once (cache key: preset,
 friction, law, gains, damper model, zero-finder, grid, amplitude -- so e.g. Figs. 3.6-3.8
 and 3.25-3.27 share one type-1 sweep), in parallel across processes, then plots all
 figures in parallel, evaluates ``saq_sweep.findings`` and writes ``report.md`` /
@@ -29,11 +29,8 @@ import dataclasses
 import math
 import os
 import shutil
-import sys
 import tempfile
-import time
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -53,8 +50,8 @@ __all__ = [
     "compute_figure",
     "plot_figure",
     "figure_filename",
-    "run_all",
-    "RunResult",
+    "grid",
+    "params_for",
 ]
 
 CH3_A_M = 0.01
@@ -94,29 +91,31 @@ class Curve:
         kw.update(dict(self.opts))
         return kw
 
+    def choice(self) -> Any:
+        """The law as a ``saq_controller.laws.LawChoice``.  ``damper`` "on/off" names
+        the fixed settings of a two-stage law (type 4: "firm/soft", its ``table_a4``)."""
+        from saq_controller.laws import LawChoice, law_class
+
+        damper = self.damper or ""
+        if "/" in damper:
+            fixed = "/".join(str(s) for s in law_class(self.law).table_a4.values())
+            if damper != fixed:
+                raise ValueError(f"damper: {self.law} switches {fixed}, not {damper}")
+            damper = damper.split("/")[0]
+        return LawChoice(self.law, self.gains, damper, self.capacity)
+
     def make(self, params: Any) -> Any:
-        from saq_controller.laws import LawSettings, make_law
-        from saq_plant.dampers import damper_model
-
-        kw: dict[str, Any] = dict(self.gains)
-        if self.damper is not None:
-            if self.law == "type4":
-                on, off = self.damper.split("/")
-                kw["damper_on"] = damper_model(on, self.capacity)
-                kw["damper_off"] = damper_model(off, self.capacity)
-            else:
-                kw["damper_on"] = damper_model(self.damper, self.capacity)
-        return make_law(self.law, LawSettings(**kw), omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
+        return self.choice().build(omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
 
 
-def _params(preset_name: str, friction_N: float) -> Any:
+def params_for(preset_name: str, friction_N: float) -> Any:
     from saq_plant.params import preset
 
     p = preset(preset_name)
     return p.with_friction(friction_N) if friction_N else p
 
 
-def _grid(spec: tuple[float, float, int]) -> tuple[float, ...]:
+def grid(spec: tuple[float, float, int]) -> tuple[float, ...]:
     start, stop, n = spec
     return tuple(float(w) for w in np.geomspace(start, stop, n))
 
@@ -132,7 +131,7 @@ class SweepKey:
     def compute(self) -> Any:
         from .steady import sweep
 
-        p = _params(self.preset, self.friction_N)
+        p = params_for(self.preset, self.friction_N)
         kw = self.curve.solver_kwargs()
         return sweep(p, self.curve.make(p), self.omegas, self.amplitude_m, label=self.curve.label, **kw)
 
@@ -162,7 +161,7 @@ class SettledSweepKey(SweepKey):
     def compute(self) -> Any:
         from .steady import Transmissibility, steady_state
 
-        p = _params(self.preset, self.friction_N)
+        p = params_for(self.preset, self.friction_N)
         law = self.curve.make(p)
         out = [
             steady_state(p, law, w, self.amplitude_m, zero_finder=self.curve.zero_finder,
@@ -188,7 +187,7 @@ class HistoryKey:
     def compute(self) -> Any:
         from .steady import steady_state
 
-        p = _params(self.preset, self.friction_N)
+        p = params_for(self.preset, self.friction_N)
         kw = self.curve.solver_kwargs()
         return steady_state(p, self.curve.make(p), self.omega_rad_s, self.amplitude_m, history=True, **kw)
 
@@ -223,13 +222,13 @@ class FigureSpec:
     def sweep_keys(self) -> list[SweepKey]:
         if self.kind != "transmissibility":
             return []
-        om = _grid(self.grid) if len(self.grid) == 3 and isinstance(self.grid[2], int) else tuple(self.grid)
+        om = grid(self.grid) if len(self.grid) == 3 and isinstance(self.grid[2], int) else tuple(self.grid)
         return [sweep_key(self.preset, c, om, self.amplitude_m, self.friction_N) for c in self.curves]
 
     def history_keys(self) -> list[HistoryKey]:
         if self.kind != "history":
             return []
-        w = self.freq_ratio * _params(self.preset, 0.0).omega1_rad_s
+        w = self.freq_ratio * params_for(self.preset, 0.0).omega1_rad_s
         return [HistoryKey(self.preset, c, w, self.amplitude_m, self.friction_N) for c in self.curves]
 
 
@@ -278,7 +277,7 @@ _BANDS = {
 
 def probe_omegas(preset_name: str = "chalasani") -> tuple[tuple[float, ...], dict[str, slice]]:
     """The probe frequencies and the slice of each band."""
-    wn1, wn2 = _params(preset_name, 0.0).natural_frequencies_rad_s()
+    wn1, wn2 = params_for(preset_name, 0.0).natural_frequencies_rad_s()
     parts = [
         ("low", [f * wn1 for f in _BANDS["low"]]),
         ("n1", [f * wn1 for f in _BANDS["n1"]]),
@@ -423,7 +422,7 @@ def compute_figure(spec: FigureSpec, cache: dict[Any, Any] | None = None) -> Fig
             if cache is not None:
                 cache[key] = res
         return FigureData(spec, damper_result=res)
-    nat = tuple(_params(spec.preset, 0.0).natural_frequencies_rad_s())
+    nat = tuple(params_for(spec.preset, 0.0).natural_frequencies_rad_s())
     if spec.kind == "history":
         hs = tuple(_get(cache, k) for k in spec.history_keys())
         return FigureData(spec, histories=hs, natural_frequencies_rad_s=nat)
@@ -528,110 +527,3 @@ def plot_figure(data: FigureData, path: str | os.PathLike[str]) -> Path:
 
     return plot_transmissibility(list(data.runs), path, natural_frequencies_rad_s=data.natural_frequencies_rad_s,
                                  title=_title(spec), panels=(spec.panel,))
-
-
-# ----------------------------------------------------------------------------- run all
-
-
-@dataclass
-class RunResult:
-    out_dir: Path
-    figures: dict[str, Path]  # fig id -> PNG
-    findings: list[Any]
-    report_md: Path
-    report_html: Path | None
-    elapsed_s: float
-    n_tasks: int
-
-
-def _compute_task(key: Any) -> Any:
-    return key.compute()
-
-
-def _plot_task(data: FigureData, path: Path) -> Path:
-    return plot_figure(data, path)
-
-
-def _strip(data: FigureData) -> FigureData:
-    """Drop per-frequency results (only the arrays are plotted) to keep pickles small."""
-    runs = tuple(dataclasses.replace(r, results=()) for r in data.runs)
-    return dataclasses.replace(data, runs=runs)
-
-
-def _progress(total: int, desc: str, quiet: bool | None) -> Any:
-    from tqdm import tqdm
-
-    disable = (not sys.stderr.isatty()) if quiet is None else quiet
-    return tqdm(total=total, desc=desc, disable=disable, leave=False)
-
-
-def run_all(
-    out_dir: str | os.PathLike[str],
-    *,
-    jobs: int | None = None,
-    figure_ids: Sequence[str] | None = None,
-    quiet: bool | None = None,
-    with_findings: bool = True,
-) -> RunResult:
-    """Compute and plot the figures (all, or ``figure_ids``), then the findings and the report."""
-    t0 = time.perf_counter()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    ids = list(FIGURES) if figure_ids is None else list(figure_ids)
-    unknown = [i for i in ids if i not in FIGURES]
-    if unknown:
-        raise KeyError(f"unknown figure id(s): {', '.join(unknown)}")
-    specs = [FIGURES[i] for i in ids]
-    keys: dict[Any, None] = {}
-    for s in specs:
-        for k in s.sweep_keys() + s.history_keys():
-            keys[k] = None
-    finding_inputs: dict[str, Any] = {}
-    if with_findings:
-        from . import findings as fmod
-
-        finding_inputs = fmod.required_inputs()
-        for k in finding_inputs.values():
-            keys[k] = None
-    todo = sorted(keys, key=lambda k: -k.cost())
-    jobs = jobs or os.cpu_count() or 1
-    cache: dict[Any, Any] = {}
-    paths: dict[str, Path] = {}
-    with ProcessPoolExecutor(max_workers=jobs) as ex:
-        bar = _progress(len(todo) + len(specs), "saq figures", quiet)
-        futs = {ex.submit(_compute_task, k): k for k in todo}
-        damper_needed = any(s.kind == "damper" for s in specs)
-        if damper_needed:
-            compute_figure(FIGURES["A.7"], cache)  # cheap; fills cache["damper_fit"]
-        plot_futs = {}
-        pending_specs = list(specs)
-
-        def submit_ready() -> None:
-            for s in list(pending_specs):
-                need = s.sweep_keys() + s.history_keys()
-                if all(k in cache for k in need):
-                    pending_specs.remove(s)
-                    data = _strip(compute_figure(s, cache))
-                    plot_futs[ex.submit(_plot_task, data, out / figure_filename(s.fig_id))] = s.fig_id
-
-        submit_ready()
-        for fut in as_completed(futs):
-            cache[futs[fut]] = fut.result()
-            bar.update(1)
-            submit_ready()
-        for fut in as_completed(plot_futs):
-            paths[plot_futs[fut]] = fut.result()
-            bar.update(1)
-        bar.close()
-    found: list[Any] = []
-    md = out / "report.md"
-    html: Path | None = None
-    if with_findings:
-        from . import findings as fmod
-
-        inputs = {name: cache[k] for name, k in finding_inputs.items()}
-        found = fmod.compute_findings(inputs)
-        ordered = {i: paths[i] for i in ids if i in paths}
-        md, html = fmod.write_report(found, ordered, out, elapsed_s=time.perf_counter() - t0)
-    return RunResult(out, {i: paths[i] for i in ids if i in paths}, found, md, html,
-                     time.perf_counter() - t0, len(todo))

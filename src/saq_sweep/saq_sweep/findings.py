@@ -32,8 +32,10 @@ from typing import Any
 
 import numpy as np
 
+from saq_plant.params import hardware_profile
+
 from .figures import (
-    CH3_A_M, CH3_GRID, RIG_A_M, RIG_GRID, VEHICLE_GRID, ZF_STEPS, Curve, HistoryKey, SweepKey, _grid, _params,
+    CH3_A_M, CH3_GRID, RIG_A_M, RIG_GRID, VEHICLE_GRID, ZF_STEPS, Curve, HistoryKey, SweepKey, grid, params_for,
     probe_omegas, sweep_key, zf_curve, zf_grid,
 )
 
@@ -50,8 +52,8 @@ __all__ = [
 ]
 
 VERDICTS = ("agrees", "partly", "disagrees", "n/a", "pending")
-#: Shutter switching time of the Nissan 300ZX damper motor, §4.2 (s).
-SWITCH_TIME_S = 0.18
+#: Shutter switching time of the Nissan 300ZX damper motor, §4.2 (s): the rig's hardware.
+SWITCH_TIME_S = hardware_profile("rig").switch_time_s
 #: Frequencies of the §4.4 node-graph runs (Hz): around the 1.39 / 1.85 Hz limits.
 GRAPH_RIG_HZ = (1.0, 1.25, 1.5, 1.8, 2.2)
 
@@ -93,19 +95,19 @@ class GraphRigKey:
     """
 
     frequencies_hz: tuple[float, ...]
-    switch_times_s: tuple[float, ...] = (0.0, 0.18)
+    switch_times_s: tuple[float, ...] = (0.0, SWITCH_TIME_S)
 
     def compute(self) -> dict[float, dict[float, tuple[str, float, float]]]:
         from saq_plant.params import preset
 
-        from .graph import run_graph
+        from .graph import GraphOptions, run_graph
 
         p = preset("rig")
-        law = _rig_curve("type4").make(p)
+        law = _rig_curve("type4").choice()
         out = {}
         for ts in self.switch_times_s:
             run = run_graph(p, law, [2 * math.pi * f for f in self.frequencies_hz], RIG_A_M,
-                            switch_time_s=ts, max_periods=200)
+                            options=GraphOptions(switch_time_s=ts, max_periods=200))
             out[ts] = {f: (r.status, r.T_acc, r.switches_per_period) for f, r in zip(self.frequencies_hz, run.results)}
         return out
 
@@ -134,7 +136,7 @@ class LongRunKey:
 
         from .steady import _passive_guess
 
-        p = _params(self.preset, 0.0)
+        p = params_for(self.preset, 0.0)
         system = QuarterCarSystem(p, self.curve.make(p), self.omega_rad_s, self.amplitude_m)
         sim = Simulator(system, "exact")
         y = _passive_guess(system)
@@ -203,23 +205,23 @@ def required_inputs(
             # the very sweeps of Figs. 3.19-3.24 (cache shared)
             c = zf_curve(dataclasses.replace(base, label=base.label), zf)
             K[f"zf_{name}_{zf}"] = sweep_key("chalasani", c, zf_grid(), CH3_A_M)
-    K["t2_full"] = SweepKey("chalasani", _T2, _grid(ch3_grid), CH3_A_M)
-    w1 = _params("chalasani", 0.0).omega1_rad_s
+    K["t2_full"] = SweepKey("chalasani", _T2, grid(ch3_grid), CH3_A_M)
+    w1 = params_for("chalasani", 0.0).omega1_rad_s
     for name, c in (("t1", _T1), ("t3", _T3)):
         for r in (0.5, 1.0, 5.0):
             K[f"hist_{name}_{r:g}"] = HistoryKey("chalasani", c, r * w1, CH3_A_M)
-    wn1, wn2 = _params("chalasani", 0.0).natural_frequencies_rad_s()
+    wn1, wn2 = params_for("chalasani", 0.0).natural_frequencies_rad_s()
     a15 = (0.5 * wn1, wn1, 2 * wn1, math.sqrt(wn1 * wn2), wn2, 2 * wn2)
     K["t3a15_probe"] = SweepKey("chalasani", _T3_15, tuple(float(w) for w in a15), CH3_A_M)
     for i, w in enumerate(a15):
         K[f"t3a15_long_{i}"] = LongRunKey("chalasani", _T3_15, float(w), CH3_A_M)
         K[f"t3a15_hist_{i}"] = HistoryKey("chalasani", _T3_15, float(w), CH3_A_M)
-    rig_om = _grid(rig_grid)
+    rig_om = grid(rig_grid)
     for mode in ("firm", "normal", "soft", "type4"):
         for cap in (1.0, 0.75, 0.5, 0.25):
             K[f"rig_{mode}_{cap:g}"] = SweepKey("rig", _rig_curve(mode, cap), rig_om, RIG_A_M)
         K[f"rigf_{mode}"] = SweepKey("rig", _rig_curve(mode), rig_om, RIG_A_M, 8.6)
-        K[f"veh_{mode}"] = SweepKey("vehicle", _rig_curve(mode), _grid(vehicle_grid), RIG_A_M)
+        K[f"veh_{mode}"] = SweepKey("vehicle", _rig_curve(mode), grid(vehicle_grid), RIG_A_M)
     rig_probe = (3.0, 4.0, 5.0, 8.03, 10.7, 11.3)
     for mode in ("soft", "type4"):
         K[f"rigf_probe_{mode}"] = SweepKey("rig", _rig_curve(mode), rig_probe, RIG_A_M, 8.6)
@@ -733,7 +735,7 @@ _MODES = ("firm", "normal", "soft", "type4")
 
 @_finding(*[f"rig_{m}_{c:g}" for m in _MODES for c in (1.0, 0.75, 0.5, 0.25)])
 def f_rig_single_peak(inp: Mapping[str, Any]) -> Finding:
-    rig = _params("rig", 0.0)
+    rig = params_for("rig", 0.0)
     wn1, wn2 = rig.natural_frequencies_rad_s()
     wc = math.sqrt(rig.k2_N_m / (rig.m1_kg + rig.m2_kg))
     nums: dict[str, Any] = {"ω of the two masses on the tire √(K2/(m1+m2)) [rad/s]": _r(wc)}
@@ -942,7 +944,7 @@ def f_switching_limit(inp: Mapping[str, Any]) -> Finding:
 
 @_finding("veh_firm", "veh_normal", "veh_soft", "veh_type4")
 def f_vehicle(inp: Mapping[str, Any]) -> Finding:
-    veh = _params("vehicle", 0.0)
+    veh = params_for("vehicle", 0.0)
     wn1, wn2 = veh.natural_frequencies_rad_s()
     nums: dict[str, Any] = {"vehicle ω_n1, ω_n2 [rad/s]": f"{wn1:.3g}, {wn2:.3g}"}
     vals: dict[str, dict[str, float]] = {}
@@ -991,7 +993,7 @@ def _fmt_numbers(nums: Mapping[str, Any]) -> list[str]:
 def write_report(findings: Sequence[Finding], figures: Mapping[str, Path], out_dir: str | Path,
                  *, elapsed_s: float | None = None) -> tuple[Path, Path]:
     """``report.md`` and ``report.html`` in ``out_dir``: figures (link + caption), then the findings."""
-    from .cli import write_atomic
+    from saq_plant.atomic import write_atomic
     from .figures import FIGURES
 
     out = Path(out_dir)

@@ -9,9 +9,11 @@ answering the previous one; excitation changes only on window boundaries, see
 ``saq_plant.node``) makes the result independent of DDS timing, so the CSV of a
 one-process and a three-process run are identical.
 
-Defaults: 1 kHz control rate and an instant actuator, except on the rig preset, whose
-Nissan 300ZX damper needs 180 ms per switch (§4.2); ``--control-rate``/``--switch-time``
-override.  The sweep is continuous (each frequency starts from the state the previous
+Defaults (``GraphOptions``): 1 kHz control rate and the preset's hardware
+(``saq_plant.params.hardware_profile``: an instant actuator, except on the rig preset,
+whose Nissan 300ZX damper needs 180 ms per switch, §4.2); ``--control-rate`` and
+``--switch-time`` override.  Each node receives its configuration as ROS parameter
+overrides, so its declared parameters are the values in use.  The sweep is continuous (each frequency starts from the state the previous
 one left; the first from rest) and every value comes from the graph's own integrated,
 converged windows.
 """
@@ -20,15 +22,19 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Sequence
 
-from saq_plant.params import QuarterCarParams
+from saq_controller.laws import LawChoice
+from saq_plant.params import QuarterCarParams, hardware_profile, switch_timing_for
 
 from .encoding import TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS
 from .steady import Transmissibility
+from .windows import WindowCriteria
 
-__all__ = ["GraphRun", "IN_PROCESS_TOPICS", "controller_defaults", "run_graph", "graph_sweep", "run_graph_sweep"]
+__all__ = ["GraphRun", "GraphOptions", "IN_PROCESS_TOPICS", "graph_parameters", "build_graph", "run_graph", "graph_sweep",
+           "graph_sweep_record", "ensure_loopback_dds"]
 
 #: Recorded from the publishers in one process (``saq_plant.node.raw_sender``).
 IN_PROCESS_TOPICS = frozenset({TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS})
@@ -55,90 +61,128 @@ class GraphRun:
         return self.sim_s / self.wall_s if self.wall_s > 0 else math.nan
 
 
-def _damper_model(law: Any) -> str:
-    spec = law.force_spec(True)
-    return "table_a4" if getattr(spec, "damper", None) is not None else "viscous"
+_RULE = WindowCriteria()  # the steady-state rule's defaults (one home: saq_sweep.windows)
 
 
-def controller_defaults(params: QuarterCarParams, switch_time_s: float, switch_timing: str | None,
-                        v1_source: str | None) -> tuple[str, str]:
-    """The controller's switch timing and x1' source where not given: a shutter with a
-    switching time cannot act inside a period (``sampled``), and the rig of §4.2 had an
-    accelerometer, no velocity sensor (``accelerometer``)."""
-    from saq_controller.node import default_v1_source
+@dataclass(frozen=True)
+class GraphOptions:
+    """How the graph runs, besides the car, the law and the schedule: control rate, the
+    damper's switching time, the controller's switch timing and x1' source, state-topic
+    decimation, and the sweep's steady-state criteria (``saq_sweep.windows``).  ``None``:
+    the preset's hardware (``saq_plant.params.hardware_profile``) decides."""
 
-    timing = switch_timing or ("sampled" if switch_time_s > 0.0 else "predicted")
-    return timing, v1_source or default_v1_source(params.name)
+    control_rate_hz: float = 1000.0
+    switch_time_s: float | None = None
+    switch_timing: str | None = None
+    v1_source: str | None = None
+    publish_every: int = 10
+    max_periods: int = _RULE.max_periods
+    min_segment_s: float = _RULE.min_segment_s
+    tol: float = _RULE.tol
+    block: int = _RULE.block
+    block_tol: float = _RULE.block_tol
+    block_spread: float | None = None
+
+    def resolved(self, params: QuarterCarParams) -> "GraphOptions":
+        """Every ``None`` replaced by its default for ``params``' hardware.  With a
+        switching time (rig, §4.2) the block spread is not limited (1.0): the shutter's
+        moves are not synchronised with the excitation, the response is bounded but not
+        periodic (non-integer switches per period), and its steady measure is the
+        envelope -- block maxima that no longer change."""
+        hw = hardware_profile(params.name)
+        switch = hw.switch_time_s if self.switch_time_s is None else float(self.switch_time_s)
+        spread = self.block_spread
+        if spread is None:
+            spread = _RULE.block_spread if switch <= 0.0 else 1.0
+        return replace(self, switch_time_s=switch, switch_timing=self.switch_timing or switch_timing_for(switch),
+                       v1_source=self.v1_source or hw.v1_source, block_spread=spread)
+
+
+def graph_parameters(params: QuarterCarParams, law: LawChoice, omegas: Sequence[float], amplitude_m: float,
+                     options: GraphOptions, bag_dir: Path | str | None = None) -> dict[str, dict[str, Any]]:
+    """The ROS parameters of the plant, controller and sweep nodes for one graph run,
+    every value explicit (defaults resolved), so that each node's declared parameters
+    are the values it uses (``ros2 param get`` tells the truth)."""
+    from saq_plant.node import PlantConfig
+
+    from .node import SweepConfig
+
+    o = options.resolved(params)
+    plant = PlantConfig(params=params, damper_model="table_a4" if law.damper else "viscous",
+                        capacity=law.capacity, control_period_s=1.0 / o.control_rate_hz,
+                        switch_time_s=float(o.switch_time_s or 0.0), publish_every=o.publish_every)
+    sweep = SweepConfig(tuple(float(w) for w in omegas), float(amplitude_m), max_periods=o.max_periods, tol=o.tol,
+                        block=o.block, block_tol=o.block_tol, block_spread=float(o.block_spread or 0.0),
+                        min_segment_s=o.min_segment_s, bag_path=str(bag_dir) if bag_dir is not None else "")
+    plant_values = plant.ros_parameters()
+    controller = {**law.ros_parameters(), "preset": plant_values["preset"], "m1_kg": params.m1_kg,
+                  "k1_N_m": params.k1_N_m, "m2_kg": params.m2_kg, "switch_timing": o.switch_timing,
+                  "v1_source": o.v1_source}
+    return {"plant": plant_values, "controller": controller, "sweep": sweep.ros_parameters()}
+
+
+def _overrides(values: dict[str, Any]) -> list[Any]:
+    from rclpy.parameter import Parameter
+
+    return [Parameter(name, value=value) for name, value in values.items()]
+
+
+def build_graph(context: Any, values: dict[str, dict[str, Any]]) -> tuple[Any, Any, Any]:
+    """The sweep, plant and controller nodes of one graph run in ``context``, each with
+    its parameter overrides (``graph_parameters``).  The recorder takes the plant's and
+    the controller's messages from their publishers (in-process recording: the same
+    bytes, one DDS delivery less each); the window reports still reach the sweep through
+    its subscription.  The caller destroys the nodes."""
+    from saq_controller.node import ControllerNode
+    from saq_plant.node import PlantNode
+
+    from .node import SweepNode
+
+    nodes: list[Any] = []
+    try:  # a node that fails to start (bad parameter) takes the ones before it down with it
+        sweep = SweepNode(context=context, parameter_overrides=_overrides(values["sweep"]),
+                          in_process_topics=IN_PROCESS_TOPICS)
+        nodes.append(sweep)
+        nodes.append(PlantNode(context=context, parameter_overrides=_overrides(values["plant"]), tap=sweep.tap))
+        nodes.append(ControllerNode(context=context, parameter_overrides=_overrides(values["controller"]),
+                                    tap=sweep.tap))
+    except BaseException:
+        for n in reversed(nodes):
+            n.destroy_node()
+        raise
+    return nodes[0], nodes[1], nodes[2]
 
 
 def run_graph(
     params: QuarterCarParams,
-    law: Any,
+    law: LawChoice,
     omegas: Sequence[float],
     amplitude_m: float,
     *,
+    options: GraphOptions | None = None,
     bag_dir: Path | str | None = None,
-    control_rate_hz: float = 1000.0,
-    switch_time_s: float | None = None,
-    capacity: float = 1.0,
-    max_periods: int = 400,
-    min_segment_s: float = 120.0,
-    tol: float = 1e-4,
     timeout_s: float = 3600.0,
     context: Any = None,
-    publish_every: int = 10,
-    block: int = 10,
-    block_tol: float = 2e-3,
-    block_spread: float | None = None,
-    switch_timing: str | None = None,
-    v1_source: str | None = None,
 ) -> GraphRun:
     """Compose the three nodes in one executor and run the schedule to the end.
 
-    ``block_spread`` (see ``saq_sweep.node``): default 2 % with an instant actuator; with
-    a switching time (rig, §4.2) 1.0 -- the shutter's moves are not synchronised with
-    the excitation, the response is bounded but not periodic (non-integer switches per
-    period), and its steady measure is the envelope: block maxima that no longer change.
-    ``switch_timing`` (``saq_controller.node``): ``predicted`` (default with an instant
-    actuator) or ``sampled`` (default with a switching time).  ``v1_source``: ``state``
-    (default) or ``accelerometer`` (default with the rig preset).
-    """
+    ``options``: control rate, switching time, switch timing, x1' source and the
+    steady-state criteria (``GraphOptions``; default: 1 kHz and the preset's hardware).
+    Each node gets its configuration as parameter overrides (``graph_parameters``)."""
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
-    from saq_controller.node import ControllerConfig, ControllerNode
-    from saq_plant.node import PlantConfig, PlantNode
 
-    from .node import SweepConfig, SweepNode
-
-    if switch_time_s is None:
-        switch_time_s = 0.18 if params.name == "rig" else 0.0
-    if block_spread is None:
-        block_spread = 0.02 if switch_time_s <= 0.0 else 1.0
-    switch_timing, v1_source = controller_defaults(params, switch_time_s, switch_timing, v1_source)
-    pconf = PlantConfig(params=params, damper_model=_damper_model(law), capacity=capacity,
-                        control_period_s=1.0 / control_rate_hz, switch_time_s=switch_time_s,
-                        publish_every=publish_every)
-    sconf = SweepConfig(tuple(float(w) for w in omegas), float(amplitude_m), max_periods=max_periods, tol=tol,
-                        min_segment_s=min_segment_s, block=block, block_tol=block_tol, block_spread=block_spread, bag_path=str(bag_dir) if bag_dir is not None else "")
+    values = graph_parameters(params, law, omegas, amplitude_m, options or GraphOptions(), bag_dir)
     own = context is None
     ctx = Context() if own else context
     if own:
         ensure_loopback_dds()  # before the DDS participant exists
         rclpy.init(context=ctx)
-    nodes: list[Any] = []
+    nodes: tuple[Any, ...] = ()
     try:
-        # The recorder takes the plant's and the controller's messages from their
-        # publishers (in-process recording: the same bytes, one DDS delivery less each);
-        # the window reports still reach the sweep through its subscription.
-        sweep = SweepNode(context=ctx, config=sconf, in_process_topics=IN_PROCESS_TOPICS)
-        nodes.append(sweep)
-        plant = PlantNode(context=ctx, config=pconf, tap=sweep.tap)
-        nodes.append(plant)
-        ctl = ControllerNode(context=ctx, config=ControllerConfig(
-            law, law.name, _damper_model(law) == "table_a4", switch_timing=switch_timing, m1_kg=params.m1_kg,
-            m2_kg=params.m2_kg, v1_source=v1_source), tap=sweep.tap)
-        nodes.append(ctl)
+        nodes = build_graph(ctx, values)
+        sweep, plant, _ = nodes
         ex = EventsExecutor(context=ctx)
         for n in nodes:
             ex.add_node(n)
@@ -161,34 +205,27 @@ def run_graph(
             rclpy.try_shutdown(context=ctx)
 
 
-def graph_sweep(params: QuarterCarParams, law: Any, omegas: Sequence[float], amplitude_m: float, *,
+def graph_sweep(params: QuarterCarParams, law: LawChoice, omegas: Sequence[float], amplitude_m: float, *,
                 label: str = "", bag_dir: Path | str | None = None, **kwargs: Any) -> Transmissibility:
     """Transmissibility sweep with the node graph (used by ``saq demo --engine graph``)."""
     run = run_graph(params, law, omegas, amplitude_m, bag_dir=bag_dir, **kwargs)
     return Transmissibility.from_results(run.results, label=label)
 
 
-def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Transmissibility, dict]:
-    """``saq sweep --engine graph``: same CSV/run.yaml as ``--engine ideal`` plus the bag."""
-    from .steady import log_omegas
-
-    start, stop, n = args.omega
-    omegas = [float(w) for w in log_omegas(start, stop, n)]
-    rate = args.control_rate if args.control_rate is not None else 1000.0
-    bag = Path(args.out) / "bag"
-    run = run_graph(params, law, omegas, args.amplitude, bag_dir=bag, control_rate_hz=rate,
-                    switch_time_s=args.switch_time, capacity=args.capacity, max_periods=args.max_periods,
-                    min_segment_s=args.min_segment_s, switch_timing=args.switch_timing, v1_source=args.v1_source)
-    result = Transmissibility.from_results(run.results, label=args.law)
-    switch = args.switch_time if args.switch_time is not None else (0.18 if params.name == "rig" else 0.0)
-    timing, source = controller_defaults(params, switch, args.switch_timing, args.v1_source)
+def graph_sweep_record(params: QuarterCarParams, law: LawChoice, omegas: Sequence[float], amplitude_m: float,
+                       options: GraphOptions, out_dir: Path) -> tuple[Transmissibility, dict[str, Any]]:
+    """``saq sweep --engine graph``: the transmissibility of a graph run with its bag in
+    ``out_dir/bag``, and the ``graph`` section of ``run.yaml``."""
+    run = run_graph(params, law, omegas, amplitude_m, options=options, bag_dir=Path(out_dir) / "bag")
+    result = Transmissibility.from_results(run.results, label=law.name)
+    o = options.resolved(params)
     extra = {
         "graph": {
-            "control_rate_hz": float(rate),
-            "switch_time_s": float(switch),
-            "switch_timing": timing,
-            "v1_source": source,
-            "min_segment_s": float(args.min_segment_s),
+            "control_rate_hz": float(o.control_rate_hz),
+            "switch_time_s": float(o.switch_time_s or 0.0),
+            "switch_timing": o.switch_timing,
+            "v1_source": o.v1_source,
+            "min_segment_s": float(o.min_segment_s),
             "bag": "bag",
             "messages_recorded": int(run.recorded),
             "control_periods": int(run.steps),
@@ -197,7 +234,7 @@ def run_graph_sweep(args: Any, params: QuarterCarParams, law: Any) -> tuple[Tran
             "realtime_factor": float(run.realtime_factor),
             "failsafe_entries": int(run.failsafe_entries),
             "switches_per_period": [float(r.switches_per_period) for r in run.results],
-            "publish_every": 10,
+            "publish_every": int(o.publish_every),
             # per frequency: damper switches per excitation period (completed actuator
             # moves, mean over the last windows) and which steady test accepted it
             "segments": [

@@ -54,6 +54,8 @@ __all__ = ["SweepConfig", "SweepNode", "SWEEP_PARAMETERS", "main"]
 
 PERIOD_PEAKS_TOPIC = "/saq/period_peaks"
 
+_RULE = WindowCriteria()  # the steady-state rule's defaults (one home: saq_sweep.windows)
+
 SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
     "omega_start": (float, 5.0, "first frequency (rad/s)", (1e-3, 1e5)),
     "omega_stop": (float, 60.0, "last frequency (rad/s)", (1e-3, 1e5)),
@@ -61,14 +63,16 @@ SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
     "omegas": (object, "", "explicit frequencies (rad/s): a number, a list or a comma-separated string; "
                "overrides start/stop/count", None),
     "amplitude_m": (float, 0.01, "base amplitude A (m), x3 = A sin wt", (1e-9, 10.0)),
-    "settle_periods": (int, 2, "windows always integrated before the steady test", (1, 100000)),
-    "max_periods": (int, 400, "windows before a frequency is not_converged", (2, 1000000)),
-    "min_segment_s": (float, 120.0, "simulated seconds a frequency gets at least before it is not_converged", (0.0, 1e7)),
-    "tol": (float, 1e-4, "relative tolerance of the steady test", (1e-12, 1.0)),
-    "block": (int, 10, "windows per block of the quasi-periodic steady test", (1, 10000)),
-    "block_tol": (float, 2e-3, "relative tolerance of the quasi-periodic (block maxima) test", (1e-12, 1.0)),
-    "block_spread": (float, 0.02, "largest relative spread (max - min) / max of the peaks inside the last block "
-                     "the quasi-periodic test accepts", (0.0, 1.0)),
+    "settle_periods": (int, _RULE.settle_periods, "windows always integrated before the steady test", (1, 100000)),
+    "max_periods": (int, _RULE.max_periods, "windows before a frequency is not_converged", (2, 1000000)),
+    "min_segment_s": (float, _RULE.min_segment_s, "simulated seconds a frequency gets at least before it is "
+                      "not_converged", (0.0, 1e7)),
+    "tol": (float, _RULE.tol, "relative tolerance of the steady test", (1e-12, 1.0)),
+    "block": (int, _RULE.block, "windows per block of the quasi-periodic steady test", (1, 10000)),
+    "block_tol": (float, _RULE.block_tol, "relative tolerance of the quasi-periodic (block maxima) test",
+                  (1e-12, 1.0)),
+    "block_spread": (float, _RULE.block_spread, "largest relative spread (max - min) / max of the peaks inside the "
+                     "last block the quasi-periodic test accepts", (0.0, 1.0)),
     "bag_path": (str, "", "bag directory to write ('' = no bag)", None),
     "csv_path": (str, "", "transmissibility.csv to write when done ('' = print only)", None),
 }
@@ -78,14 +82,15 @@ SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
 class SweepConfig:
     omegas: tuple[float, ...]
     amplitude_m: float = 0.01
-    settle_periods: int = 2
-    max_periods: int = 400
-    tol: float = 1e-4
-    block: int = 10
+    settle_periods: int = _RULE.settle_periods
+    max_periods: int = _RULE.max_periods
+    tol: float = _RULE.tol
+    block: int = _RULE.block
     bag_path: str = ""
-    block_tol: float = 2e-3
-    block_spread: float = 0.02
-    min_segment_s: float = 120.0
+    block_tol: float = _RULE.block_tol
+    block_spread: float = _RULE.block_spread
+    min_segment_s: float = _RULE.min_segment_s
+    csv_path: str = ""
 
     def __post_init__(self) -> None:
         if not self.omegas or any(not (math.isfinite(w) and w > 0) for w in self.omegas):
@@ -98,13 +103,21 @@ class SweepConfig:
                               block_spread=self.block_spread, settle_periods=self.settle_periods,
                               max_periods=self.max_periods, min_segment_s=self.min_segment_s)
 
+    def ros_parameters(self) -> dict[str, Any]:
+        """The node parameters that give this configuration (the one-process graph)."""
+        return {"omegas": [float(w) for w in self.omegas], "amplitude_m": float(self.amplitude_m),
+                "settle_periods": int(self.settle_periods), "max_periods": int(self.max_periods),
+                "tol": float(self.tol), "block": int(self.block), "bag_path": self.bag_path,
+                "block_tol": float(self.block_tol), "block_spread": float(self.block_spread),
+                "min_segment_s": float(self.min_segment_s), "csv_path": self.csv_path}
+
     @classmethod
     def from_values(cls, v: dict[str, Any]) -> "SweepConfig":
         raw = v.get("omegas", "")
         if isinstance(raw, (int, float)) and not isinstance(raw, bool):
             raw = str(float(raw))
         elif isinstance(raw, (list, tuple)) or type(raw).__name__ == "array":
-            raw = ",".join(str(float(x)) for x in raw)
+            raw = ",".join(repr(float(x)) for x in raw)
         text = str(raw).strip()
         if text:
             try:
@@ -115,10 +128,12 @@ class SweepConfig:
             n = int(v.get("omega_count", 5))
             a, b = float(v.get("omega_start", 5.0)), float(v.get("omega_stop", 60.0))
             omegas = (a,) if n == 1 else tuple(float(w) for w in np.geomspace(a, b, n))
-        return cls(omegas, float(v.get("amplitude_m", 0.01)), int(v.get("settle_periods", 2)),
-                   int(v.get("max_periods", 400)), float(v.get("tol", 1e-4)), int(v.get("block", 10)),
-                   str(v.get("bag_path", "")), float(v.get("block_tol", 2e-3)),
-                   float(v.get("block_spread", 0.02)), float(v.get("min_segment_s", 120.0)))
+        d = cls(omegas)
+        return cls(omegas, float(v.get("amplitude_m", d.amplitude_m)), int(v.get("settle_periods", d.settle_periods)),
+                   int(v.get("max_periods", d.max_periods)), float(v.get("tol", d.tol)),
+                   int(v.get("block", d.block)), str(v.get("bag_path", "")), float(v.get("block_tol", d.block_tol)),
+                   float(v.get("block_spread", d.block_spread)), float(v.get("min_segment_s", d.min_segment_s)),
+                   str(v.get("csv_path", "")))
 
 
 @dataclass
@@ -139,15 +154,14 @@ class SweepNode(Node):
     """Schedule + recorder; ``done`` (a Future) completes with the list of SteadyState."""
 
     def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
-                 node_name: str = "saq_sweep", config: SweepConfig | None = None,
-                 in_process_topics: frozenset[str] = frozenset()) -> None:
+                 node_name: str = "saq_sweep", in_process_topics: frozenset[str] = frozenset()) -> None:
         """``in_process_topics``: topics whose publishers hand their bytes to :meth:`tap`
         (the one-process graph); they are recorded from there, not subscribed to."""
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
         from saq_plant.node import declare_and_read
 
         values = declare_and_read(self, SWEEP_PARAMETERS)
-        self.config = config if config is not None else SweepConfig.from_values(values)
+        self.config = SweepConfig.from_values(values)
         self.results: list[SteadyState] = []
         self.done = Future()
         self._bag = None
@@ -338,11 +352,11 @@ def _run_schedule(node: SweepNode) -> int:
     from .steady import Transmissibility
 
     csv = Transmissibility.from_results(node.results).to_csv()
-    path = str(node.get_parameter("csv_path").value)
+    path = node.config.csv_path
     if path:
         from pathlib import Path
 
-        from .cli import write_atomic
+        from saq_plant.atomic import write_atomic
 
         write_atomic(Path(path), csv)
     for r in node.results:

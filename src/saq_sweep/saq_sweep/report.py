@@ -1163,7 +1163,7 @@ def write_report(report: BagReport, out_dir: str | Path, *, lissajous: bool = Tr
     """Write ``transmissibility.csv`` (saq sweep format), ``segments.csv``,
     ``report.yaml``, ``transmissibility.png`` and (with damper force) one
     ``lissajous_<index>.png`` per segment into ``out_dir``, each atomically."""
-    from .cli import write_atomic
+    from saq_plant.atomic import write_atomic
     from .plotting import plot_transmissibility
 
     out = Path(out_dir)

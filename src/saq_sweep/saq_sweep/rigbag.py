@@ -69,11 +69,15 @@ from typing import Any
 
 import numpy as np
 
+from saq_plant.params import hardware_profile
+
 __all__ = [
     'MODE_CODES', 'NoiseLevels', 'RigRun', 'DEFAULT_RUNS', 'PASSIVE_FREQUENCIES_HZ',
     'TYPE4_FREQUENCIES_HZ', 'TOPICS', 'RigBagSummary', 'generate_rig_bag', 'sample_rate_hz',
 ]
 
+#: The rig of §4.2: 180 ms damper switching, 8.6 N guide friction (Eq. 5.1).
+RIG = hardware_profile('rig')
 #: Damper setting codes on /rig/damper/mode and /rig/damper/command.
 MODE_CODES = {'soft': 0, 'firm': 1, 'normal': 2}
 
@@ -282,7 +286,7 @@ def _simulate_run(writer: _Writer, run: RigRun, run_index: int, *, seed: int, pa
                   noise: NoiseLevels, settle_s: float, settle_periods: int, record_periods: int,
                   samples_per_period: int, min_rate_hz: float, max_rate_hz: float,
                   info: dict[str, Any]) -> float:
-    from saq_controller.laws import LawSettings, make_law
+    from saq_controller.laws import make_law
     from saq_plant.dampers import damper_model
     from saq_plant.engine import S, V1, V2, X1, X2
     from saq_plant.stepper import DamperCommand, PlantStepper
@@ -295,8 +299,8 @@ def _simulate_run(writer: _Writer, run: RigRun, run_index: int, *, seed: int, pa
     y = stepper.initial_state()
     law = None
     if run.law == 'type4':
-        law = make_law('type4', LawSettings(damper_on=damper_model(run.on), damper_off=damper_model(run.off)),
-                       omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
+        law = make_law('type4', omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg,
+                       dampers={'damper_on': damper_model(run.on), 'damper_off': damper_model(run.off)})
         initial = run.off
     else:
         initial = run.setting
@@ -365,9 +369,9 @@ def _simulate_run(writer: _Writer, run: RigRun, run_index: int, *, seed: int, pa
 def generate_rig_bag(path: str | os.PathLike[str], *, seed: int = 0,
                      runs: Sequence[RigRun] = DEFAULT_RUNS,
                      amplitude_m: float = 6.35e-3,
-                     friction_N: float = 8.6,
+                     friction_N: float = RIG.guide_friction_N,
                      control_rate_hz: float = 1000.0,
-                     switch_time_s: float = 0.18,
+                     switch_time_s: float = RIG.switch_time_s,
                      noise: NoiseLevels = NoiseLevels(),
                      settle_s: float = 1.0,
                      settle_periods: int = 2,

@@ -48,6 +48,9 @@ __all__ = [
 ]
 
 STATUSES = ("converged", "not_converged", "diverged", "chattering")
+#: Excitation periods a frequency gets before it is ``not_converged`` (ideal engine;
+#: the graph's windows default to the same, ``saq_sweep.windows.WindowCriteria``).
+DEFAULT_MAX_PERIODS = 400
 
 
 @dataclass(frozen=True)
@@ -266,7 +269,7 @@ def steady_state(
     *,
     zero_finder: str = "exact",
     tol: float = 1e-6,
-    max_periods: int = 400,
+    max_periods: int = DEFAULT_MAX_PERIODS,
     steps_per_period: int | None = None,
     newton: bool = True,
     history: bool = False,

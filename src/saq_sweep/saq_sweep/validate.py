@@ -40,22 +40,24 @@ class Validation:
 
 def validate_model(measured_bag: str | Path, params: Any, law: Any, out_dir: Path, *,
                    mapping: Any = None, settings: Any = None, context: Any = None,
-                   **graph_kwargs: Any) -> Validation:
-    """Run the node graph on the measured bag's excitation schedule; compare (see module doc)."""
+                   options: Any = None) -> Validation:
+    """Run the node graph on the measured bag's excitation schedule; compare (see module doc).
+
+    ``law``: a ``saq_controller.laws.LawChoice``; ``options``: ``saq_sweep.graph.GraphOptions``."""
     from .graph import run_graph
     from .plotting import plot_transmissibility
-    from .report import analyze_bag
+    from .report import ReportError, analyze_bag
 
     measured = analyze_bag(measured_bag, mapping, label=f"measured: {Path(measured_bag).name}", settings=settings)
     segs = [s for s in measured.segments if s.converged]
     if not segs:
-        raise ValueError(f"bag: {measured_bag} has no steady segment to replay")
+        raise ReportError(f"bag: {measured_bag} has no steady segment to replay")
     amps = np.array([s.amplitude_fit_m if math.isfinite(s.amplitude_fit_m) else s.amplitude_m for s in segs])
     amplitude = float(np.median(amps))
     spread = float((amps.max() - amps.min()) / amplitude)
     omegas = [float(s.omega_rad_s) for s in segs]
     model_bag = Path(out_dir) / "model_bag"
-    run_graph(params, law, omegas, amplitude, bag_dir=model_bag, context=context, **graph_kwargs)
+    run_graph(params, law, omegas, amplitude, bag_dir=model_bag, context=context, options=options)
     # The same analysis settings as the measurement (e.g. its noise-tolerant criterion).
     model = analyze_bag(model_bag, None, label=f"model: {law.name} {params.name}", settings=measured.settings)
     result = Validation(measured.transmissibility, model.transmissibility, amplitude, spread, model_bag)

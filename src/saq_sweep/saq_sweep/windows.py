@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from .steady import SteadyState
+from .steady import DEFAULT_MAX_PERIODS, SteadyState
 
 __all__ = ["WindowCriteria", "judge_windows"]
 
@@ -61,7 +61,7 @@ class WindowCriteria:
     block_tol: float = 2e-3
     block_spread: float = 0.02
     settle_periods: int = 2
-    max_periods: int = 400
+    max_periods: int = DEFAULT_MAX_PERIODS
     drift_blocks: int = 5
     extrapolated_tol: float = 1e-3
     periodic_windows: int = 3

@@ -1,13 +1,14 @@
 """``saq figures --out DIR [--jobs N]``: every thesis figure, the findings, report.md/html.
 
-Registered by ``saq_sweep.cli`` through ``register(subparsers)``; the module top level
-imports only argparse/pathlib so that ``saq --help`` stays fast.
+Registered by ``saq_sweep.cli`` through ``register(subparsers)``.
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
+
+from .common import CliError, check_out
 
 __all__ = ["register", "run"]
 
@@ -38,10 +39,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     import time
 
-    from .cli import CliError, _check_out
-    from .figures import FIGURES, run_all
+    from ..figures import FIGURES
+    from ..reproduce import run_all
 
-    _check_out(args.out)
+    check_out(args.out)
     ids = None
     if args.only:
         ids = [s.strip() for s in args.only.split(",") if s.strip()]

@@ -1,6 +1,6 @@
 """``saq validate``: drive the model with a recording's base motion and compare (Figs. 4.24-4.39).
 
-Top level imports argparse/pathlib only (the ``saq`` start-up stays short).
+Module top level: the standard library and ``.common`` only.
 """
 
 from __future__ import annotations
@@ -9,12 +9,13 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from .common import (CliError, add_car_options, add_graph_options, add_law_options, check_out, graph_options,
+                     law_choice, resolve_params)
+
 __all__ = ["register", "run"]
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
-    from .cli import LAW_NAMES, PRESET_NAMES, _capacity, _nonneg, _positive
-
     p = subparsers.add_parser(
         "validate", help="replay a recording's base motion through the node graph and compare",
         description="Model validation: the steady segments of BAG (omega, amplitude fitted to the recorded base "
@@ -22,41 +23,31 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                     "transmissibility CSVs, their relative difference, and overlaid plots.")
     p.add_argument("bag", type=Path, metavar="BAG")
     p.add_argument("--mapping", type=Path, default=None, help="topic mapping YAML (default: SAQ topics)")
-    p.add_argument("--law", choices=LAW_NAMES, required=True)
-    p.add_argument("--zeta", type=_nonneg("zeta"))
-    p.add_argument("--zeta0", type=_nonneg("zeta0"))
-    p.add_argument("--alpha", type=_nonneg("alpha"))
-    p.add_argument("--zeta-on", dest="zeta_on", type=_nonneg("zeta-on"))
-    p.add_argument("--zeta-off", dest="zeta_off", type=_nonneg("zeta-off"))
-    p.add_argument("--damper", choices=("firm", "normal", "soft"))
-    p.add_argument("--capacity", type=_capacity, default=1.0)
-    p.add_argument("--preset", choices=PRESET_NAMES, default="rig")
-    p.add_argument("--params", type=Path)
-    p.add_argument("--friction", type=_nonneg("friction"), default=None, help="guide friction F_f in N")
-    p.add_argument("--switch-time", dest="switch_time", type=_nonneg("switch-time"), default=None)
-    p.add_argument("--control-rate", dest="control_rate", type=_positive("control-rate"), default=1000.0)
+    add_law_options(p)
+    add_car_options(p, default_preset="rig")
+    add_graph_options(p, control_rate_default=1000.0)
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    from .bagio import BagError
-    from .cli import CliError, _check_out, resolve_law, resolve_params, write_atomic
-    from .report import MappingError, TopicMapping
-    from .validate import validate_model
+    from saq_plant.atomic import write_atomic
 
-    _check_out(args.out)
+    from ..bagio import BagError
+    from ..report import MappingError, ReportError, TopicMapping
+    from ..validate import validate_model
+
+    check_out(args.out)
     params = resolve_params(args)
-    law = resolve_law(args, params)
+    law = law_choice(args)
     try:
         mapping = TopicMapping.from_yaml(args.mapping) if args.mapping is not None else None
     except MappingError as exc:
         raise CliError(f"--mapping: {exc}") from None
     try:
-        v = validate_model(args.bag, params, law, args.out, mapping=mapping,
-                           switch_time_s=args.switch_time, control_rate_hz=args.control_rate)
-    except (BagError, ValueError) as exc:
+        v = validate_model(args.bag, params, law, args.out, mapping=mapping, options=graph_options(args))
+    except (BagError, ReportError, MappingError) as exc:
         raise CliError(str(exc)) from None
     write_atomic(args.out / "measured_transmissibility.csv", v.measured.to_csv())
     write_atomic(args.out / "model_transmissibility.csv", v.model.to_csv())

@@ -15,6 +15,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from .common import CliError, check_out
+
 __all__ = ['register', 'run']
 
 
@@ -34,14 +36,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-def _cli_error() -> type[Exception]:
-    from . import cli
-
-    return cli.CliError
-
-
 def _labels(args: argparse.Namespace) -> list[str]:
-    CliError = _cli_error()
     n = len(args.bags)
     if not args.label:
         names = [(b.name[:-5] if b.name.endswith('.mcap') else b.name) or str(b) for b in args.bags]
@@ -70,16 +65,11 @@ def run(args: argparse.Namespace) -> int:
     import sys
     import warnings
 
-    from .bagio import BagError, BagTruncatedWarning
-    from .report import MappingError, ReportError, TopicMapping, analyze_bag, write_report
+    from ..bagio import BagError, BagTruncatedWarning
+    from ..report import MappingError, ReportError, TopicMapping, analyze_bag, write_report
 
-    CliError = _cli_error()
     out: Path = args.out
-    if out.exists():
-        if not out.is_dir():
-            raise CliError(f'--out: {out} exists and is not a folder')
-        if any(out.iterdir()):
-            raise CliError(f'--out: {out} is not empty (SAQ never overwrites results)')
+    check_out(out)
     labels = _labels(args)
     try:
         mapping = TopicMapping.from_yaml(args.mapping) if args.mapping is not None else TopicMapping.saq_default()
@@ -124,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
     for report, d in zip(reports, dirs):
         write_report(report, d)
     if len(reports) > 1:
-        from .plotting import plot_transmissibility
+        from ..plotting import plot_transmissibility
 
         plot_transmissibility([r.transmissibility for r in reports], out / 'transmissibility.png',
                               title='saq report')

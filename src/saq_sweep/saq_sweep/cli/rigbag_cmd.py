@@ -11,6 +11,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from .common import CliError, check_out
+
 __all__ = ['register', 'run']
 
 
@@ -26,17 +28,11 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .cli import CliError
-
     out: Path = args.out
-    if out.exists():
-        if not out.is_dir():
-            raise CliError(f'--out: {out} exists and is not a folder')
-        if any(out.iterdir()):
-            raise CliError(f'--out: {out} is not empty (SAQ never overwrites results)')
+    check_out(out)
     if args.seed < 0:
         raise CliError(f'--seed: must be >= 0 (got {args.seed})')
-    from .rigbag import generate_rig_bag
+    from ..rigbag import generate_rig_bag
 
     summary = generate_rig_bag(out, seed=args.seed)
     for bag in summary.bags:

@@ -1,0 +1,229 @@
+"""The law protocol: what every semi-active law declares, and how gains become SI.
+
+A law is one frozen dataclass subclass of :class:`Law` whose *class* attributes say
+
+* ``name``, ``title``, ``reference`` -- the registry key, a one-line title and the
+  equation or paper it comes from ("Eq. 2.9", "Savaresi et al. 2005");
+* ``kind`` -- ``"passive"``, ``"continuous"`` (a servo valve produces a demanded force,
+  so holding the masses together at vr = 0 -- lock-up, Eq. 2.16 -- is physical) or
+  ``"on-off"`` (an orifice switched between two settings);
+* ``factors`` / ``phi_sign`` -- the condition function Phi = phi_sign * prod(factors)
+  of Table 2.1, each factor a signal of ``saq_plant.signals.SIGNALS``;
+* ``signals`` -- every signal the law reads (its factors and its forces);
+* ``gain_schema`` -- its gains (:class:`Gain`: name, unit, default, range, help, and
+  how the dimensionless value becomes the SI field of the dataclass);
+* ``table_a4`` -- which dataclass fields a Table A.4 damper characteristic can fill
+  (``None``: the setting the user chose; a name: that fixed setting);
+
+and whose instance fields hold the SI gains.  ``force_spec(on)`` gives the damper force
+in the "on" (Phi > 0) and "off" (Phi < 0) stage as a linear combination of signals
+plus, optionally, a damper characteristic of vr.  The CLI flags, the controller's ROS
+parameters, ``run.yaml``, figure labels and ``saq laws`` are generated from these
+declarations (``saq_controller.laws.registry``).
+
+Sign convention (Eq. 2.7): F_d > 0 pulls the sprung mass down and the unsprung mass up;
+a semi-active law only dissipates, F_d * vr >= 0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Protocol
+
+from saq_plant.signals import SIGNALS
+
+__all__ = ["LawError", "DamperCharacteristic", "ForceSpec", "Gain", "Law", "GAIN_SCALES"]
+
+
+class LawError(ValueError):
+    """Bad law name or gain; the message starts with the parameter's name."""
+
+
+class DamperCharacteristic(Protocol):
+    """A force-velocity law F(vr); see ``saq_plant.dampers``."""
+
+    def breakpoints_m_s(self) -> tuple[float, ...]: ...
+
+    def piece(self, region: int) -> tuple[float, float]: ...
+
+    def force(self, v_m_s: float) -> float: ...
+
+
+@dataclass(frozen=True)
+class ForceSpec:
+    """F_d = sum(coeff[s] * signal[s]) + damper(vr) (damper optional)."""
+
+    linear: Mapping[str, float] = field(default_factory=dict)
+    damper: DamperCharacteristic | None = None
+
+    def evaluate(self, signals: Mapping[str, float]) -> float:
+        force = sum(c * signals[s] for s, c in self.linear.items())
+        if self.damper is not None:
+            force += self.damper.force(signals["vr"])
+        return force
+
+
+#: How a dimensionless gain becomes its SI field, and that field's unit:
+#: ``damping`` c = 2 zeta w1 m1 (Eqs. 2.9-2.12); ``stiffness`` alpha K1 = alpha w1^2 m1
+#: (Eq. 2.11); ``as_is`` the value itself (already in its own unit).
+GAIN_SCALES: Mapping[str, str] = {"damping": "N·s/m", "stiffness": "N/m", "as_is": ""}
+
+
+@dataclass(frozen=True)
+class Gain:
+    """One gain of a law, as the user gives it (dimensionless as in the thesis)."""
+
+    name: str  # CLI --name (dashes), ROS parameter and run.yaml key (underscores)
+    symbol: str
+    default: float
+    low: float
+    high: float
+    help: str
+    field: str  # the law dataclass's SI field it sets
+    scale: str = "damping"
+    unit: str = "1"  # unit of the value the user gives ("1": dimensionless)
+
+    def __post_init__(self) -> None:
+        if self.scale not in GAIN_SCALES:
+            raise ValueError(f"scale must be one of {', '.join(GAIN_SCALES)} (got {self.scale!r})")
+        if not (self.low <= self.default <= self.high):
+            raise ValueError(f"{self.name}: default {self.default} outside [{self.low}, {self.high}]")
+
+    @property
+    def flag(self) -> str:
+        return "--" + self.name.replace("_", "-")
+
+    @property
+    def si_unit(self) -> str:
+        return GAIN_SCALES[self.scale] or self.unit
+
+    def check(self, value: Any) -> float:
+        """``value`` as a float inside [low, high], else ``LawError`` naming the gain."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise LawError(f"{self.name}: must be a finite number (got {value!r})")
+        if value < self.low:
+            raise LawError(f"{self.name}: must be >= {self.low:g} (got {value!r})")
+        if value > self.high:
+            raise LawError(f"{self.name}: must be <= {self.high:g} (got {value!r})")
+        return float(value)
+
+    def to_si(self, value: float, *, omega1_rad_s: float, m1_kg: float) -> float:
+        if self.scale == "damping":
+            return 2.0 * value * omega1_rad_s * m1_kg
+        if self.scale == "stiffness":
+            return value * (omega1_rad_s**2 * m1_kg)
+        return value
+
+
+class Law:
+    """Base class of every law; see the module docstring for what a subclass declares."""
+
+    name: ClassVar[str] = ""
+    title: ClassVar[str] = ""
+    reference: ClassVar[str] = ""
+    kind: ClassVar[str] = "on-off"
+    factors: ClassVar[tuple[str, ...]] = ()
+    phi_sign: ClassVar[float] = 1.0
+    signals: ClassVar[tuple[str, ...]] = ("vr",)
+    gain_schema: ClassVar[tuple[Gain, ...]] = ()
+    table_a4: ClassVar[Mapping[str, str | None]] = {}
+
+    def force_spec(self, on: bool) -> ForceSpec:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def reference_force_spec(self) -> ForceSpec:
+        """The active reference force F_d* of Figs. 3.3-3.5 (the "on" force, unclipped)."""
+        return self.force_spec(True)
+
+    def condition(self, signals: Mapping[str, float]) -> float:
+        """Condition function Phi of Table 2.1."""
+        phi = self.phi_sign
+        for f in self.factors:
+            phi *= signals[f]
+        return phi
+
+    def is_on(self, signals: Mapping[str, float]) -> bool:
+        return not self.factors or self.condition(signals) > 0.0
+
+    def force(self, signals: Mapping[str, float]) -> float:
+        """F_d for measured ``signals`` (a mapping with the keys of ``signals``)."""
+        return self.force_spec(self.is_on(signals)).evaluate(signals)
+
+    def gains(self) -> dict[str, float]:
+        """The SI gains in use (``run.yaml``'s ``law_gains``)."""
+        return {g.field: getattr(self, g.field) for g in self.gain_schema}
+
+    def command(self, signals: Mapping[str, float]) -> tuple[str, float, Any]:
+        """What a controller sends the damper: ``(kind, value, damper)``.
+
+        * continuous laws: ``("force", F_d*, None)`` -- the *demanded* force in every
+          stage.  The semi-active valve itself delivers it only while F_d* vr > 0, which
+          is exactly Phi > 0 for these laws, and holds the masses at vr = 0 (lock-up).
+          Sending 0 in the "off" stage instead would release every lock-up as soon as
+          round-off flips the sign of Phi at vr = 0.
+        * on-off laws: ``("viscous", c, None)`` or ``("setting", 0.0, damper)``.
+        """
+        if self.kind == "continuous":
+            return "force", self.reference_force_spec().evaluate(signals), None
+        spec = self.force_spec(self.is_on(signals))
+        if spec.damper is not None:
+            return "setting", 0.0, spec.damper
+        return "viscous", float(spec.linear.get("vr", 0.0)), None
+
+    @classmethod
+    def gain(cls, name: str) -> Gain:
+        for g in cls.gain_schema:
+            if g.name == name:
+                return g
+        known = ", ".join(g.name for g in cls.gain_schema) or "none"
+        raise LawError(f"{name}: not a gain of law {cls.name} (its gains: {known})")
+
+    @classmethod
+    def build(
+        cls,
+        gains: Mapping[str, float | None] | None = None,
+        *,
+        omega1_rad_s: float,
+        m1_kg: float,
+        dampers: Mapping[str, DamperCharacteristic] | None = None,
+    ) -> "Law":
+        """The law for a car with w1 and m1, from dimensionless ``gains`` (missing or
+        ``None``: the default) or, for the fields of ``table_a4``, damper ``dampers``
+        (then the viscous gains do not apply)."""
+        given = {k: v for k, v in (gains or {}).items() if v is not None}
+        for name in given:
+            cls.gain(name)  # LawError for a gain this law does not have
+        if dampers:
+            unknown = sorted(set(dampers) - set(cls.table_a4))
+            if unknown or not cls.table_a4:
+                raise LawError(f"damper: law {cls.name} takes no Table A.4 damper model")
+            missing = sorted(set(cls.table_a4) - set(dampers))
+            if missing:
+                raise LawError(f"damper: law {cls.name} with damper models needs {', '.join(sorted(cls.table_a4))}")
+            return cls(**dict(dampers))
+        values = {
+            g.field: g.to_si(g.check(given.get(g.name, g.default)), omega1_rad_s=omega1_rad_s, m1_kg=m1_kg)
+            for g in cls.gain_schema
+        }
+        return cls(**values)
+
+    @classmethod
+    def describe(cls) -> dict[str, Any]:
+        """What ``saq laws --json`` prints for this law."""
+        return {
+            "name": cls.name,
+            "title": cls.title,
+            "reference": cls.reference,
+            "kind": cls.kind,
+            "dissipative": cls.kind != "active",
+            "condition": {"factors": list(cls.factors), "sign": cls.phi_sign},
+            "signals": [{"name": s, "symbol": SIGNALS[s].symbol, "unit": SIGNALS[s].unit} for s in cls.signals],
+            "gains": [
+                {"name": g.name, "flag": g.flag, "symbol": g.symbol, "unit": g.unit, "default": g.default,
+                 "range": [g.low, g.high], "help": g.help, "si_field": g.field, "si_unit": g.si_unit}
+                for g in cls.gain_schema
+            ],
+            "table_a4": dict(cls.table_a4),
+        }

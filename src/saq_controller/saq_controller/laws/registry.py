@@ -1,0 +1,140 @@
+"""The law registry: every law SAQ knows, and what is generated from it.
+
+``LAWS`` maps a law's name to its class (``saq_controller.laws.base.Law``), collected
+from the law modules in listing order.  From it come the CLI's ``--law`` choices and gain
+flags, the controller node's ROS parameters, ``run.yaml``'s gain options, figure labels
+and ``saq laws``.  A new law is one class in a law module (listed in that module's
+``LAWS`` tuple) plus its tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+from . import hooks, thesis
+from .base import DamperCharacteristic, Gain, Law, LawError
+
+__all__ = ["LAWS", "law_class", "make_law", "gain_table", "table_dampers", "LawChoice", "describe_laws",
+           "format_laws"]
+
+LAWS: Mapping[str, type[Law]] = MappingProxyType({cls.name: cls for cls in (*thesis.LAWS, *hooks.LAWS)})
+
+
+def law_class(name: str) -> type[Law]:
+    """The registered class ``name``; ``LawError`` naming ``law`` if unknown."""
+    try:
+        return LAWS[name]
+    except KeyError:
+        raise LawError(f"law: unknown law {name!r} (choose from {', '.join(LAWS)})") from None
+
+
+def gain_table() -> dict[str, list[tuple[str, Gain]]]:
+    """Every gain name in the registry -> the (law, Gain) pairs that use it, in order."""
+    out: dict[str, list[tuple[str, Gain]]] = {}
+    for cls in LAWS.values():
+        for g in cls.gain_schema:
+            out.setdefault(g.name, []).append((cls.name, g))
+    return out
+
+
+def table_dampers(name: str, setting: str | None, capacity: float = 1.0) -> dict[str, DamperCharacteristic]:
+    """Table A.4 characteristics for law ``name`` with damper ``setting`` at ``capacity``
+    (``{}`` when ``setting`` is None or empty): the fields the law's ``table_a4`` names,
+    each with its fixed setting or, where that is None, the chosen one."""
+    if not setting:
+        return {}
+    from saq_plant.dampers import damper_model
+
+    cls = law_class(name)
+    if not cls.table_a4:
+        takers = " and ".join(n for n, c in LAWS.items() if c.table_a4)
+        raise LawError(f"damper: damper models apply to {takers}, not {name}")
+    return {fld: damper_model(fixed or setting, capacity) for fld, fixed in cls.table_a4.items()}
+
+
+def make_law(
+    name: str,
+    gains: Mapping[str, float | None] | None = None,
+    *,
+    omega1_rad_s: float,
+    m1_kg: float,
+    dampers: Mapping[str, DamperCharacteristic] | None = None,
+) -> Law:
+    """Build law ``name`` from dimensionless gains (None or missing: the law's default)
+    for a car with w1 and m1; ``dampers``: Table A.4 characteristics (``table_dampers``)."""
+    return law_class(name).build(gains, omega1_rad_s=omega1_rad_s, m1_kg=m1_kg, dampers=dampers)
+
+
+@dataclass(frozen=True)
+class LawChoice:
+    """A law as a user states it: name, dimensionless gains, Table A.4 damper setting.
+
+    The one description both engines build from (``build``) and the graph hands the
+    controller node as its ROS parameters (``ros_parameters``), so that the node's
+    declared parameters are the values in use."""
+
+    name: str
+    gains: tuple[tuple[str, float], ...] = ()
+    damper: str = ""
+    capacity: float = 1.0
+
+    @classmethod
+    def of(cls, name: str, gains: Mapping[str, float | None] | None = None, damper: str | None = None,
+           capacity: float = 1.0) -> "LawChoice":
+        """Validated: unknown law or gain, or a damper for a law without one, raise ``LawError``."""
+        law_cls = law_class(name)
+        given = tuple((k, float(v)) for k, v in (gains or {}).items() if v is not None)
+        for k, v in given:
+            law_cls.gain(k).check(v)
+        choice = cls(name, given, damper or "", float(capacity))
+        table_dampers(name, choice.damper, choice.capacity)  # LawError for a law without dampers
+        return choice
+
+    def resolved_gains(self) -> dict[str, float]:
+        """Every gain of the law, defaults filled in."""
+        given = dict(self.gains)
+        return {g.name: float(given.get(g.name, g.default)) for g in law_class(self.name).gain_schema}
+
+    def build(self, *, omega1_rad_s: float, m1_kg: float) -> Law:
+        return make_law(self.name, dict(self.gains), omega1_rad_s=omega1_rad_s, m1_kg=m1_kg,
+                        dampers=table_dampers(self.name, self.damper, self.capacity))
+
+    def ros_parameters(self) -> dict[str, Any]:
+        """The controller node's law parameters for this choice (``saq_controller.node``)."""
+        return {"law": self.name, **self.resolved_gains(), "damper": self.damper, "capacity": self.capacity}
+
+    def label(self) -> str:
+        """A figure label: the law and every gain with its symbol, e.g. 'type2star ζ=0.707 ζ₀=0.16'."""
+        law_cls = law_class(self.name)
+        parts = [self.name]
+        if self.damper:
+            parts.append(f"{self.damper} @{self.capacity:.0%}")
+        else:
+            parts += [f"{law_cls.gain(k).symbol}={v:g}" for k, v in self.resolved_gains().items()]
+        return " ".join(parts)
+
+
+def describe_laws() -> list[dict[str, Any]]:
+    """``saq laws --json``: every law with its gains, defaults and units."""
+    return [cls.describe() for cls in LAWS.values()]
+
+
+def format_laws() -> str:
+    """``saq laws``: a plain-text listing, one block per law."""
+    lines: list[str] = []
+    for cls in LAWS.values():
+        lines.append(f"{cls.name:<10} {cls.title}  [{cls.reference}]")
+        cond = (" · ".join(cls.factors) if cls.factors else "none")
+        sign = "-" if cls.phi_sign < 0 and cls.factors else ""
+        lines.append(f"{'':<10} kind {cls.kind}; Φ = {sign}{cond}; signals {', '.join(cls.signals)}")
+        for g in cls.gain_schema:
+            unit = "" if g.unit == "1" else f" {g.unit}"
+            lines.append(f"{'':<10} {g.flag:<12} {g.symbol} = {g.default:g}{unit} in [{g.low:g}, {g.high:g}]"
+                         f" -> {g.field} ({g.si_unit}): {g.help}")
+        if cls.table_a4:
+            roles = ", ".join(f"{f}={s or 'the --damper setting'}" for f, s in cls.table_a4.items())
+            lines.append(f"{'':<10} --damper     Table A.4 models: {roles}")
+    return "\n".join(lines) + "\n"

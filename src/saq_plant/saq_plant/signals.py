@@ -1,0 +1,59 @@
+"""The signal table: every quantity a semi-active law may switch on or scale by.
+
+One home for the names the law registry (``saq_controller.laws``), the ideal engine
+(``saq_plant.engine``) and the controller node (``saq_controller.node``) use.  Each
+signal is a linear form of the quarter car's mechanical state (x1, x1', x2, x2') of
+Eqs. 2.7-2.8, so the engine can watch its zero crossings exactly, and its time
+derivative is the same form applied to (x1', x1'', x2', x2'') -- what the controller
+extrapolates to predict a switch inside the control period.
+
+What a controller can measure (§4.2): z and the tire deflection (LVDTs), vr (LVT) and
+x1'' (accelerometer).  x1' is the plant's state or the integrated accelerometer
+(``v1_source``); x2' = x1' - vr follows from it and the LVT.
+
+Pure Python: no numpy, no ROS.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+__all__ = ["Signal", "SIGNALS", "signal_names"]
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A law signal: ``form`` = coefficients on (x1, x1', x2, x2')."""
+
+    name: str
+    symbol: str
+    unit: str
+    description: str
+    form: tuple[float, float, float, float]
+
+    def value(self, x1: float, v1: float, x2: float, v2: float) -> float:
+        """The signal at a mechanical state."""
+        a, b, c, d = self.form
+        return a * x1 + b * v1 + c * x2 + d * v2
+
+    def rate(self, v1: float, a1: float, v2: float, a2: float) -> float:
+        """Its time derivative, from the velocities and accelerations of both masses."""
+        return self.value(v1, a1, v2, a2)
+
+
+SIGNALS: Mapping[str, Signal] = MappingProxyType({
+    s.name: s
+    for s in (
+        Signal("z", "x1 - x2", "m", "suspension deflection (LVDT)", (1.0, 0.0, -1.0, 0.0)),
+        Signal("vr", "x1' - x2'", "m/s", "relative velocity (LVT)", (0.0, 1.0, 0.0, -1.0)),
+        Signal("v1", "x1'", "m/s", "absolute sprung-mass velocity (state or integrated accelerometer)",
+               (0.0, 1.0, 0.0, 0.0)),
+        Signal("v2", "x2'", "m/s", "absolute unsprung-mass velocity (x1' - vr)", (0.0, 0.0, 0.0, 1.0)),
+    )
+})
+
+
+def signal_names() -> tuple[str, ...]:
+    return tuple(SIGNALS)

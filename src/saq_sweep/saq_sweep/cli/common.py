@@ -1,0 +1,221 @@
+"""What every ``saq`` sub-command shares: the error type, argument types and option groups.
+
+Argument parsing stops here: each sub-command turns its ``argparse.Namespace`` into
+typed objects (``QuarterCarParams``, ``LawChoice``, ``GraphOptions``) at this boundary,
+and nothing below the CLI sees argparse.  Module top level imports only the standard
+library and the pure-Python law registry and presets (``saq --help`` stays fast).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Any, NoReturn
+
+from saq_controller.laws import LAWS, LawChoice, LawError, gain_table
+from saq_plant.params import PRESETS, SWITCH_TIMINGS, V1_SOURCES
+
+__all__ = [
+    "CliError", "Parser", "omega_spec", "nonneg", "positive", "capacity", "check_out",
+    "add_law_options", "law_choice", "add_car_options", "resolve_params", "add_graph_options", "graph_options",
+    "versions", "DAMPER_SETTINGS",
+]
+
+#: Table A.4 settings (``saq_plant.dampers.NISSAN_300ZX``; listed here so that building
+#: the parser imports no numerics).
+DAMPER_SETTINGS = ("firm", "normal", "soft")
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit status 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # one line, no usage dump
+        raise CliError(message)
+
+
+def omega_spec(text: str) -> tuple[float, float, int]:
+    """``START:STOP:N`` (rad/s, log-spaced)."""
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"expected START:STOP:N, got {text!r}")
+    try:
+        start, stop, n = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected numbers START:STOP:N, got {text!r}") from None
+    if not (math.isfinite(start) and start > 0):
+        raise argparse.ArgumentTypeError(f"START must be > 0 rad/s (got {parts[0]})")
+    if not (math.isfinite(stop) and stop > 0):
+        raise argparse.ArgumentTypeError(f"STOP must be > 0 rad/s (got {parts[1]})")
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"N must be >= 1 (got {parts[2]})")
+    return start, stop, n
+
+
+def _bounded(name: str, *, strict: bool, finite_only: bool = False) -> Any:
+    """argparse type: a finite number >= 0 (or > 0 when ``strict``; any when ``finite_only``)."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"must be a finite number (got {text})")
+        if not finite_only and (v < 0 or (strict and v == 0)):
+            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} 0 (got {text})")
+        return v
+
+    parse.__name__ = name
+    return parse
+
+
+def nonneg(name: str) -> Any:
+    return _bounded(name, strict=False)
+
+
+def positive(name: str) -> Any:
+    return _bounded(name, strict=True)
+
+
+def capacity(text: str) -> float:
+    """A fraction in (0, 1], or a percentage (100/75/50/25)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if v > 1.0:
+        v = v / 100.0
+    if not (math.isfinite(v) and 0.0 < v <= 1.0):
+        raise argparse.ArgumentTypeError(f"must be a fraction in (0, 1] or a percentage (got {text})")
+    return v
+
+
+def check_out(out: Path) -> None:
+    """An output folder must not exist, or be empty: SAQ never overwrites results."""
+    if out.exists():
+        if not out.is_dir():
+            raise CliError(f"--out: {out} exists and is not a folder")
+        if any(out.iterdir()):
+            raise CliError(f"--out: {out} is not empty (SAQ never overwrites results)")
+
+
+# ----------------------------------------------------------------------------- laws
+
+
+def add_law_options(p: argparse.ArgumentParser) -> None:
+    """``--law`` and one flag per gain of the registry (``saq laws`` lists them), plus the
+    Table A.4 damper options; the range checks are the registry's (``Gain.check``)."""
+    p.add_argument("--law", choices=tuple(LAWS), required=True, help="semi-active law (`saq laws` lists them)")
+    for name, users in gain_table().items():
+        first = users[0][1]
+        defaults = ", ".join(f"{law} {g.default:g}" for law, g in users)
+        p.add_argument(first.flag, dest=name, type=_bounded(first.flag, strict=False, finite_only=True),
+                       default=None, metavar=first.symbol,
+                       help=f"{first.help} ({first.unit}); default: {defaults}")
+    takers = ", ".join(n for n, c in LAWS.items() if c.table_a4)
+    p.add_argument("--damper", choices=DAMPER_SETTINGS,
+                   help=f"Table A.4 damper models (Nissan 300ZX), for {takers}: `saq laws` says which setting each uses")
+    p.add_argument("--capacity", type=capacity, default=1.0,
+                   help="damper capacity scale of Figs. 4.10-4.21, fraction or percent (default 100%%)")
+
+
+def law_choice(args: argparse.Namespace) -> LawChoice:
+    """The law the user chose, validated (a gain the law does not have is an error)."""
+    gains = {name: getattr(args, name) for name in gain_table()}
+    try:
+        return LawChoice.of(args.law, gains, args.damper, args.capacity)
+    except LawError as exc:
+        raise CliError(str(exc)) from None
+
+
+def law_options_record(args: argparse.Namespace) -> dict[str, Any]:
+    """The law options as given (``run.yaml``'s ``options``): every gain flag, damper, capacity."""
+    return {**{name: getattr(args, name) for name in gain_table()}, "damper": args.damper, "capacity": args.capacity}
+
+
+# ----------------------------------------------------------------------------- car
+
+
+def add_car_options(p: argparse.ArgumentParser, *, default_preset: str | None = None) -> None:
+    p.add_argument("--preset", choices=tuple(PRESETS), default=default_preset,
+                   help="parameter set: chalasani (Table 3.1), rig (Table 4.1), vehicle (§4.5)")
+    p.add_argument("--params", type=Path, help="YAML file with m1_kg, m2_kg, k1_N_m, k2_N_m[, friction_N, preset]")
+    p.add_argument("--friction", type=nonneg("friction"), default=None,
+                   help="total guide dry friction F_f in N (Eqs. 5.2-5.4; the rig measured 8.6 N)")
+
+
+def resolve_params(args: argparse.Namespace) -> Any:
+    """The quarter car of ``--params`` or ``--preset`` (default chalasani), ``--friction`` applied."""
+    from saq_plant.params import ParameterError, load_params_yaml, preset
+
+    try:
+        if args.params is not None:
+            params = load_params_yaml(args.params)
+        else:
+            params = preset(args.preset or "chalasani")
+        if args.friction is not None:
+            params = params.with_friction(args.friction)
+    except ParameterError as exc:
+        raise CliError(str(exc)) from None
+    return params
+
+
+# ----------------------------------------------------------------------------- graph
+
+
+def add_graph_options(p: argparse.ArgumentParser, *, control_rate_default: float | None = None) -> None:
+    p.add_argument("--control-rate", dest="control_rate", type=positive("control-rate"),
+                   default=control_rate_default, help="graph engine: controller rate in Hz (default 1000)")
+    p.add_argument("--switch-time", dest="switch_time", type=nonneg("switch-time"), default=None,
+                   help="graph engine: damper switching time in s (default: the preset's hardware, rig 0.18)")
+    p.add_argument("--switch-timing", dest="switch_timing", choices=SWITCH_TIMINGS, default=None,
+                   help="graph engine, on-off laws: switch inside the control period at the predicted zero of Φ "
+                        "(default with an instant actuator) or at samples only (zero-order hold; default with "
+                        "a switching time)")
+    p.add_argument("--v1-source", dest="v1_source", choices=V1_SOURCES, default=None,
+                   help="graph engine: the controller's x1' from the plant's state (default) or integrated from "
+                        "the accelerometer (default with the rig preset, whose rig had no velocity sensor)")
+
+
+def graph_options(args: argparse.Namespace, **criteria: Any) -> Any:
+    """``GraphOptions`` from the graph flags (``criteria``: steady-state overrides)."""
+    from ..graph import GraphOptions
+
+    rate = args.control_rate if args.control_rate is not None else GraphOptions().control_rate_hz
+    return GraphOptions(control_rate_hz=rate, switch_time_s=args.switch_time,
+                        switch_timing=getattr(args, "switch_timing", None),
+                        v1_source=getattr(args, "v1_source", None), **criteria)
+
+
+# ----------------------------------------------------------------------------- run.yaml
+
+
+def versions() -> dict[str, str]:
+    """Versions of what this run used (module attributes: importlib.metadata would
+    cost ~50 ms of start-up scanning the many ROS distributions in the environment)."""
+    import numpy
+
+    import saq_controller
+    import saq_plant
+
+    from .. import __version__ as sweep_version
+
+    out = {
+        "python": sys.version.split()[0],
+        "numpy": numpy.__version__,
+        "saq_plant": saq_plant.__version__,
+        "saq_controller": saq_controller.__version__,
+        "saq_sweep": sweep_version,
+    }
+    scipy = sys.modules.get("scipy")
+    if scipy is not None:  # the ideal engine does not import it; the graph engine may
+        out["scipy"] = scipy.__version__
+    for mod in ("rclpy", "rosbags", "mcap"):
+        m = sys.modules.get(mod)
+        if m is not None:
+            out[mod] = str(getattr(m, "__version__", "imported"))
+    return out

@@ -1,0 +1,140 @@
+"""The layout rules of the README's module map, checked on the source (no imports run).
+
+* no import cycle between SAQ modules, counting imports inside functions too (a lazy
+  import still ties two modules together);
+* no private name (``_x``) imported from another module;
+* the model core and the law registry import no ROS (rclpy, message packages).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+PACKAGES = ("saq_plant", "saq_controller", "saq_sweep")
+ROS_MODULES = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "rosgraph_msgs", "builtin_interfaces")
+#: ROS-free by the design card: model, laws and analysis are plain Python.
+ROS_FREE = (
+    "saq_plant.params", "saq_plant.dampers", "saq_plant.signals", "saq_plant.engine", "saq_plant.stepper",
+    "saq_controller.laws", "saq_controller.laws.base", "saq_controller.laws.registry",
+    "saq_controller.laws.thesis", "saq_controller.laws.hooks", "saq_sweep.steady", "saq_sweep.windows",
+    "saq_sweep.cli", "saq_sweep.cli.common",
+)
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for pkg in PACKAGES:
+        root = SRC / pkg
+        for path in sorted((root / pkg).rglob("*.py")):
+            rel = path.relative_to(root).with_suffix("")
+            parts = list(rel.parts)
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join(parts)] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _imports(name: str, path: Path) -> list[tuple[str, list[str], int]]:
+    """(module imported, names taken from it, line) for every import in the file."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    is_pkg = path.name == "__init__.py"
+    here = name.split(".") if is_pkg else name.split(".")[:-1]
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(a.name, [], node.lineno) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here[: len(here) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            out.append((mod, [a.name for a in node.names], node.lineno))
+    return out
+
+
+def _edges() -> dict[str, set[str]]:
+    graph: dict[str, set[str]] = {m: set() for m in MODULES}
+    for name, path in MODULES.items():
+        for mod, names, _ in _imports(name, path):
+            subs = [f"{mod}.{n}" for n in names if f"{mod}.{n}" in MODULES]
+            targets = subs if subs and len(subs) == len(names) else [mod]
+            for t in targets:
+                if t in MODULES and t != name:
+                    graph[name].add(t)
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_source_tree_is_found():
+    assert "saq_plant.engine" in MODULES and "saq_controller.laws.registry" in MODULES and "saq_sweep.cli" in MODULES
+
+
+def test_cycle_finder_finds_a_cycle():
+    """The checker itself: a three-module ring and a self-contained pair are found."""
+    ring = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert _cycles(ring) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_import_cycles():
+    cycles = _cycles(_edges())
+    assert not cycles, "import cycles: " + "; ".join(" <-> ".join(c) for c in cycles)
+
+
+def test_no_private_names_imported_across_modules():
+    bad = []
+    for name, path in MODULES.items():
+        for mod, names, line in _imports(name, path):
+            if mod.split(".")[0] in PACKAGES and mod != name:
+                bad += [f"{path.relative_to(SRC)}:{line} imports {n} from {mod}"
+                        for n in names if n.startswith("_") and not n.startswith("__")]
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("name", ROS_FREE)
+def test_model_core_and_laws_import_no_ros(name):
+    assert name in MODULES, name
+    ros = [f"line {line}: {mod}" for mod, _, line in _imports(name, MODULES[name]) if mod.split(".")[0] in ROS_MODULES]
+    assert not ros, f"{name} imports ROS: {ros}"
