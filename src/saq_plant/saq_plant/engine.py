@@ -43,6 +43,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from .params import QuarterCarParams
+from .signals import SIGNALS, friction_conflict
 
 __all__ = [
     "X1", "V1", "X2", "V2", "S", "C", "ONE", "U", "NSTATE",
@@ -271,10 +272,11 @@ class QuarterCarSystem:
         self.law_channel = _LawChannel(law, self.signal_forms, damper_beta)
         self.channels: list[_Channel] = [self.law_channel]
         if params.friction_N > 0.0:
-            if "v1" in law.factors:
+            clash = friction_conflict(tuple(law.factors))
+            if clash is not None:
                 raise ValueError(
                     f"friction_N: Coulomb guide friction is not supported with law {law.name!r} "
-                    "(its switching surface x1' = 0 coincides with the friction surface)"
+                    f"(its switching surface {SIGNALS[clash].symbol} = 0 coincides with the friction surface)"
                 )
             half = 0.5 * params.friction_N
             self.channels.append(_FrictionChannel(V1, m1, half))

@@ -20,7 +20,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
-__all__ = ["Signal", "SIGNALS", "signal_names"]
+__all__ = ["Signal", "SIGNALS", "signal_names", "friction_conflict"]
 
 
 @dataclass(frozen=True)
@@ -57,3 +57,13 @@ SIGNALS: Mapping[str, Signal] = MappingProxyType({
 
 def signal_names() -> tuple[str, ...]:
     return tuple(SIGNALS)
+
+
+def friction_conflict(factors: tuple[str, ...]) -> str | None:
+    """The factor of Phi whose switching surface is a guide-friction stick surface
+    (x1' = 0 or x2' = 0, Eq. 5.2), or None.  The engine cannot resolve two coinciding
+    discontinuities on one surface, so such a law cannot run with guide friction."""
+    for name in factors:
+        if name in ("v1", "v2"):
+            return name
+    return None

@@ -62,6 +62,7 @@ def history_csv(hist: Any) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from saq_plant.atomic import write_atomic
+    from saq_plant.signals import SIGNALS, friction_conflict
 
     from ..runyaml import dump_yaml  # not PyYAML: its import alone is ~12 ms of start-up
     from ..steady import DEFAULT_MAX_PERIODS, log_omegas, steady_state, Transmissibility
@@ -80,9 +81,10 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"--max-periods: must be >= 2 (got {max_periods})")
     if args.steps_per_period is not None and args.steps_per_period < 8:
         raise CliError(f"--steps-per-period: must be >= 8 (got {args.steps_per_period})")
-    if params.friction_N > 0 and "v1" in law.factors:
+    clash = friction_conflict(law.factors) if params.friction_N > 0 else None
+    if clash is not None:
         raise CliError(f"--friction: guide friction is not supported with {args.law} "
-                       "(its surface x1' = 0 is the friction surface)")
+                       f"(its surface {SIGNALS[clash].symbol} = 0 is the friction surface)")
     omegas = [float(w) for w in log_omegas(start, stop, n)]
     if args.engine == "graph":
         from ..graph import graph_sweep_record  # ROS imports only for the graph engine
