@@ -210,3 +210,13 @@ def test_controller_signals_and_rates_agree_with_the_signal_table():
     for name, s in SIGNALS.items():
         assert sig[name] == pytest.approx(s.value(x1, v1, x2, v2), rel=1e-12, abs=1e-15), name
         assert rates[name] == pytest.approx(s.rate(v1, a1, v2, a2), rel=1e-9), name
+
+
+def test_condition_function_units_follow_the_signal_table():
+    """Phi's unit (the figures' axis label) from its factors: Table 2.1's x1'(x1' - x2')
+    is in m²/s², (x1 - x2)(x1' - x2') in m²/s."""
+    from saq_plant.signals import product_unit
+
+    assert product_unit(LAWS["type1"].factors) == "m²/s²"
+    assert product_unit(LAWS["type4"].factors) == "m²/s"
+    assert product_unit(("vr",)) == "m/s" and product_unit(()) == "1"

@@ -20,7 +20,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
-__all__ = ["Signal", "SIGNALS", "signal_names", "friction_conflict"]
+__all__ = ["Signal", "SIGNALS", "signal_names", "friction_conflict", "product_unit"]
 
 
 @dataclass(frozen=True)
@@ -67,3 +67,20 @@ def friction_conflict(factors: tuple[str, ...]) -> str | None:
         if name in ("v1", "v2"):
             return name
     return None
+
+
+_SUPERSCRIPT = {1: "", 2: "²", 3: "³", 4: "⁴"}
+
+
+def product_unit(names: tuple[str, ...]) -> str:
+    """The unit of a product of signals, e.g. the condition function Phi of Table 2.1:
+    ("v1", "vr") -> "m²/s²", ("z", "vr") -> "m²/s"."""
+    metres = seconds = 0
+    for name in names:
+        num, _, den = SIGNALS[name].unit.partition("/")
+        metres += num == "m"
+        seconds += den == "s"
+    if not metres:
+        return "1" if not seconds else f"1/s{_SUPERSCRIPT[seconds]}"
+    out = f"m{_SUPERSCRIPT[metres]}"
+    return out + (f"/s{_SUPERSCRIPT[seconds]}" if seconds else "")

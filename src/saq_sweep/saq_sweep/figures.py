@@ -37,6 +37,9 @@ from typing import Any
 
 import numpy as np
 
+from saq_controller.laws import law_class
+from saq_plant.signals import product_unit
+
 __all__ = [
     "Curve",
     "SweepKey",
@@ -136,7 +139,8 @@ class SweepKey:
         return sweep(p, self.curve.make(p), self.omegas, self.amplitude_m, label=self.curve.label, **kw)
 
     def cost(self) -> float:
-        c = {"type4": 4.0, "type3": 3.0, "type1": 2.0}.get(self.curve.law, 1.0)
+        # scheduling weight: switching laws cost more periods and events than passive
+        c = {"passive": 1.0, "continuous": 2.5, "on-off": 3.0}[law_class(self.curve.law).kind]
         if self.friction_N:
             c *= 3.0
         if self.curve.zero_finder == "none":
@@ -471,8 +475,7 @@ def _plot_history(data: FigureData, path: Path) -> Path:
         h = ss.history
         T = 2 * math.pi / h.omega_rad_s
         t = h.t_s / T
-        law = spec.curves[0].law
-        phi_unit = "m²/s²" if law in ("type1", "type2", "type2star") else "m²/s"
+        phi_unit = product_unit(law_class(spec.curves[0].law).factors)
         rows = (
             (axes[0], [(h.x1ddot_m_s2, r"$\ddot x_1$", "C0")], r"$\ddot x_1$  [m/s²]"),
             (axes[1], [(h.vr_m_s, r"$v_r = \dot x_1 - \dot x_2$", "C1")], r"$v_r$  [m/s]"),
