@@ -89,6 +89,20 @@ def test_table_a4_as_printed(table):
         assert m.law_for("extension", "swapped") is m.compression_section
 
 
+def test_plant_dampers_are_table_a4_as_printed(table):
+    """One copy of Table A.4: the plant's Nissan 300ZX dampers (saq_plant.dampers) give,
+    on each stroke, the force of the table's law under the "as_printed" reading."""
+    from saq_plant.dampers import damper_model
+
+    v = np.linspace(0.0, 1.2, 49)
+    for mode, t in table.items():
+        d = damper_model(mode)
+        ext = np.array([d.force(x) for x in v])
+        comp = np.array([-d.force(-x) for x in v])
+        np.testing.assert_allclose(ext, t.law_for("extension", "as_printed").force(v), rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(comp, t.law_for("compression", "as_printed").force(v), rtol=1e-12, atol=1e-9)
+
+
 def test_velocity_column_vs_excitation(measured):
     """Check the printed v against the 12.7 mm p-p harmonic excitation.
 

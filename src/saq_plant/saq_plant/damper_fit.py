@@ -26,7 +26,7 @@ with ``F0 = 0`` for the Table A.4 law and for ``fit_bilinear(...,
 through_origin=True)``. Velocities and forces are magnitudes (>= 0) on each
 stroke; the sign convention is only applied when plotting.
 
-This module has no ROS dependency (numpy/scipy/matplotlib/pyyaml only).
+This module has no ROS dependency (numpy/scipy/matplotlib only).
 """
 
 from __future__ import annotations
@@ -41,9 +41,10 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-import yaml
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
+
+from .dampers import NISSAN_300ZX
 
 MODES: tuple[str, ...] = ("firm", "normal", "soft")
 STROKES: tuple[str, ...] = ("extension", "compression")
@@ -58,7 +59,6 @@ EXCITATION_P2P_M: float = 0.0127
 
 _DATA_PACKAGE = "saq_plant.data"
 _CSV_NAME = "damper_tables_A1_A3.csv"
-_YAML_NAME = "damper_table_A4.yaml"
 
 
 # --------------------------------------------------------------------------
@@ -289,23 +289,23 @@ def load_measured() -> dict[str, MeasuredDamper]:
 
 
 def load_table_a4() -> dict[str, BilinearTable]:
-    """Load Table A.4 (bilinear coefficients and break velocities) as printed.
+    """Table A.4 (bilinear coefficients and break velocities) as printed.
+
+    The table's one copy is :data:`saq_plant.dampers.NISSAN_300ZX` (the dampers the
+    plant simulates), stored there by the section headings: its ``comp_*`` values are
+    the COMPRESSION section, its ``ext_*`` values the EXTENSION section.
 
     Returns:
         {mode: BilinearTable} for "soft", "normal", "firm".
     """
-    doc = yaml.safe_load(_read_text(_YAML_NAME))
-    out: dict[str, BilinearTable] = {}
-    for mode, sec in doc["modes"].items():
-        c, e = sec["compression_section"], sec["extension_section"]
-        out[mode] = BilinearTable(
+    return {
+        mode: BilinearTable(
             mode=mode,
-            compression_section=BilinearLaw(float(c["v_break"]), float(c["c_low"]), float(c["c_high"])),
-            extension_section=BilinearLaw(float(e["v_break"]), float(e["c_low"]), float(e["c_high"])),
-            compression_label=str(c.get("printed_label", "C_e")),
-            extension_label=str(e.get("printed_label", "C_c")),
+            compression_section=BilinearLaw(d.comp_vb, d.comp_c1, d.comp_c2),
+            extension_section=BilinearLaw(d.ext_vb, d.ext_c1, d.ext_c2),
         )
-    return out
+        for mode, d in NISSAN_300ZX.items()
+    }
 
 
 # --------------------------------------------------------------------------

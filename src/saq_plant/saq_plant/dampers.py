@@ -115,7 +115,18 @@ class BilinearDamper:
 
 Damper = LinearDamper | BilinearDamper
 
-#: Table A.4, read with the section headings as printed (see module docstring).
+#: Table A.4, read with the section headings as printed (see module docstring): the one
+#: copy of the table in SAQ (``saq_plant.damper_fit.load_table_a4`` reads it from here).
+#:
+#: Table A.4 of Rengarajan (1991), Appendix 1: "Experimentally evaluated damping values
+#: for Nissan 300ZX Adjustable Rear Shock Absorber [70]", values as printed (velocity
+#: m/s, coefficients N s/m).  Per section and mode it gives a break velocity V and the
+#: coefficients for V < v_break (``c1``) and V > v_break (``c2``); ``comp_*`` are the
+#: COMPRESSION section (coefficient row printed "C_e"), ``ext_*`` the EXTENSION section
+#: (printed "C_c").  Printed oddities: firm COMPRESSION low coefficient printed
+#: "2500.00" (two decimals, elsewhere one); the break velocities are printed with 2 or 3
+#: decimals ("< 0.20", "< 0.15", "< 0.16"); soft EXTENSION has the same coefficient
+#: (1666.0) on both sides of its break, i.e. it is linear.
 NISSAN_300ZX: Mapping[str, BilinearDamper] = MappingProxyType(
     {
         "soft": BilinearDamper(1666.0, 1666.0, 0.15, 1250.0, 1578.0, 0.235, label="soft"),
