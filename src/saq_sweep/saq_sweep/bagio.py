@@ -38,6 +38,7 @@ Reading (:class:`BagReader`)
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import shutil
 import signal
@@ -55,7 +56,7 @@ from rosbags.typesys.store import Typestore
 
 __all__ = [
     'BagError', 'BagExistsError', 'NotABagError', 'TruncatedBagError',
-    'BagTruncatedWarning', 'BagWriter', 'BagReader', 'deserialize_cdr',
+    'BagTruncatedWarning', 'BagWriter', 'BagReader', 'deserialize_cdr', 'jazzy_typestore',
 ]
 
 
@@ -79,14 +80,12 @@ class BagTruncatedWarning(UserWarning):
     """Issued once when a truncated bag was read as far as possible."""
 
 
-_JAZZY: Typestore | None = None
-
-
-def _jazzy() -> Typestore:
-    global _JAZZY
-    if _JAZZY is None:
-        _JAZZY = get_typestore(Stores.ROS2_JAZZY)
-    return _JAZZY
+@functools.lru_cache(maxsize=1)
+def jazzy_typestore() -> Typestore:
+    """The ROS 2 Jazzy message typestore, built once per process and shared by every
+    bag writer and reader here (``saq_sweep.rigbag`` too).  Shared: never register
+    further types in it -- a reader that must (a bag's own schemas) builds its own."""
+    return get_typestore(Stores.ROS2_JAZZY)
 
 
 def deserialize_cdr(typestore: Typestore, raw: bytes | memoryview, msgtype: str) -> Any:
@@ -145,7 +144,7 @@ class BagWriter:
         if not name or name in {'.', '..'}:
             raise BagError(f'invalid bag path {str(path)!r}')
         self.chunk_size = int(chunk_size)
-        self.typestore = typestore if typestore is not None else _jazzy()
+        self.typestore = typestore if typestore is not None else jazzy_typestore()
         self.partial_path = self.path.with_name(f'.{name}.partial')
         self.mcap_name = f'{name}_0.mcap'
         if self.path.exists() or self.path.is_symlink():
@@ -263,7 +262,7 @@ class BagReader:
         self.truncated = False
         self.storage = ''
         self._reader: Any = None
-        self._typestore: Typestore = _jazzy()
+        self._typestore: Typestore = jazzy_typestore()
         self._files: list[Path] = []
         self._conns: dict[str, _Conn] = {}
         self._start: int | None = None

@@ -227,7 +227,7 @@ class _Writer:
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
-        from .bagio import BagExistsError, _jazzy
+        from .bagio import BagExistsError, jazzy_typestore
 
         self.path = path
         if path.exists():
@@ -237,7 +237,7 @@ class _Writer:
             shutil.rmtree(self.partial)
         self.partial.mkdir(parents=True)
         self.inner = self.partial / f'{path.name}_0'
-        self.typestore = _jazzy()
+        self.typestore = jazzy_typestore()
         self.w = Writer(self.inner, version=9, storage_plugin=StoragePlugin.MCAP)
         self.w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         for k, v in custom.items():
