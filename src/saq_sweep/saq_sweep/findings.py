@@ -132,12 +132,12 @@ class LongRunKey:
     def compute(self) -> dict[str, Any]:
         from saq_plant.engine import V1, V2, X1, X2, ChatteringError, QuarterCarSystem, Simulator
 
-        from .steady import _passive_guess
+        from .steady import passive_guess
 
         p = _params(self.preset, 0.0)
         system = QuarterCarSystem(p, self.curve.make(p), self.omega_rad_s, self.amplitude_m)
         sim = Simulator(system, "exact")
-        y = _passive_guess(system)
+        y = passive_guess(system)
         signs = system.initial_signs(y)
         zmax: list[float] = []
         pmin, pmax = math.inf, 0.0

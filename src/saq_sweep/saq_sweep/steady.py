@@ -45,6 +45,7 @@ __all__ = [
     "sweep",
     "Transmissibility",
     "log_omegas",
+    "passive_guess",
 ]
 
 STATUSES = ("converged", "not_converged", "diverged", "chattering")
@@ -219,12 +220,14 @@ def _history(system: QuarterCarSystem, segments: Sequence[Segment], t_offset: fl
     )
 
 
-def _passive_guess(system: QuarterCarSystem) -> np.ndarray:
+def passive_guess(system: QuarterCarSystem) -> np.ndarray:
     """A starting point only: the linear steady state of a passive damper.
 
     For a passive law that is its own (exact) steady state; for an SA law, a passive
     zeta = 0.25 car -- always well damped, so the solve stays well conditioned even at a
-    natural frequency where one of the law's stages is undamped.
+    natural frequency where one of the law's stages is undamped.  The start of
+    :func:`steady_state`'s integration (and of the transient studies in
+    ``saq_sweep.findings``); returns the state at t = 0 (sin = 0, cos = 1).
     """
     if system.law_channel.kind == "passive":
         M = system.mode(tuple(1 for _ in range(system.n_surfaces))).M
@@ -274,7 +277,7 @@ def steady_state(
     """Periodic steady state at one frequency; see the module docstring."""
     system = QuarterCarSystem(params, law, omega_rad_s, amplitude_m, steps_per_period=steps_per_period)  # type: ignore[arg-type]
     sim = Simulator(system, zero_finder)
-    y = _passive_guess(system)
+    y = passive_guess(system)
     signs = system.initial_signs(y)
     prev_peaks: np.ndarray | None = None
     prev_end: np.ndarray | None = None
