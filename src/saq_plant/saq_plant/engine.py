@@ -242,6 +242,17 @@ class QuarterCarSystem:
         m1, m2, k1, k2 = params.m1_kg, params.m2_kg, params.k1_N_m, params.k2_N_m
         A, w = self.amplitude, self.omega
 
+        # Eqs. 2.7-2.8 (omega1^2 = K1/m1, omega2^2 = K2/m2), multiplied out:
+        #
+        #     m1 x1'' = -K1 (x1 - x2)                 - F_d             (2.7)
+        #     m2 x2'' =  K1 (x1 - x2) - K2 (x2 - x3)  + F_d             (2.8)
+        #     x3 = A sin wt  (the harmonic base input; (sin, cos)' = w (cos, -sin))
+        #
+        # F_d > 0 pulls the sprung mass down and the unsprung mass up (F_d = c (x1' - x2')
+        # for a viscous damper).  M0 holds every term but F_d; each discontinuous force F
+        # of a channel enters as dy/dt += beta F with F = form . y, so a mode's matrix is
+        # M = M0 + sum beta form^T (``mode``).  The damper's beta is (-1/m1, +1/m2) on
+        # (x1', x2'); guide friction adds -F_f/2 sgn(x') on each mass (Eqs. 5.3-5.4).
         M0 = np.zeros((NSTATE, NSTATE))
         M0[X1, V1] = 1.0
         M0[V1, X1] = -k1 / m1
