@@ -78,3 +78,51 @@ def test_commands_follow_law_kind() -> None:
     t4 = make_law("type4", LawSettings(zeta_on=0.707, zeta_off=0.05), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
     kind, value, _ = t4.command(sig)  # -z*vr = -0.001 < 0: off
     assert kind == "viscous" and value == pytest.approx(t4.c_off_Ns_m)
+
+
+def _force_system(friction_N: float = 0.0):
+    from saq_plant.engine import QuarterCarSystem
+    from saq_plant.stepper import _ForceDevice
+
+    return QuarterCarSystem(preset("chalasani").with_friction(friction_N), _ForceDevice(phi_sign=1.0), 10.0, 0.01,
+                            step_s=1e-3)
+
+
+def test_release_inconsistent_sliding_lockup_breakaway() -> None:
+    """Lock-up (vr = 0, §2.5) under a force device: kept while the force Eq. 2.16 needs lies
+    in (0, F*), released towards the side whose bound it crossed once F* is too small."""
+    from saq_plant.engine import C, NSTATE, ONE, U
+
+    system = _force_system()
+    y = np.zeros(NSTATE)
+    y[X1], y[C], y[ONE] = -0.01, 1.0, 1.0  # z < 0: the springs need a positive holding force
+    locked = (0,)
+    y[U] = 1e6
+    assert system.release_inconsistent_sliding(locked, y) == locked  # F* large: stays locked
+    y[U] = 1.0
+    assert system.sliding_consistent(locked, y) == (False, [(0, 1)])
+    assert system.release_inconsistent_sliding(locked, y) == (1,)  # breaks away into vr > 0
+    assert system.release_inconsistent_sliding((1,), y) == (1,)  # nothing slides: unchanged
+    assert system.sliding_surface(locked, 0) == 0
+
+
+def test_release_inconsistent_sliding_leaves_only_consistent_modes() -> None:
+    """Guide friction (Eq. 5.2) on both masses, both sticking: after the release every
+    channel still sliding is consistent -- releasing one changes the other's force."""
+    from saq_plant.engine import C, NSTATE, ONE, S
+
+    system = _force_system(friction_N=300.0)
+    stuck = tuple(0 if ci > 0 else 1 for ci, _ in system.surface_owner)
+    rng = np.random.default_rng(3)
+    released = 0
+    for _ in range(200):
+        y = np.zeros(NSTATE)
+        y[X1], y[X2] = rng.normal(0.0, 0.005, 2)
+        ph = rng.uniform(0.0, 2 * math.pi)
+        y[S], y[C], y[ONE] = math.sin(ph), math.cos(ph), 1.0
+        out = system.release_inconsistent_sliding(stuck, y)
+        released += out != stuck
+        if 0 in out:
+            assert system.sliding_consistent(out, y)[0]
+        assert all(s == t for s, t in zip(out, stuck) if t != 0)  # only sliding signs change
+    assert 0 < released < 200

@@ -348,8 +348,13 @@ class QuarterCarSystem:
         return out
 
     def channel_signs(self, signs: Sequence[int], ci: int) -> tuple[int, ...]:
+        """The part of ``signs`` that belongs to channel ``ci``'s surfaces."""
         off = self._channel_offsets[ci]
         return tuple(signs[off : off + len(self.channels[ci].surfaces)])
+
+    def sliding_surface(self, signs: Sequence[int], ci: int) -> int:
+        """Index into ``signs`` of the surface channel ``ci`` slides on (its sign is 0)."""
+        return self._channel_offsets[ci] + self.channel_signs(signs, ci).index(0)
 
     def initial_signs(self, y: np.ndarray) -> tuple[int, ...]:
         """Signs of every surface at ``y``; an exact zero is resolved by its derivative."""
@@ -473,6 +478,32 @@ class QuarterCarSystem:
                 side = 1 if abs(feq - fp) <= abs(feq - fm) else -1
                 bad.append((ci, side))
         return (not bad), bad
+
+    def release_inconsistent_sliding(self, signs: tuple[int, ...], y: np.ndarray) -> tuple[int, ...]:
+        """``signs`` with every sliding mode released whose equivalent force at ``y`` has
+        left the range the channel can produce.
+
+        The lock-up of §2.5 lasts while the force Eq. 2.16 requires lies between the
+        forces on the two sides of vr = 0 (stick under guide friction likewise, Eq. 5.2);
+        a channel that violates this leaves towards the bound it crossed
+        (:meth:`sliding_consistent`).  Releasing one channel changes the equivalent force
+        of the others, so the check repeats until the remaining ones are consistent (at
+        most once per channel).  Used after an event inside a period (``Simulator``) and
+        when a sliding mode is carried into a period under a new held command (the plant:
+        a new F* can put the required force outside [0, F*] right at the period start,
+        where the exit guard, signed at the segment start, would never fire).
+        """
+        new = list(signs)
+        for _ in range(len(self.channels)):
+            cand = tuple(new)
+            if 0 not in cand:
+                break
+            ok, bad = self.sliding_consistent(cand, y)
+            if ok:
+                break
+            for ci, side in bad:
+                new[self.sliding_surface(cand, ci)] = side
+        return tuple(new)
 
 
 # ----------------------------------------------------------------------------- simulator
@@ -613,23 +644,9 @@ class Simulator:
                     if rate_old >= -1e-12 * max(1.0, abs(rate_new)):
                         return tuple(signs)
         else:  # sliding exit of channel idx towards ``side``
-            ci = idx
-            cs = sysm.channel_signs(signs, ci)
-            j = sysm._channel_offsets[ci] + cs.index(0)
-            new[j] = side
+            new[sysm.sliding_surface(signs, idx)] = side
         # Remaining sliding channels must stay consistent; release the ones that are not.
-        for _ in range(len(sysm.channels)):
-            cand = tuple(new)
-            if 0 not in cand:
-                break
-            ok, bad = sysm.sliding_consistent(cand, y)
-            if ok:
-                break
-            for ci, s in bad:
-                cs = sysm.channel_signs(cand, ci)
-                j = sysm._channel_offsets[ci] + cs.index(0)
-                new[j] = s
-        return tuple(new)
+        return sysm.release_inconsistent_sliding(tuple(new), y)
 
     def run_period(
         self,
@@ -683,7 +700,7 @@ class Simulator:
                 # Whole grid steps with the precomputed powers of expm(M h).
                 remaining = n - k
                 Y = mode.powers[1 : remaining + 1] @ run.y  # states at grid k+1 .. n
-                r = self._first_violation(mode, run.signs, run.y, Y, skip_surface)
+                r = self.first_violation(mode, run.signs, run.y, Y, skip_surface)
                 if r is None:
                     self._advance_grid(run, mode, k * h, Y)
                     break
@@ -709,10 +726,16 @@ class Simulator:
                 k, tau0 = k + 1, 0.0
         return PeriodResult(run.y.copy(), run.signs, run.J, run.segments, run.n_events, run.sliding_time)
 
-    def _first_violation(
-        self, mode: _Mode, signs: tuple[int, ...], y: np.ndarray, Y: np.ndarray, skip_surface: int | None
+    def first_violation(
+        self, mode: _Mode, signs: tuple[int, ...], y: np.ndarray, Y: np.ndarray, skip_surface: int | None = None
     ) -> int | None:
-        """Index of the first grid state in ``Y`` where some guard has changed sign."""
+        """Index of the first grid state in ``Y`` where some guard has changed sign.
+
+        ``y`` is the state the grid steps start from (in ``mode`` with ``signs``) and
+        ``Y`` the states after 1, 2, ... steps; None: no guard of the mode changes sign
+        at any of them, so no event falls inside (short of a double crossing within one
+        step).  ``skip_surface``: a surface the state starts on (just crossed).
+        """
         if not mode.guards.size:
             return None
         expected = self._expected_signs(mode, signs, mode.guards @ y, skip_surface)
@@ -839,9 +862,5 @@ class Simulator:
             denom = float(g @ f_a)
             if denom != 0.0 and self.zero_finder == "exact":
                 J = (np.eye(NSTATE) + np.outer(f_b - f_a, g) / denom) @ J
-        skip = guard[1] if guard[0] == "surface" else None
-        if guard[0] == "exit":
-            ci = guard[1]
-            cs = self.sys.channel_signs(signs, ci)
-            skip = self.sys._channel_offsets[ci] + cs.index(0)
+        skip = guard[1] if guard[0] == "surface" else self.sys.sliding_surface(signs, guard[1])
         return new_signs, J, skip

@@ -377,7 +377,7 @@ class _PeakStepper(PlantStepper):
         if key != self._device_key or self._signs is None:
             signs = system.initial_signs(y_in)
         else:
-            signs = _consistent_signs(system, self._signs, y_in)
+            signs = system.release_inconsistent_sliding(self._signs, y_in)
         fast = self._fast_step(system, sim, y_in, signs)
         if fast is not None:
             # No guard changes sign over the period: one exact propagator product, the
@@ -436,12 +436,11 @@ class _PeakStepper(PlantStepper):
     @staticmethod
     def _fast_step(system: Any, sim: Any, y: np.ndarray, signs: tuple[int, ...]) -> tuple[Any, np.ndarray] | None:
         """(mode, y_end) when the control period is one grid step without any guard crossing."""
-        first_violation = getattr(sim, "_first_violation", None)
-        if system.n_steps != 1 or first_violation is None:
+        if system.n_steps != 1:
             return None
         mode = system.mode(signs)
         y_end = mode.powers[1] @ y
-        if first_violation(mode, signs, y, y_end[None, :], None) is not None:
+        if sim.first_violation(mode, signs, y, y_end[None, :]) is not None:
             return None
         return mode, y_end
 
@@ -468,25 +467,6 @@ def _hermite_max(p0: float, p1: float, m0: float, m1: float) -> float:
         if 0.0 < x < 1.0:
             best = max(best, abs(((a * x + b) * x + c) * x + p0))
     return best
-
-
-def _consistent_signs(system: Any, signs: tuple[int, ...], y: np.ndarray) -> tuple[int, ...]:
-    """Carry the sliding (lock-up) mode into the next period only if it is still consistent.
-
-    A new held command (a new F*) can put the equivalent force of Eq. 2.16 outside
-    [0, F*] right at the period start; the engine's exit guard would then never fire.
-    """
-    if 0 not in signs:
-        return signs
-    ok, bad = system.sliding_consistent(signs, y)
-    if ok:
-        return signs
-    new = list(signs)
-    for ci, side in bad:
-        cs = system.channel_signs(tuple(new), ci)
-        j = system._channel_offsets[ci] + cs.index(0)
-        new[j] = side
-    return tuple(new)
 
 
 class PlantCore:

@@ -166,19 +166,9 @@ class PlantStepper:
         if key != self._device_key or self._signs is None:
             signs = system.initial_signs(y_in)
         else:
-            signs = self._signs
-            if 0 in signs:
-                # A sliding (lock-up) mode carried over from the previous period must still
-                # be consistent under the new held command: a new F* can put the force that
-                # Eq. 2.16 requires outside [0, F*] right at the period start, and the
-                # engine's exit guard (signed at the segment start) would never fire.
-                ok, bad = system.sliding_consistent(signs, y_in)
-                if not ok:
-                    new = list(signs)
-                    for ci, side in bad:
-                        cs = system.channel_signs(tuple(new), ci)
-                        new[system._channel_offsets[ci] + cs.index(0)] = side
-                    signs = tuple(new)
+            # A sliding (lock-up) mode carried over from the previous period must still be
+            # consistent under the new held command (a new F*).
+            signs = system.release_inconsistent_sliding(self._signs, y_in)
         res = sim.run_steps(y_in, signs, want_jacobian=False)
         self._device_key = key
         self._signs = res.signs_end
