@@ -126,3 +126,27 @@ def test_release_inconsistent_sliding_leaves_only_consistent_modes() -> None:
             assert system.sliding_consistent(out, y)[0]
         assert all(s == t for s, t in zip(out, stuck) if t != 0)  # only sliding signs change
     assert 0 < released < 200
+
+
+def test_base_at_rest_drops_the_base_term_only() -> None:
+    """``base_at_rest``: Eq. 2.8 without its base term K2 x3 / m2 (x3 = 0 in every form),
+    on the step grid the excitation given would have -- the plant before any segment."""
+    from saq_plant.engine import NSTATE, ONE, S, QuarterCarSystem
+    from saq_plant.stepper import _ForceDevice
+
+    p = preset("chalasani")
+    shaken = QuarterCarSystem(p, _ForceDevice(), 1.0, 1e-3, step_s=1e-3)
+    rest = QuarterCarSystem(p, _ForceDevice(), 1.0, 1e-3, step_s=1e-3, base_at_rest=True)
+    assert (rest.n_steps, rest.h) == (shaken.n_steps, shaken.h)
+    assert shaken.M0[V2, S] != 0.0 and rest.M0[V2, S] == 0.0
+    expected = shaken.M0.copy()
+    expected[V2, S] = 0.0
+    np.testing.assert_array_equal(rest.M0, expected)
+    assert not rest.x3_form.any() and not rest.v3_form.any()
+    np.testing.assert_array_equal(rest.tire_form, np.eye(NSTATE)[X2])
+    # the plant at rest stays at rest whatever the phase of the (absent) harmonic
+    stepper = PlantStepper(p, 1e-3)
+    y = stepper.initial_state(0.7)
+    for _ in range(50):
+        y = stepper.step(y, DamperCommand("viscous", coefficient_Ns_m=500.0)).y
+    assert not y[:4].any() and y[ONE] == 1.0

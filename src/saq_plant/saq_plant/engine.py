@@ -229,7 +229,16 @@ class QuarterCarSystem:
         steps_per_period: int | None = None,
         min_steps_per_period: int = 64,
         step_s: float | None = None,
+        base_at_rest: bool = False,
     ) -> None:
+        """Mode-independent part ``M0`` of y' = M y, the channels, and the step grid.
+
+        ``step_s``: a fixed external step (the plant's control period), split until the
+        Taylor series is accurate; otherwise the grid divides the excitation period.
+        ``base_at_rest``: the base does not move (x3 = 0; the plant before and between
+        excitation segments): Eq. 2.8 loses its base term.  ``omega_rad_s`` and
+        ``amplitude_m`` then only choose the step grid, as they would for a shaken base.
+        """
         if not (math.isfinite(omega_rad_s) and omega_rad_s > 0):
             raise ValueError(f"omega_rad_s must be > 0 (got {omega_rad_s!r})")
         if not (math.isfinite(amplitude_m) and amplitude_m > 0):
@@ -272,8 +281,9 @@ class QuarterCarSystem:
             "v2": _unit(V2),
             "u": _unit(U),
         }
-        self.x3_form = A * _unit(S)
-        self.v3_form = A * w * _unit(C)
+        self.base_at_rest = bool(base_at_rest)
+        self.x3_form = (0.0 if base_at_rest else A) * _unit(S)
+        self.v3_form = (0.0 if base_at_rest else A * w) * _unit(C)
         self.tire_form = _unit(X2) - self.x3_form
         damper_beta = np.zeros(NSTATE)
         damper_beta[V1] = -1.0 / m1
@@ -317,6 +327,10 @@ class QuarterCarSystem:
                 n = max(n, int(steps_per_period))
             self.n_steps = n
             self.h = self.period / n
+        if base_at_rest:
+            # Only after the grid is chosen: a base at rest steps on the grid (and with
+            # the step count) of the excitation given.
+            self.M0[V2, S] = 0.0
         self._modes: dict[tuple[int, ...], _Mode] = {}
 
     # -- helpers -------------------------------------------------------------------------

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from .dampers import damper_model
-from .engine import C, NSTATE, ONE, S, U, V1, V2, X1, X2, QuarterCarSystem, Simulator
+from .engine import C, NSTATE, ONE, S, U, V1, QuarterCarSystem, Simulator
 from .params import QuarterCarParams
 
 __all__ = ["DamperCommand", "PlantStepper", "StepOutput", "FAILSAFE_KINDS", "SWITCH_SUBSTEPS"]
@@ -150,9 +150,8 @@ class PlantStepper:
         pair = self._systems.get(key)
         if pair is None:
             omega = self.omega if self.omega > 0 else 1.0
-            system = QuarterCarSystem(self.params, device, omega, self.amplitude if self.amplitude > 0 else 1e-3, step_s=self.step_s)
-            if self.amplitude <= 0:
-                system.M0[V2, S] = 0.0  # no excitation: base at rest
+            system = QuarterCarSystem(self.params, device, omega, self.amplitude if self.amplitude > 0 else 1e-3,
+                                      step_s=self.step_s, base_at_rest=self.amplitude <= 0)
             pair = (system, Simulator(system, "exact", max_events_per_period=200))
             self._systems[key] = pair
         return pair
