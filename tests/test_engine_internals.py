@@ -150,3 +150,21 @@ def test_base_at_rest_drops_the_base_term_only() -> None:
     for _ in range(50):
         y = stepper.step(y, DamperCommand("viscous", coefficient_Ns_m=500.0)).y
     assert not y[:4].any() and y[ONE] == 1.0
+
+
+def test_forget_signs_steps_like_a_fresh_stepper() -> None:
+    """``PlantStepper.forget_signs``: the next step takes its surface signs from the state,
+    exactly as a fresh stepper would (the plant's split control periods rely on it)."""
+    p = preset("chalasani")
+    used, fresh = PlantStepper(p, 1e-3), PlantStepper(p, 1e-3)
+    for st in (used, fresh):
+        st.set_excitation(8.16, 0.01)
+    y = used.initial_state()
+    for k in range(200):  # lock-ups included: F* held from a stale sample
+        y = used.step(y, DamperCommand("force", force_N=300.0 * math.sin(0.05 * k))).y
+    used.forget_signs()
+    cmd = DamperCommand("force", force_N=-120.0)
+    a, b = used.step(y, cmd), fresh.step(y, cmd)
+    np.testing.assert_array_equal(a.y, b.y)
+    assert (a.damper_force_N, a.x1ddot_m_s2, a.locked) == (b.damper_force_N, b.x1ddot_m_s2, b.locked)
+    assert PlantStepper.device_key(cmd) == ("force", -1.0)

@@ -361,23 +361,7 @@ class _PeakStepper(PlantStepper):
         return FT, DFT
 
     def step_peaks(self, y: np.ndarray, cmd: DamperCommand) -> tuple[np.ndarray, float, float, list[float], int]:
-        from .engine import U
-
-        if cmd.kind == "force":
-            key = ("force", 1.0 if cmd.force_N >= 0.0 else -1.0)
-        else:
-            key = (cmd.kind, cmd.coefficient_Ns_m if cmd.kind == "viscous" else cmd.setting)
-        pair = self._systems.get(key)
-        if pair is None:
-            key, device = self._device(cmd)
-            pair = self._system(key, device)
-        system, sim = pair
-        y_in = np.array(y, dtype=float)
-        y_in[U] = cmd.force_N if cmd.kind == "force" else 0.0
-        if key != self._device_key or self._signs is None:
-            signs = system.initial_signs(y_in)
-        else:
-            signs = system.release_inconsistent_sliding(self._signs, y_in)
+        key, system, sim, y_in, signs = self.start(y, cmd)
         fast = self._fast_step(system, sim, y_in, signs)
         if fast is not None:
             # No guard changes sign over the period: one exact propagator product, the
@@ -392,12 +376,7 @@ class _PeakStepper(PlantStepper):
             y_out = res.y_end
             segments = [(seg.mode, seg.times, seg.states) for seg in res.segments]
             n_events = res.n_events
-        self._device_key = key
-        self._signs = signs
-        r = math.hypot(y_out[S], y_out[C])
-        if r > 0:
-            y_out[S] /= r
-            y_out[C] /= r
+        self.finish(key, signs, y_out)
         # Continuous maxima: every sample of every segment (both one-sided limits at the
         # switching instants) plus interior extrema of the cubic Hermite interpolant where
         # the exact derivative changes sign.  Plain floats: no per-step array allocations
@@ -526,7 +505,7 @@ class PlantCore:
             sub = _PeakStepper(self.config.params, q * dt / SWITCH_SUBSTEPS, capacity=self.config.capacity)
             sub.set_excitation(self.stepper.omega, self.stepper.amplitude)
             self._sub_steppers[q] = sub
-        sub._device_key = None  # start from the state's own signs (another stepper ran before)
+        sub.forget_signs()  # start from the state's own signs (another stepper ran before)
         return sub
 
     def _split_step(self, first: DamperCommand, second: DamperCommand, q: int) -> tuple[np.ndarray, float, float, list[float]]:
@@ -534,7 +513,7 @@ class PlantCore:
         q dt / SWITCH_SUBSTEPS: two exact sub-steps, maxima over both."""
         ya, _, _, pa, _ = self._sub_stepper(q).step_peaks(self.y, first)
         y, force, acc, pb, _ = self._sub_stepper(SWITCH_SUBSTEPS - q).step_peaks(ya, second)
-        self.stepper._device_key = None  # its remembered signs are not this state's
+        self.stepper.forget_signs()  # its remembered signs are not this state's
         return y, force, acc, [max(a, b) for a, b in zip(pa, pb)]
 
     def advance(self, cmd: DamperCommand, *, failsafe: bool = False,

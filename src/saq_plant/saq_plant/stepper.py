@@ -127,10 +127,19 @@ class PlantStepper:
         """New base harmonic (drops cached propagators); phase restarts at 0 in the state."""
         if (omega_rad_s, amplitude_m) != (self.omega, self.amplitude):
             self._systems.clear()
-            self._device_key = None
-            self._signs = None
+            self.forget_signs()
         self.omega = float(omega_rad_s)
         self.amplitude = float(amplitude_m)
+
+    def forget_signs(self) -> None:
+        """Forget the surface signs (and sliding modes) the last step ended in.
+
+        The next step takes them from its start state (``initial_signs``).  Needed when
+        the state the next step starts from did not come out of this stepper's last step
+        (another stepper advanced it, e.g. the two sub-steps of a split control period).
+        """
+        self._device_key = None
+        self._signs = None
 
     @staticmethod
     def initial_state(phase_rad: float = 0.0) -> np.ndarray:
@@ -138,46 +147,75 @@ class PlantStepper:
         y[S], y[C], y[ONE] = math.sin(phase_rad), math.cos(phase_rad), 1.0
         return y
 
-    def _device(self, cmd: DamperCommand) -> tuple[Any, Any]:
+    @staticmethod
+    def device_key(cmd: DamperCommand) -> tuple[str, Any]:
+        """What identifies the device (and so the engine system) that realises ``cmd``:
+        the coefficient, the Table A.4 setting, or the sign of the demanded force."""
         if cmd.kind == "viscous":
-            return ("viscous", cmd.coefficient_Ns_m), _ViscousDevice(c_Ns_m=cmd.coefficient_Ns_m)
+            return ("viscous", cmd.coefficient_Ns_m)
         if cmd.kind == "setting":
-            return ("setting", cmd.setting), _ViscousDevice(damper=damper_model(cmd.setting, self.capacity))
-        sign = 1.0 if cmd.force_N >= 0.0 else -1.0
-        return ("force", sign), _ForceDevice(phi_sign=sign)
+            return ("setting", cmd.setting)
+        return ("force", 1.0 if cmd.force_N >= 0.0 else -1.0)
 
-    def _system(self, key: Any, device: Any) -> tuple[QuarterCarSystem, Simulator]:
+    def _device(self, key: tuple[str, Any]) -> Any:
+        kind, value = key
+        if kind == "viscous":
+            return _ViscousDevice(c_Ns_m=value)
+        if kind == "setting":
+            return _ViscousDevice(damper=damper_model(value, self.capacity))
+        return _ForceDevice(phi_sign=value)
+
+    def system_for(self, cmd: DamperCommand) -> tuple[tuple[str, Any], QuarterCarSystem, Simulator]:
+        """(device key, engine system, simulator) for ``cmd`` under the current excitation
+        (built on first use, then cached until the excitation changes)."""
+        key = self.device_key(cmd)
         pair = self._systems.get(key)
         if pair is None:
             omega = self.omega if self.omega > 0 else 1.0
-            system = QuarterCarSystem(self.params, device, omega, self.amplitude if self.amplitude > 0 else 1e-3,
+            system = QuarterCarSystem(self.params, self._device(key), omega,
+                                      self.amplitude if self.amplitude > 0 else 1e-3,
                                       step_s=self.step_s, base_at_rest=self.amplitude <= 0)
             pair = (system, Simulator(system, "exact", max_events_per_period=200))
             self._systems[key] = pair
-        return pair
+        return (key, *pair)
 
-    def step(self, y: np.ndarray, cmd: DamperCommand) -> StepOutput:
-        """Integrate one control period from state ``y`` under command ``cmd``."""
-        key, device = self._device(cmd)
-        system, sim = self._system(key, device)
+    def start(self, y: np.ndarray, cmd: DamperCommand) -> tuple[Any, QuarterCarSystem, Simulator, np.ndarray, tuple[int, ...]]:
+        """Everything a control period under ``cmd`` from ``y`` starts from: the device
+        key, the system, its simulator, the state with the held command ``u`` set, and
+        the surface signs.
+
+        The signs the previous period ended in are carried over when the device is the
+        same, with every sliding (lock-up) mode that the new held command makes
+        inconsistent released (``QuarterCarSystem.release_inconsistent_sliding``);
+        otherwise they are taken from the state.  Call :meth:`finish` with the key and
+        the signs the period ends in.
+        """
+        key, system, sim = self.system_for(cmd)
         y_in = np.array(y, dtype=float)
         y_in[U] = cmd.force_N if cmd.kind == "force" else 0.0
         if key != self._device_key or self._signs is None:
             signs = system.initial_signs(y_in)
         else:
-            # A sliding (lock-up) mode carried over from the previous period must still be
-            # consistent under the new held command (a new F*).
             signs = system.release_inconsistent_sliding(self._signs, y_in)
-        res = sim.run_steps(y_in, signs, want_jacobian=False)
+        return key, system, sim, y_in, signs
+
+    def finish(self, key: Any, signs_end: tuple[int, ...], y_out: np.ndarray) -> None:
+        """Remember the device and the signs the period ended in; keep the harmonic clock
+        of ``y_out`` on the unit circle (round-off over many steps; in place)."""
         self._device_key = key
-        self._signs = res.signs_end
-        mode = system.mode(res.signs_end)
-        y_out = res.y_end
-        # Keep the harmonic clock on the unit circle (round-off over many steps).
+        self._signs = signs_end
         r = math.hypot(y_out[S], y_out[C])
         if r > 0:
             y_out[S] /= r
             y_out[C] /= r
+
+    def step(self, y: np.ndarray, cmd: DamperCommand) -> StepOutput:
+        """Integrate one control period from state ``y`` under command ``cmd``."""
+        key, system, sim, y_in, signs = self.start(y, cmd)
+        res = sim.run_steps(y_in, signs, want_jacobian=False)
+        y_out = res.y_end
+        self.finish(key, res.signs_end, y_out)
+        mode = system.mode(res.signs_end)
         force = float(mode.forces[0] @ y_out)
         acc = float(mode.M[V1] @ y_out)
         return StepOutput(y_out, force, acc, bool(mode.sliding), res.n_events)
