@@ -69,6 +69,7 @@ from .cdr import FixedLayout, read_float64_array, read_joint_state_position  # n
 
 from .engine import C, ONE, S, V1, V2, X1, X2
 from .params import ParameterError, QuarterCarParams, preset
+from .peaks import hermite_peaks, peak_forms
 from .stepper import FAILSAFE_KINDS, SWITCH_SUBSTEPS, DamperCommand, PlantStepper
 
 __all__ = [
@@ -338,7 +339,8 @@ class _PeakStepper(PlantStepper):
     Same integration as :meth:`PlantStepper.step` (``record=True`` on the engine): the
     maxima of |x1''|, |x1 - x2|, |x2 - x3| are taken at every segment end (both one-sided
     limits at switching instants) and, where a quantity's derivative changes sign inside
-    a segment, at the extremum of its cubic Hermite interpolant (error O(dt^4)).
+    a segment, at the extremum of its cubic Hermite interpolant (error O(dt^4);
+    :func:`saq_plant.peaks.hermite_peaks`).
     """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -355,7 +357,7 @@ class _PeakStepper(PlantStepper):
         hit = self._forms_cache.get(id(mode))
         if hit is not None and hit[0] is mode:
             return hit[1], hit[2]
-        F = np.vstack([mode.M[V1], system.signal_forms["z"], system.tire_form])
+        F = np.vstack(peak_forms(system, mode))
         FT, DFT = np.ascontiguousarray(F.T), np.ascontiguousarray((F @ mode.M).T)
         self._forms_cache[id(mode)] = (mode, FT, DFT)
         return FT, DFT
@@ -377,40 +379,10 @@ class _PeakStepper(PlantStepper):
             segments = [(seg.mode, seg.times, seg.states) for seg in res.segments]
             n_events = res.n_events
         self.finish(key, signs, y_out)
-        # Continuous maxima: every sample of every segment (both one-sided limits at the
-        # switching instants) plus interior extrema of the cubic Hermite interpolant where
-        # the exact derivative changes sign.  Plain floats: no per-step array allocations
-        # beyond the two small products per segment.
-        p0 = p1 = p2 = 0.0
-        for seg_mode, seg_times, ys in segments:
-            FT, DFT = self._forms(system, seg_mode)
-            vals = (ys @ FT).tolist()
-            ders = (ys @ DFT).tolist()
-            for a0, a1, a2 in vals:
-                a0, a1, a2 = abs(a0), abs(a1), abs(a2)
-                if a0 > p0:
-                    p0 = a0
-                if a1 > p1:
-                    p1 = a1
-                if a2 > p2:
-                    p2 = a2
-            if len(vals) > 1:
-                times = list(seg_times)
-                for i in range(len(vals) - 1):
-                    d0, d1 = ders[i], ders[i + 1]
-                    for q in (0, 1, 2):
-                        if d0[q] * d1[q] < 0.0:
-                            h = times[i + 1] - times[i]
-                            m = _hermite_max(vals[i][q], vals[i + 1][q], d0[q] * h, d1[q] * h)
-                            if q == 0 and m > p0:
-                                p0 = m
-                            elif q == 1 and m > p1:
-                                p1 = m
-                            elif q == 2 and m > p2:
-                                p2 = m
+        peaks = hermite_peaks(segments, lambda seg_mode: self._forms(system, seg_mode))
         force = float(mode.forces[0] @ y_out)
         acc = float(mode.M[V1] @ y_out)
-        return y_out, force, acc, [p0, p1, p2], n_events
+        return y_out, force, acc, peaks, n_events
 
     @staticmethod
     def _fast_step(system: Any, sim: Any, y: np.ndarray, signs: tuple[int, ...]) -> tuple[Any, np.ndarray] | None:
@@ -422,30 +394,6 @@ class _PeakStepper(PlantStepper):
         if sim.first_violation(mode, signs, y, y_end[None, :]) is not None:
             return None
         return mode, y_end
-
-
-def _hermite_max(p0: float, p1: float, m0: float, m1: float) -> float:
-    """max |p(s)| on [0, 1] of the cubic Hermite with values p0, p1 and slopes m0, m1."""
-    a = 2 * p0 + m0 - 2 * p1 + m1
-    b = -3 * p0 - 2 * m0 + 3 * p1 - m1
-    c = m0
-    best = max(abs(p0), abs(p1))
-    # stationary points: 3 a s^2 + 2 b s + c = 0
-    A, B = 3.0 * a, 2.0 * b
-    if A == 0.0:
-        roots = (-c / B,) if B != 0.0 else ()
-    else:
-        disc = B * B - 4.0 * A * c
-        if disc < 0.0:
-            roots = ()
-        else:
-            sq = math.sqrt(disc)
-            qq = -0.5 * (B + math.copysign(sq, B))  # numerically stable pair
-            roots = (qq / A, c / qq) if qq != 0.0 else (-B / (2.0 * A),)
-    for x in roots:
-        if 0.0 < x < 1.0:
-            best = max(best, abs(((a * x + b) * x + c) * x + p0))
-    return best
 
 
 class PlantCore:

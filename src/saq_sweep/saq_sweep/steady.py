@@ -13,7 +13,8 @@ Transmissibilities are those of §3.2 / Fig. 3.2 (ratios to the input velocity A
     T_acc = max|x1''| / (A w),   T_susp = max|x1 - x2| / (A w),   T_tire = max|x2 - x3| / (A w)
 
 with maxima of the continuous response (local extrema refined on the exact solution,
-one-sided limits at switching instants included), not of samples.
+one-sided limits at switching instants included), not of samples
+(``saq_plant.peaks.continuous_peaks``).
 
 A run that does not settle reports its status instead of numbers:
 ``not_converged`` (bounded, periods still differ after ``max_periods``),
@@ -34,8 +35,8 @@ from saq_plant.engine import (
     C, NSTATE, ONE, S, V1, X1, X2,
     ChatteringError, PeriodResult, QuarterCarSystem, Segment, Simulator,
 )
-from saq_plant.engine import poly_eval as _poly, poly_root as _poly_root
 from saq_plant.params import QuarterCarParams
+from saq_plant.peaks import continuous_peaks, sample_peaks
 
 __all__ = [
     "STATUSES",
@@ -94,77 +95,6 @@ class SteadyState:
     @property
     def converged(self) -> bool:
         return self.status == "converged"
-
-
-def _segment_quantities(seg: Segment) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """x1'', z, tire deflection at the samples of one segment."""
-    Y = seg.states
-    acc = Y @ seg.mode.M[V1]
-    z = Y[:, X1] - Y[:, X2]
-    return acc, z, None  # type: ignore[return-value]
-
-
-def _quantity_forms(system: QuarterCarSystem, seg: Segment) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    z = system.signal_forms["z"]
-    return seg.mode.M[V1].copy(), z, system.tire_form
-
-
-def _sample_peaks(system: QuarterCarSystem, segments: Sequence[Segment]) -> np.ndarray:
-    peaks = np.zeros(3)
-    for seg in segments:
-        forms = _quantity_forms(system, seg)
-        for q, form in enumerate(forms):
-            vals = np.abs(seg.states @ form)
-            if vals.size:
-                peaks[q] = max(peaks[q], float(vals.max()))
-    return peaks
-
-
-def _refine_extremum(seg: Segment, i: int, form: np.ndarray) -> float:
-    """Largest |q| on the sample intervals around sample ``i`` of ``seg`` (exact solution)."""
-    best = abs(float(seg.states[i] @ form))
-    dform = form @ seg.mode.M
-    for a in (i - 1, i):
-        if a < 0 or a + 1 >= len(seg.times):
-            continue
-        dt = float(seg.times[a + 1] - seg.times[a])
-        if dt <= 0.0:
-            continue
-        # dq/dt at both samples from the states themselves (exact): only intervals where it
-        # changes sign hold an interior extremum, and only those need the Taylor series.
-        d0 = float(seg.states[a] @ dform)
-        d1 = float(seg.states[a + 1] @ dform)
-        if d0 == 0.0 or (d0 > 0) == (d1 > 0):
-            continue
-        W = seg.mode.taylor @ seg.states[a]
-        cq = W @ form
-        cd = W @ dform
-        t_ext = _poly_root(cd, 0.0, dt, d0, d1)  # safeguarded Newton on dq/dt
-        best = max(best, abs(_poly(cq, t_ext)))
-    return best
-
-
-def _continuous_peaks(system: QuarterCarSystem, segments: Sequence[Segment]) -> np.ndarray:
-    """Peaks of |x1''|, |z|, |x2 - x3| over a period, refined around the largest samples."""
-    peaks = np.zeros(3)
-    for q in range(3):
-        cands: list[tuple[float, int, int]] = []
-        for si, seg in enumerate(segments):
-            form = _quantity_forms(system, seg)[q]
-            vals = np.abs(seg.states @ form)
-            # Sampled local maxima (segment ends included): the continuous maximum lies
-            # within one sample interval of one of them.
-            padded = np.concatenate(([-1.0], vals, [-1.0]))
-            local = np.nonzero((vals >= padded[:-2]) & (vals >= padded[2:]))[0]
-            for i in local[np.argsort(vals[local])[-3:]]:
-                cands.append((float(vals[i]), si, int(i)))
-        cands.sort(reverse=True)
-        best = 0.0
-        for _, si, i in cands[:4]:
-            seg = segments[si]
-            best = max(best, _refine_extremum(seg, i, _quantity_forms(system, seg)[q]))
-        peaks[q] = best
-    return peaks
 
 
 def _history(system: QuarterCarSystem, segments: Sequence[Segment], t_offset: float) -> TimeHistory:
@@ -301,7 +231,7 @@ def steady_state(
         periods += 1
         if not np.all(np.isfinite(res.y_end)) or np.max(np.abs(res.y_end[:4])) > 1e6 * scale * max(1.0, omega_rad_s):
             return SteadyState(omega_rad_s, amplitude_m, "diverged", periods, *nan3, reason="response grows without bound")
-        peaks = _sample_peaks(system, res.segments)
+        peaks = sample_peaks(system, res.segments)
         resid = res.y_end[:4] - y[:4]
         state_scale = np.max(np.abs(res.y_end[:4])) + 1e-300
         last = res
@@ -371,7 +301,7 @@ def steady_state(
         )
     if status != "converged":
         return SteadyState(omega_rad_s, amplitude_m, status, periods, *nan3, reason=reason)
-    peaks = _continuous_peaks(system, last.segments)
+    peaks = continuous_peaks(system, last.segments)
     vin = amplitude_m * omega_rad_s
     lock_frac = last.sliding_time.get("continuous", 0.0) / system.period
     hist = _history(system, last.segments, 0.0) if history else None
