@@ -81,11 +81,10 @@ def test_commands_follow_law_kind() -> None:
 
 
 def _force_system(friction_N: float = 0.0):
-    from saq_plant.engine import QuarterCarSystem
-    from saq_plant.stepper import _ForceDevice
-
-    return QuarterCarSystem(preset("chalasani").with_friction(friction_N), _ForceDevice(phi_sign=1.0), 10.0, 0.01,
-                            step_s=1e-3)
+    """The plant's engine system for a force command F* > 0 (Phi = vr, F = F* while on)."""
+    stepper = PlantStepper(preset("chalasani").with_friction(friction_N), 1e-3)
+    stepper.set_excitation(10.0, 0.01)
+    return stepper.system_for(DamperCommand("force", force_N=1.0))[1]
 
 
 def test_release_inconsistent_sliding_lockup_breakaway() -> None:
@@ -132,11 +131,11 @@ def test_base_at_rest_drops_the_base_term_only() -> None:
     """``base_at_rest``: Eq. 2.8 without its base term K2 x3 / m2 (x3 = 0 in every form),
     on the step grid the excitation given would have -- the plant before any segment."""
     from saq_plant.engine import NSTATE, ONE, S, QuarterCarSystem
-    from saq_plant.stepper import _ForceDevice
 
     p = preset("chalasani")
-    shaken = QuarterCarSystem(p, _ForceDevice(), 1.0, 1e-3, step_s=1e-3)
-    rest = QuarterCarSystem(p, _ForceDevice(), 1.0, 1e-3, step_s=1e-3, base_at_rest=True)
+    rest = PlantStepper(p, 1e-3).system_for(DamperCommand("force", force_N=1.0))[1]  # no excitation yet
+    assert rest.base_at_rest
+    shaken = QuarterCarSystem(p, rest.law, 1.0, 1e-3, step_s=1e-3)  # the stepper's stand-in (w, A)
     assert (rest.n_steps, rest.h) == (shaken.n_steps, shaken.h)
     assert shaken.M0[V2, S] != 0.0 and rest.M0[V2, S] == 0.0
     expected = shaken.M0.copy()
