@@ -78,3 +78,92 @@ def test_commands_follow_law_kind() -> None:
     t4 = make_law("type4", {"zeta_on": 0.707, "zeta_off": 0.05}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
     kind, value, _ = t4.command(sig)  # -z*vr = -0.001 < 0: off
     assert kind == "viscous" and value == pytest.approx(t4.c_off_Ns_m)
+
+
+def _force_system(friction_N: float = 0.0):
+    """The plant's engine system for a force command F* > 0 (Phi = vr, F = F* while on)."""
+    stepper = PlantStepper(preset("chalasani").with_friction(friction_N), 1e-3)
+    stepper.set_excitation(10.0, 0.01)
+    return stepper.system_for(DamperCommand("force", force_N=1.0))[1]
+
+
+def test_release_inconsistent_sliding_lockup_breakaway() -> None:
+    """Lock-up (vr = 0, §2.5) under a force device: kept while the force Eq. 2.16 needs lies
+    in (0, F*), released towards the side whose bound it crossed once F* is too small."""
+    from saq_plant.engine import C, NSTATE, ONE, U
+
+    system = _force_system()
+    y = np.zeros(NSTATE)
+    y[X1], y[C], y[ONE] = -0.01, 1.0, 1.0  # z < 0: the springs need a positive holding force
+    locked = (0,)
+    y[U] = 1e6
+    assert system.release_inconsistent_sliding(locked, y) == locked  # F* large: stays locked
+    y[U] = 1.0
+    assert system.sliding_consistent(locked, y) == (False, [(0, 1)])
+    assert system.release_inconsistent_sliding(locked, y) == (1,)  # breaks away into vr > 0
+    assert system.release_inconsistent_sliding((1,), y) == (1,)  # nothing slides: unchanged
+    assert system.sliding_surface(locked, 0) == 0
+
+
+def test_release_inconsistent_sliding_leaves_only_consistent_modes() -> None:
+    """Guide friction (Eq. 5.2) on both masses, both sticking: after the release every
+    channel still sliding is consistent -- releasing one changes the other's force."""
+    from saq_plant.engine import C, NSTATE, ONE, S
+
+    system = _force_system(friction_N=300.0)
+    stuck = tuple(0 if ci > 0 else 1 for ci, _ in system.surface_owner)
+    rng = np.random.default_rng(3)
+    released = 0
+    for _ in range(200):
+        y = np.zeros(NSTATE)
+        y[X1], y[X2] = rng.normal(0.0, 0.005, 2)
+        ph = rng.uniform(0.0, 2 * math.pi)
+        y[S], y[C], y[ONE] = math.sin(ph), math.cos(ph), 1.0
+        out = system.release_inconsistent_sliding(stuck, y)
+        released += out != stuck
+        if 0 in out:
+            assert system.sliding_consistent(out, y)[0]
+        assert all(s == t for s, t in zip(out, stuck) if t != 0)  # only sliding signs change
+    assert 0 < released < 200
+
+
+def test_base_at_rest_drops_the_base_term_only() -> None:
+    """``base_at_rest``: Eq. 2.8 without its base term K2 x3 / m2 (x3 = 0 in every form),
+    on the step grid the excitation given would have -- the plant before any segment."""
+    from saq_plant.engine import NSTATE, ONE, S, QuarterCarSystem
+
+    p = preset("chalasani")
+    rest = PlantStepper(p, 1e-3).system_for(DamperCommand("force", force_N=1.0))[1]  # no excitation yet
+    assert rest.base_at_rest
+    shaken = QuarterCarSystem(p, rest.law, 1.0, 1e-3, step_s=1e-3)  # the stepper's stand-in (w, A)
+    assert (rest.n_steps, rest.h) == (shaken.n_steps, shaken.h)
+    assert shaken.M0[V2, S] != 0.0 and rest.M0[V2, S] == 0.0
+    expected = shaken.M0.copy()
+    expected[V2, S] = 0.0
+    np.testing.assert_array_equal(rest.M0, expected)
+    assert not rest.x3_form.any() and not rest.v3_form.any()
+    np.testing.assert_array_equal(rest.tire_form, np.eye(NSTATE)[X2])
+    # the plant at rest stays at rest whatever the phase of the (absent) harmonic
+    stepper = PlantStepper(p, 1e-3)
+    y = stepper.initial_state(0.7)
+    for _ in range(50):
+        y = stepper.step(y, DamperCommand("viscous", coefficient_Ns_m=500.0)).y
+    assert not y[:4].any() and y[ONE] == 1.0
+
+
+def test_forget_signs_steps_like_a_fresh_stepper() -> None:
+    """``PlantStepper.forget_signs``: the next step takes its surface signs from the state,
+    exactly as a fresh stepper would (the plant's split control periods rely on it)."""
+    p = preset("chalasani")
+    used, fresh = PlantStepper(p, 1e-3), PlantStepper(p, 1e-3)
+    for st in (used, fresh):
+        st.set_excitation(8.16, 0.01)
+    y = used.initial_state()
+    for k in range(200):  # lock-ups included: F* held from a stale sample
+        y = used.step(y, DamperCommand("force", force_N=300.0 * math.sin(0.05 * k))).y
+    used.forget_signs()
+    cmd = DamperCommand("force", force_N=-120.0)
+    a, b = used.step(y, cmd), fresh.step(y, cmd)
+    np.testing.assert_array_equal(a.y, b.y)
+    assert (a.damper_force_N, a.x1ddot_m_s2, a.locked) == (b.damper_force_N, b.x1ddot_m_s2, b.locked)
+    assert PlantStepper.device_key(cmd) == ("force", -1.0)
