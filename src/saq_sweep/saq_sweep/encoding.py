@@ -4,40 +4,16 @@ SAQ publishes only stock ROS 2 Jazzy message types, so every bag can be read
 with ``ros2 bag``, rosbags, Foxglove or the ``mcap`` library without custom
 interfaces.  This module builds the matching **rosbags** message objects
 (dataclasses from the ``ROS2_JAZZY`` typestore); it does not import rclpy and
-works without ROS installed.  The layout below is the contract between the
-plant, the controller, the sweep node and the offline tools.
+works without ROS installed.  The layout (``saq_plant.protocol``) is the contract
+between the plant, the controller, the sweep node and the offline tools.
 
 Topic layout
 ============
 
-| Topic                | Type                              | Encoding |
-|----------------------|-----------------------------------|----------|
-| `/clock`             | `rosgraph_msgs/msg/Clock`         | `clock` = simulation time. |
-| `/saq/joint_states`  | `sensor_msgs/msg/JointState`      | `name` = `["sprung", "unsprung", "base"]`; `position` = `[x1, x2, x3]` (m); `velocity` = `[x1dot, x2dot, x3dot]` (m/s); `effort` = `[F_d, F_fric_sprung, F_fric_unsprung]` (N). `F_d` is the damper force acting on the sprung mass, downward positive (Eq. 2.7). |
-| `/saq/imu`           | `sensor_msgs/msg/Imu`             | `linear_acceleration.z` = sprung-mass acceleration `x1ddot` (m/s²); `orientation_covariance[0] = -1` (orientation unknown, REP 145); every other field zero. |
-| `/saq/measurements`  | `sensor_msgs/msg/JointState`      | One "joint" per sensor channel of §4.2: `name` = `["suspension_deflection", "tire_deflection", "relative_velocity"]`; `position` holds the measured **values** `[x1 - x2 (m, LVDT), x2 - x3 (m, LVDT), x1dot - x2dot (m/s, LVT)]`; `velocity` and `effort` are three zeros (kept filled, see below). |
-| `/saq/damper_cmd`    | `std_msgs/msg/Float64MultiArray`  | `layout.dim[0]` = (`label="mode,coefficient_Ns_m,force_N,seq"`, `size=4`, `stride=4`); `data` = `[mode_code, coefficient (N·s/m), force (N), sequence]`.  Mode codes: `0` off/soft, `1` on/firm, `2` normal (passive), `3` force command, `-1` fail-safe. Fields that do not apply to a mode are 0.  A controller with *predicted switch timing* (SAQ's on-off laws by default) sends 7 values, label `"mode,coefficient_Ns_m,force_N,seq,switch_after_s,next_mode,next_coefficient_Ns_m"`: the damper changes to `next_mode`/`next_coefficient` `switch_after_s` seconds into the period (`-1`: no switch in this period). Readers take `data[0..3]` and may ignore the rest. |
-| `/saq/excitation`    | `std_msgs/msg/Float64MultiArray`  | `layout.dim[0]` = (`label="omega_rad_s,amplitude_m,segment_index,phase_rad"`, `size=4`, `stride=4`); `data` = `[omega (rad/s), amplitude (m), segment_index, phase (rad)]`. |
-| `/saq/segment`       | `std_msgs/msg/String`             | Compact JSON with sorted keys: `{"amplitude_m": A, "event": "start"|"end", "index": i, "omega_rad_s": w, "status": s}`; `status` is `"running"` on start and `"ok"`, `"aborted"`, `"failed"` ... on end. |
-
-Headers: every stamped message carries `header.stamp` = the sample time
-(sim time) and an empty `frame_id` unless given.
-
-Node graph additions (``saq_plant.node``, ``saq_sweep.node``)
--------------------------------------------------------------
-
-| Topic                | Type                              | Encoding |
-|----------------------|-----------------------------------|----------|
-| `/saq/measurements` (plant) | `sensor_msgs/msg/JointState` | As above plus a **fourth and fifth channel**: `name` = `["suspension_deflection", "tire_deflection", "relative_velocity", "sprung_acceleration", "sprung_velocity"]`, `position[3]` = accelerometer `x1ddot` (m/s²), `position[4]` = the sprung mass's absolute velocity `x1dot` (m/s) from the plant's state (the controller's `v1_source` state); `velocity`/`effort` five zeros.  Published every control period: it is the controller's only input (one message each way per lockstep period).  Readers index channels by `name`; the three-channel form of `encode_measurements` stays valid for offline tools. |
-| `/saq/period_peaks`  | `std_msgs/msg/Float64MultiArray`  | SAQ extension, one message per *window* (`ceil(T / dt)` control periods, at least one excitation period): `layout.dim[0]` = (`label="segment_index,window_index,acc_max_m_s2,z_max_m,tire_max_m,switches,steps,failsafe_steps,end_stamp_ns,omega_rad_s,amplitude_m"`, `size=11`, `stride=11`).  The three maxima are those of the **continuous** response over the window (one-sided limits at switching instants, interior extrema of the exact solution), so transmissibilities do not depend on how often state topics are published; `switches` = completed damper setting changes in the window (actuator with switching time, §4.2); `failsafe_steps` = periods run on the fail-safe damper. |
-
-Decimation: the plant publishes `/clock`, `/saq/imu` and `/saq/joint_states` every
-`publish_every` control periods (parameter, default 10: 100 Hz of sim time at a 1 kHz
-control rate; 1 = every period).  `/saq/measurements`, `/saq/damper_cmd` and
-`/saq/period_peaks` are never decimated.  In the bag, every message's log time is its
-sample's sim time (`/saq/damper_cmd`: its `seq`, the stamp of the measurement it answers).
-`/saq/excitation` is reliable, transient-local, depth 1 (the newest schedule decision
-reaches a plant whose reader matched late); every other topic is reliable and volatile.
+The topics, their types, channel names, array labels and the mode codes are defined
+and documented in :mod:`saq_plant.protocol` (imported here, so ``encoding.TOPICS``,
+``encoding.DamperMode`` ... are the same objects); the README table "Topics and message
+encoding" is the short form.
 
 Empty arrays
 ============
@@ -54,60 +30,32 @@ fill every array** (missing ``effort`` becomes zeros), and
 
 from __future__ import annotations
 
-import enum
 import json
 import math
-import types
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
+from saq_plant import protocol
+from saq_plant.protocol import (
+    CLOCK, DAMPER_CMD_LABEL, EXCITATION_LABEL, FLOAT64_ARRAY, IMU, JOINT_NAMES, JOINT_STATE, MEASUREMENT_NAMES,
+    PERIOD_PEAKS_LABEL, STRING, TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES,
+    TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT, TOPICS, DamperMode)
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
-TOPIC_CLOCK = '/clock'
-TOPIC_JOINT_STATES = '/saq/joint_states'
-TOPIC_IMU = '/saq/imu'
-TOPIC_MEASUREMENTS = '/saq/measurements'
-TOPIC_DAMPER_CMD = '/saq/damper_cmd'
-TOPIC_EXCITATION = '/saq/excitation'
-TOPIC_SEGMENT = '/saq/segment'
-
-CLOCK = 'rosgraph_msgs/msg/Clock'
-JOINT_STATE = 'sensor_msgs/msg/JointState'
-IMU = 'sensor_msgs/msg/Imu'
-FLOAT64_ARRAY = 'std_msgs/msg/Float64MultiArray'
-STRING = 'std_msgs/msg/String'
-
-#: Topic name -> ROS 2 message type of every SAQ topic (immutable).
-TOPICS: Mapping[str, str] = types.MappingProxyType({
-    TOPIC_CLOCK: CLOCK,
-    TOPIC_JOINT_STATES: JOINT_STATE,
-    TOPIC_IMU: IMU,
-    TOPIC_MEASUREMENTS: JOINT_STATE,
-    TOPIC_DAMPER_CMD: FLOAT64_ARRAY,
-    TOPIC_EXCITATION: FLOAT64_ARRAY,
-    TOPIC_SEGMENT: STRING,
-})
-
-JOINT_NAMES = ('sprung', 'unsprung', 'base')
-MEASUREMENT_NAMES = ('suspension_deflection', 'tire_deflection', 'relative_velocity')
-DAMPER_CMD_LABEL = 'mode,coefficient_Ns_m,force_N,seq'
-EXCITATION_LABEL = 'omega_rad_s,amplitude_m,segment_index,phase_rad'
-
-
-class DamperMode(enum.IntEnum):
-    """Mode codes in ``/saq/damper_cmd`` ``data[0]``."""
-
-    FAIL_SAFE = -1
-    OFF = 0
-    SOFT = 0  # alias of OFF
-    ON = 1
-    FIRM = 1  # alias of ON
-    NORMAL = 2
-    FORCE = 3
-
+__all__ = [
+    # the protocol (saq_plant.protocol), for the offline tools
+    'TOPIC_CLOCK', 'TOPIC_JOINT_STATES', 'TOPIC_IMU', 'TOPIC_MEASUREMENTS', 'TOPIC_DAMPER_CMD',
+    'TOPIC_EXCITATION', 'TOPIC_SEGMENT', 'TOPIC_PERIOD_PEAKS', 'CLOCK', 'JOINT_STATE', 'IMU', 'FLOAT64_ARRAY',
+    'STRING', 'TOPICS', 'JOINT_NAMES', 'MEASUREMENT_NAMES', 'DAMPER_CMD_LABEL', 'EXCITATION_LABEL',
+    'PERIOD_PEAKS_LABEL', 'DamperMode',
+    # rosbags message builders and decoders
+    'TYPESTORE', 'stamp', 'stamp_to_ns', 'make_clock', 'make_joint_state', 'make_imu', 'make_float64_array',
+    'make_string', 'encode_joint_states', 'encode_imu', 'encode_measurements', 'encode_measurements_from_state',
+    'encode_damper_cmd', 'encode_excitation', 'encode_segment', 'decode_float64_array', 'decode_segment',
+]
 
 _T = TYPESTORE.types
 _Time = _T['builtin_interfaces/msg/Time']
@@ -245,7 +193,7 @@ def encode_damper_cmd(
     code = int(mode)
     if code not in {m.value for m in DamperMode}:
         raise ValueError(f'unknown damper mode code {mode!r}')
-    return make_float64_array(DAMPER_CMD_LABEL, [code, coefficient, force, seq])
+    return make_float64_array(DAMPER_CMD_LABEL, protocol.encode_damper_cmd(code, coefficient, force, seq))
 
 
 def encode_excitation(

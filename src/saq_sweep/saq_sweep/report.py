@@ -6,7 +6,7 @@ Pipeline of :func:`analyze_bag`
 ===============================
 
 1. **Read** only the topics named by the :class:`TopicMapping` (the SAQ layout of
-   :mod:`saq_sweep.encoding` by default, or any rig layout from a small YAML file)
+   :mod:`saq_plant.protocol` by default, or any rig layout from a small YAML file)
    and build one time series per channel.  Sample times are ``header.stamp`` for
    stamped messages (sim time in SAQ bags) and the bag log time otherwise; log
    times of unstamped topics (markers, damper commands) are mapped onto the stamp
@@ -219,7 +219,7 @@ class TopicMapping:
     relative_velocity: Channel | None = None  # x1' - x2' [m/s]
     excitation: ExcitationSpec | None = None
     segment: SegmentSpec | None = None
-    #: optional Float64MultiArray of window maxima (``saq_plant.node.PERIOD_PEAKS_LABEL``:
+    #: optional Float64MultiArray of window maxima (``saq_plant.protocol.PERIOD_PEAKS_LABEL``:
     #: segment_index, window_index, acc_max, z_max, tire_max, ..., omega, amplitude), used
     #: only as the bag's own reference result, never for the computed numbers
     period_peaks: str | None = None
@@ -231,22 +231,22 @@ class TopicMapping:
 
     @classmethod
     def saq_default(cls) -> TopicMapping:
-        """The SAQ topic layout of :mod:`saq_sweep.encoding`."""
-        from . import encoding as enc
+        """The SAQ topic layout of :mod:`saq_plant.protocol`."""
+        from saq_plant import protocol as proto
 
-        js, ms = enc.TOPIC_JOINT_STATES, enc.TOPIC_MEASUREMENTS
+        js, ms = proto.TOPIC_JOINT_STATES, proto.TOPIC_MEASUREMENTS
         return cls(
-            base_displacement=Channel(js, enc.JOINT_STATE, 'position[2]'),
-            sprung_acceleration=Channel(enc.TOPIC_IMU, enc.IMU, 'linear_acceleration.z'),
-            suspension_deflection=Channel(ms, enc.JOINT_STATE, 'position[0]'),
-            tire_deflection=Channel(ms, enc.JOINT_STATE, 'position[1]'),
-            relative_velocity=Channel(ms, enc.JOINT_STATE, 'position[2]'),
-            damper_mode=Channel(enc.TOPIC_DAMPER_CMD, enc.FLOAT64_ARRAY, 'data[0]'),
-            damper_force=Channel(js, enc.JOINT_STATE, 'effort[0]'),
-            excitation=ExcitationSpec(enc.TOPIC_EXCITATION, enc.FLOAT64_ARRAY,
+            base_displacement=Channel(js, proto.JOINT_STATE, 'position[2]'),
+            sprung_acceleration=Channel(proto.TOPIC_IMU, proto.IMU, 'linear_acceleration.z'),
+            suspension_deflection=Channel(ms, proto.JOINT_STATE, 'position[0]'),
+            tire_deflection=Channel(ms, proto.JOINT_STATE, 'position[1]'),
+            relative_velocity=Channel(ms, proto.JOINT_STATE, 'position[2]'),
+            damper_mode=Channel(proto.TOPIC_DAMPER_CMD, proto.FLOAT64_ARRAY, 'data[0]'),
+            damper_force=Channel(js, proto.JOINT_STATE, 'effort[0]'),
+            excitation=ExcitationSpec(proto.TOPIC_EXCITATION, proto.FLOAT64_ARRAY,
                                       'data[0]', 'data[1]', 'data[2]'),
-            segment=SegmentSpec(enc.TOPIC_SEGMENT, enc.STRING, 'data'),
-            period_peaks='/saq/period_peaks',
+            segment=SegmentSpec(proto.TOPIC_SEGMENT, proto.STRING, 'data'),
+            period_peaks=proto.TOPIC_PERIOD_PEAKS,
         )
 
     @classmethod

@@ -68,14 +68,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from saq_plant.protocol import MODE_OF_SETTING
 
 __all__ = [
     'MODE_CODES', 'NoiseLevels', 'RigRun', 'DEFAULT_RUNS', 'PASSIVE_FREQUENCIES_HZ',
     'TYPE4_FREQUENCIES_HZ', 'TOPICS', 'RigBagSummary', 'generate_rig_bag', 'sample_rate_hz',
 ]
 
-#: Damper setting codes on /rig/damper/mode and /rig/damper/command.
-MODE_CODES = {'soft': 0, 'firm': 1, 'normal': 2}
+#: Damper setting codes on /rig/damper/mode and /rig/damper/command: the mode codes of
+#: ``/saq/damper_cmd`` (``saq_plant.protocol.MODE_OF_SETTING``: soft 0, firm 1, normal 2).
+MODE_CODES = MODE_OF_SETTING
 
 TOPIC_INFO = '/rig/info'
 TOPIC_SHAKER = '/rig/shaker/displacement'
@@ -418,7 +420,7 @@ def generate_rig_bag(path: str | os.PathLike[str], *, seed: int = 0,
             'law': run.law,
             'damper': ({'setting': run.setting} if run.law == 'passive'
                        else {'on': run.on, 'off': run.off, 'condition': 'Phi = -z*vr > 0 (Eq. 2.12)'}),
-            'mode_codes': MODE_CODES,
+            'mode_codes': dict(MODE_CODES),
             'params': params.as_dict(),
             'friction_N': friction_N,
             'amplitude_m': amplitude_m,

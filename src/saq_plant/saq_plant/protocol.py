@@ -1,0 +1,234 @@
+"""The SAQ topic protocol: names, types, layouts, mode codes and the command codec.
+
+One home for what the plant, the controller, the sweep and replay nodes, the bag
+tools (``saq_sweep.encoding``, ``saq_sweep.report``) and the tests agree on.  Pure
+Python: no rclpy, rosbags or numpy, so every side can import it (the README table
+"Topics and message encoding" is the same contract in short).  Only stock ROS 2
+Jazzy message types are used.
+
+Topics
+======
+
+``/clock`` (``rosgraph_msgs/msg/Clock``)
+    ``clock`` = simulated time, owned by the plant.
+``/saq/joint_states`` (``sensor_msgs/msg/JointState``)
+    ``name`` = :data:`JOINT_NAMES` (sprung, unsprung, base); ``position`` =
+    [x1, x2, x3] (m); ``velocity`` = [x1', x2', x3'] (m/s); ``effort`` =
+    [F_d, F_fric,1, F_fric,2] (N), F_d the damper force on the sprung mass, downward
+    positive (Eq. 2.7).
+``/saq/imu`` (``sensor_msgs/msg/Imu``)
+    ``linear_acceleration.z`` = x1'' (m/s^2, the accelerometer of §4.2);
+    ``orientation_covariance[0]`` = -1 (orientation unknown, REP 145); all else zero.
+``/saq/measurements`` (``sensor_msgs/msg/JointState``)
+    One "joint" per sensor channel of §4.2, the values in ``position``: ``name`` =
+    :data:`MEASUREMENT_CHANNELS` = suspension_deflection (x1 - x2, LVDT),
+    tire_deflection (x2 - x3, LVDT), relative_velocity (x1' - x2', LVT),
+    sprung_acceleration (x1'', accelerometer), sprung_velocity (x1' from the plant's
+    state, the controller's ``v1_source`` state).  ``velocity``/``effort`` are zeros
+    of the same length (kept filled).  The plant sends all five, once per control
+    period (the controller's only input); offline tools may write the first three
+    (:data:`MEASUREMENT_NAMES`); readers index channels by name.
+``/saq/damper_cmd`` (``std_msgs/msg/Float64MultiArray``)
+    ``layout.dim[0]`` = (label :data:`DAMPER_CMD_LABEL`, size 4, stride 4), ``data`` =
+    [mode, coefficient (N s/m), force (N), seq]: ``mode`` a :class:`DamperMode` code,
+    ``seq`` the stamp (ns) of the measurement answered (the lockstep of
+    ``saq_plant.node``); fields that do not apply to a mode are 0.  With predicted
+    switch timing (``saq_controller.node``) 7 values, label
+    ``DAMPER_CMD_LABELS[7]``: + [switch_after_s, next_mode, next_coefficient]: the
+    damper changes to ``next_mode``/``next_coefficient`` ``switch_after_s`` seconds
+    into the period (:data:`NO_SWITCH` = -1: none); with ``next_mode`` FORCE the
+    last value is the next force (N).  Readers take ``data[0..3]`` and may ignore the
+    rest.  :func:`encode_damper_cmd` and :func:`decode_damper_cmd` are the codec.
+``/saq/excitation`` (``std_msgs/msg/Float64MultiArray``)
+    Label :data:`EXCITATION_LABEL`, ``data`` = [omega (rad/s), amplitude (m),
+    segment_index, phase (rad)]; reliable, transient-local, depth 1 (the newest
+    schedule decision reaches a plant whose reader matched late).
+``/saq/segment`` (``std_msgs/msg/String``)
+    Compact JSON with sorted keys ``{"amplitude_m": A, "event": "start"|"end",
+    "index": i, "omega_rad_s": w, "status": s}``; ``status`` is ``"running"`` on start
+    and ``"ok"``, ``"aborted"``, ``"failed"`` ... on end (the sweep adds its steady-state
+    ``criteria`` on start and its result on end); built by
+    ``saq_sweep.encoding.encode_segment``.
+``/saq/period_peaks`` (``std_msgs/msg/Float64MultiArray``)
+    SAQ extension, one message per window (``ceil(T / dt)`` control periods, at least
+    one excitation period), label :data:`PERIOD_PEAKS_LABEL`, size 11: segment_index,
+    window_index, continuous maxima of |x1''|, |x1 - x2|, |x2 - x3| over the window,
+    damper switches, steps, fail-safe steps, end stamp (ns), omega, A.
+
+Every stamped message carries ``header.stamp`` = the sample's sim time (and an empty
+``frame_id``).  The plant publishes ``/clock``, ``/saq/imu`` and ``/saq/joint_states``
+every ``publish_every`` control periods (default 10; 1 = every period);
+``/saq/measurements``, ``/saq/damper_cmd`` and ``/saq/period_peaks`` are never
+decimated.  In a bag every message's log time is its sample's sim time
+(``/saq/damper_cmd``: its ``seq``).  QoS (``saq_plant.ros_support``): every topic is
+reliable and volatile but ``/saq/excitation``.  Every array is always filled (an empty
+trailing ``float64[]`` gets padding that rosbags rejects; ``saq_sweep.encoding``).
+
+Mode codes (:class:`DamperMode`)
+================================
+
+-1 fail-safe damper, 0 off / soft, 1 on / firm, 2 normal / passive, 3 force command.
+On a ``viscous`` plant the codes 0-2 carry the coefficient; on a ``table_a4`` plant
+they are the Table A.4 settings of :data:`SETTING_OF_MODE` (soft, firm, normal; the
+synthetic rig bags of ``saq_sweep.rigbag`` use the same codes).
+"""
+
+from __future__ import annotations
+
+import enum
+import types
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple
+
+__all__ = [
+    "TOPIC_CLOCK", "TOPIC_JOINT_STATES", "TOPIC_IMU", "TOPIC_MEASUREMENTS", "TOPIC_DAMPER_CMD",
+    "TOPIC_EXCITATION", "TOPIC_SEGMENT", "TOPIC_PERIOD_PEAKS", "CLOCK", "JOINT_STATE", "IMU",
+    "FLOAT64_ARRAY", "STRING", "TOPICS", "GRAPH_TOPICS", "STAMPED_TOPICS", "JOINT_NAMES",
+    "MEASUREMENT_CHANNELS", "MEASUREMENT_NAMES", "DAMPER_CMD_FIELDS", "DAMPER_CMD_LABELS",
+    "DAMPER_CMD_LABEL", "EXCITATION_FIELDS", "EXCITATION_LABEL", "PERIOD_PEAKS_FIELDS",
+    "PERIOD_PEAKS_LABEL", "DamperMode", "SETTING_OF_MODE", "MODE_OF_SETTING", "NO_SWITCH",
+    "DamperCmd", "encode_damper_cmd", "decode_damper_cmd",
+]
+
+# -- topics and their ROS 2 types ------------------------------------------------------
+TOPIC_CLOCK = "/clock"
+TOPIC_JOINT_STATES = "/saq/joint_states"
+TOPIC_IMU = "/saq/imu"
+TOPIC_MEASUREMENTS = "/saq/measurements"
+TOPIC_DAMPER_CMD = "/saq/damper_cmd"
+TOPIC_EXCITATION = "/saq/excitation"
+TOPIC_SEGMENT = "/saq/segment"
+TOPIC_PERIOD_PEAKS = "/saq/period_peaks"
+
+CLOCK = "rosgraph_msgs/msg/Clock"
+JOINT_STATE = "sensor_msgs/msg/JointState"
+IMU = "sensor_msgs/msg/Imu"
+FLOAT64_ARRAY = "std_msgs/msg/Float64MultiArray"
+STRING = "std_msgs/msg/String"
+
+#: Topic name -> message type of the SAQ topics that offline tools write and read.
+TOPICS: Mapping[str, str] = types.MappingProxyType({
+    TOPIC_CLOCK: CLOCK,
+    TOPIC_JOINT_STATES: JOINT_STATE,
+    TOPIC_IMU: IMU,
+    TOPIC_MEASUREMENTS: JOINT_STATE,
+    TOPIC_DAMPER_CMD: FLOAT64_ARRAY,
+    TOPIC_EXCITATION: FLOAT64_ARRAY,
+    TOPIC_SEGMENT: STRING,
+})
+#: :data:`TOPICS` plus the node graph's ``/saq/period_peaks``: what the sweep records.
+GRAPH_TOPICS: Mapping[str, str] = types.MappingProxyType({**TOPICS, TOPIC_PERIOD_PEAKS: FLOAT64_ARRAY})
+#: Topics whose CDR payload starts with a stamp (``header.stamp``, ``Clock.clock``).
+STAMPED_TOPICS = frozenset({TOPIC_JOINT_STATES, TOPIC_IMU, TOPIC_MEASUREMENTS, TOPIC_CLOCK})
+
+# -- channel names and array labels ---------------------------------------------------
+#: ``/saq/joint_states`` ``name``.
+JOINT_NAMES = ("sprung", "unsprung", "base")
+#: ``/saq/measurements`` channels as the plant sends them: the two LVDTs, the LVT and
+#: the accelerometer of §4.2, and the sprung mass's absolute velocity x1' from the
+#: plant's state (what the analytical laws of Chapter 3 use; a rig would need an
+#: inertial velocity sensor) -- the controller's only input.
+MEASUREMENT_CHANNELS = ("suspension_deflection", "tire_deflection", "relative_velocity",
+                        "sprung_acceleration", "sprung_velocity")
+#: The three-channel form offline tools may write (``saq_sweep.encoding.encode_measurements``).
+MEASUREMENT_NAMES = MEASUREMENT_CHANNELS[:3]
+
+#: ``/saq/damper_cmd`` fields by message length (4 values, or 7 with a predicted switch).
+DAMPER_CMD_FIELDS: Mapping[int, tuple[str, ...]] = types.MappingProxyType({
+    4: ("mode", "coefficient_Ns_m", "force_N", "seq"),
+    7: ("mode", "coefficient_Ns_m", "force_N", "seq", "switch_after_s", "next_mode", "next_coefficient_Ns_m"),
+})
+#: ``layout.dim[0].label`` of ``/saq/damper_cmd`` by message length.
+DAMPER_CMD_LABELS: Mapping[int, str] = types.MappingProxyType(
+    {n: ",".join(fields) for n, fields in DAMPER_CMD_FIELDS.items()})
+DAMPER_CMD_LABEL = DAMPER_CMD_LABELS[4]
+
+EXCITATION_FIELDS = ("omega_rad_s", "amplitude_m", "segment_index", "phase_rad")
+EXCITATION_LABEL = ",".join(EXCITATION_FIELDS)
+
+PERIOD_PEAKS_FIELDS = ("segment_index", "window_index", "acc_max_m_s2", "z_max_m", "tire_max_m", "switches",
+                       "steps", "failsafe_steps", "end_stamp_ns", "omega_rad_s", "amplitude_m")
+#: Float64MultiArray label of ``/saq/period_peaks`` (one message per window).
+PERIOD_PEAKS_LABEL = ",".join(PERIOD_PEAKS_FIELDS)
+
+
+# -- damper mode codes -----------------------------------------------------------------
+class DamperMode(enum.IntEnum):
+    """Mode codes of ``/saq/damper_cmd`` ``data[0]`` (and ``next_mode``)."""
+
+    FAIL_SAFE = -1  # the fail-safe damper (``failsafe_mode`` of the plant)
+    FAILSAFE = -1  # alias
+    OFF = 0
+    SOFT = 0  # alias of OFF: the soft Table A.4 setting
+    ON = 1
+    FIRM = 1  # alias of ON
+    NORMAL = 2
+    PASSIVE = 2  # alias of NORMAL: a passive law's single stage
+    FORCE = 3
+
+
+#: Table A.4 setting (``saq_plant.dampers``) of the mode codes 0, 1, 2 (plain ints).
+SETTING_OF_MODE: Mapping[int, str] = types.MappingProxyType({
+    int(DamperMode.SOFT): "soft", int(DamperMode.FIRM): "firm", int(DamperMode.NORMAL): "normal"})
+#: Mode code of each Table A.4 setting, soft, firm, normal (the inverse of SETTING_OF_MODE).
+MODE_OF_SETTING: Mapping[str, int] = types.MappingProxyType({s: m for m, s in SETTING_OF_MODE.items()})
+
+
+# -- the command codec -----------------------------------------------------------------
+#: ``switch_after_s`` of a 7-value command without a switch inside the period.
+NO_SWITCH = -1.0
+
+
+class DamperCmd(NamedTuple):
+    """The fields of one ``/saq/damper_cmd`` (:func:`decode_damper_cmd`).
+
+    ``switch_after_s`` > 0: the damper changes to ``next_mode`` with ``next_value``
+    (the next coefficient in N s/m, or the next force in N with ``next_mode`` FORCE)
+    that long into the period; otherwise there is no switch (4-value commands too).
+    """
+
+    mode: int
+    coefficient_Ns_m: float
+    force_N: float
+    seq: float
+    switch_after_s: float = NO_SWITCH
+    next_mode: int = int(DamperMode.OFF)
+    next_value: float = 0.0
+
+    @property
+    def switches(self) -> bool:
+        """True where the command changes inside the period (``not > 0``: NaN is none)."""
+        return self.switch_after_s > 0.0
+
+    def after_switch(self) -> DamperCmd:
+        """The command in effect after the switch (same ``seq``, no further switch)."""
+        if self.next_mode == DamperMode.FORCE:
+            return DamperCmd(int(DamperMode.FORCE), 0.0, self.next_value, self.seq)
+        return DamperCmd(self.next_mode, self.next_value, 0.0, self.seq)
+
+
+def encode_damper_cmd(mode: int, coefficient: float = 0.0, force: float = 0.0, seq: float = 0.0,
+                      switch: tuple[float, int, float] | None = None) -> list[float]:
+    """``/saq/damper_cmd`` data: [mode, coefficient, force, seq], plus
+    [switch_after_s, next_mode, next_value] where ``switch`` is given (7 values)."""
+    data = [float(mode), float(coefficient), float(force), float(seq)]
+    if switch is not None:
+        after_s, next_mode, next_value = switch
+        data += [float(after_s), float(next_mode), float(next_value)]
+    return data
+
+
+def decode_damper_cmd(data: Sequence[float]) -> DamperCmd:
+    """The fields of ``/saq/damper_cmd`` data (4 or more values; a 7th field set needs 7).
+
+    Raises ValueError on fewer than 4 values.  Mode codes are truncated to int
+    (``int(data[0])``); values are not range-checked.  Without a switch inside the
+    period (``switch_after_s`` not > 0) the result has ``switch_after_s`` =
+    :data:`NO_SWITCH` and the ``next_*`` fields are not read.
+    """
+    if len(data) < 4:
+        raise ValueError(f"/saq/damper_cmd needs at least 4 values (got {len(data)})")
+    mode, coefficient, force, seq = int(data[0]), float(data[1]), float(data[2]), float(data[3])
+    if len(data) < 7 or not data[4] > 0.0:  # no switch (the next_* fields are not read)
+        return DamperCmd(mode, coefficient, force, seq)
+    return DamperCmd(mode, coefficient, force, seq, float(data[4]), int(data[5]), float(data[6]))

@@ -1,0 +1,63 @@
+"""saq_plant.protocol: the one home of topic names, layouts, mode codes and the command codec."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from saq_plant import protocol as proto
+from saq_plant.protocol import DamperMode, decode_damper_cmd, encode_damper_cmd
+
+
+def test_protocol_imports_no_ros_rosbags_or_numpy():
+    code = ("import sys, saq_plant.protocol; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosbags', 'numpy')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_mode_codes_are_the_readme_table():
+    # README "Topics and message encoding": 0 off/soft, 1 on/firm, 2 normal, 3 force, -1 fail-safe
+    assert (DamperMode.OFF, DamperMode.SOFT, DamperMode.ON, DamperMode.FIRM) == (0, 0, 1, 1)
+    assert (DamperMode.NORMAL, DamperMode.PASSIVE, DamperMode.FORCE, DamperMode.FAIL_SAFE) == (2, 2, 3, -1)
+    assert DamperMode.FAILSAFE is DamperMode.FAIL_SAFE
+    assert dict(proto.SETTING_OF_MODE) == {0: "soft", 1: "firm", 2: "normal"}
+    assert {m: s for s, m in proto.MODE_OF_SETTING.items()} == dict(proto.SETTING_OF_MODE)
+    from saq_sweep.rigbag import MODE_CODES
+
+    assert dict(MODE_CODES) == dict(proto.MODE_OF_SETTING)  # the rig bags use the same codes
+
+
+def test_labels_and_names_have_one_home():
+    from saq_sweep import encoding as enc
+
+    assert enc.TOPICS is proto.TOPICS and enc.DamperMode is DamperMode
+    assert enc.MEASUREMENT_NAMES == proto.MEASUREMENT_CHANNELS[:3]
+    assert enc.DAMPER_CMD_LABEL == proto.DAMPER_CMD_LABELS[4] == "mode,coefficient_Ns_m,force_N,seq"
+    assert proto.DAMPER_CMD_LABELS[7].startswith(proto.DAMPER_CMD_LABELS[4] + ",")
+    assert all(len(fields) == n for n, fields in proto.DAMPER_CMD_FIELDS.items())
+    assert len(proto.PERIOD_PEAKS_FIELDS) == 11 and len(proto.EXCITATION_FIELDS) == 4
+    assert dict(proto.GRAPH_TOPICS) == {**proto.TOPICS, proto.TOPIC_PERIOD_PEAKS: proto.FLOAT64_ARRAY}
+    with pytest.raises(TypeError):
+        proto.TOPICS["/x"] = "y"  # type: ignore[index]
+
+
+def test_command_codec_round_trip():
+    four = encode_damper_cmd(DamperMode.FIRM, 1500.0, 0.0, 2_000_000)
+    assert four == [1.0, 1500.0, 0.0, 2_000_000.0]
+    assert decode_damper_cmd(four) == (1, 1500.0, 0.0, 2_000_000.0, proto.NO_SWITCH, 0, 0.0)
+    assert not decode_damper_cmd(four).switches
+    seven = encode_damper_cmd(DamperMode.OFF, 100.0, 0.0, 5.0, switch=(2.5e-4, DamperMode.ON, 3000.0))
+    assert len(seven) == 7
+    cmd = decode_damper_cmd(seven)
+    assert cmd.switches and cmd.switch_after_s == 2.5e-4
+    assert cmd.after_switch() == (1, 3000.0, 0.0, 5.0, proto.NO_SWITCH, 0, 0.0)
+    force = decode_damper_cmd(encode_damper_cmd(DamperMode.FORCE, 0.0, 12.0, 5.0, switch=(1e-4, DamperMode.FORCE, -7.0)))
+    assert force.after_switch().force_N == -7.0 and force.after_switch().mode == DamperMode.FORCE
+    # a 7-value command without a switch in the period: the next_* fields are not read
+    none = decode_damper_cmd([2.0, 10.0, 0.0, 1.0, -1.0, float("nan"), float("nan")])
+    assert not none.switches and none.next_mode == 0
+    with pytest.raises(ValueError, match="at least 4"):
+        decode_damper_cmd([1.0, 2.0, 3.0])
