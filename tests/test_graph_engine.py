@@ -246,6 +246,7 @@ def test_sigint_on_the_sweep_leaves_a_finalized_bag(tmp_path):
 
 
 def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_complete(tmp_path):
+    from saq_plant.protocol import PERIOD_PEAKS_FIELDS, TOPIC_PERIOD_PEAKS
     from saq_sweep.bagio import BagReader
 
     timeout_s = 0.3
@@ -280,7 +281,8 @@ def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_comp
     assert sweep.returncode == 0, out[-2000:]
     _check_bag(bag)
     with BagReader(bag) as rd:
-        fs = [msg.data[7] for topic, _t, msg in rd.messages() if topic == "/saq/period_peaks"]
+        i_fs = PERIOD_PEAKS_FIELDS.index("failsafe_steps")
+        fs = [msg.data[i_fs] for topic, _t, msg in rd.messages() if topic == TOPIC_PERIOD_PEAKS]
     assert len(fs) == 100 and fs[0] == 0 and fs[-1] > 0  # the last windows ran on the fail-safe damper
 
 

@@ -28,7 +28,7 @@ def _law(name, params, **kw):
 def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
     from saq_plant.params import preset
     from saq_sweep.bagio import BagReader
-    from saq_sweep.encoding import TOPICS
+    from saq_plant.protocol import TOPIC_DAMPER_CMD, TOPICS
     from saq_sweep.graph import run_graph
     from saq_sweep.steady import steady_state
 
@@ -49,7 +49,7 @@ def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
         for _topic, _t, msg in bag.messages():
             n += 1
         assert n == run.recorded
-        assert bag.count("/saq/damper_cmd") >= run.steps
+        assert bag.count(TOPIC_DAMPER_CMD) >= run.steps
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
@@ -61,10 +61,11 @@ def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
 
 def test_one_process_recording_keeps_every_lockstep_exchange(ros_context, tmp_path):
     """In one process the recorder takes the plant's and the controller's messages from
-    their publishers (``saq_plant.node.raw_sender``), not through DDS subscriptions:
+    their publishers (``saq_plant.ros_support.raw_sender``), not through DDS subscriptions:
     every control period's measurement and its answering command are in the bag, and
     ``/saq/joint_states`` every ``publish_every`` periods."""
     from saq_plant.params import preset
+    from saq_plant.protocol import TOPIC_DAMPER_CMD, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS
     from saq_sweep.bagio import BagReader
     from saq_sweep.graph import IN_PROCESS_TOPICS, run_graph
 
@@ -74,9 +75,9 @@ def test_one_process_recording_keeps_every_lockstep_exchange(ros_context, tmp_pa
     assert run.results[0].status == "converged"
     dt_ns = 1_000_000
     with BagReader(tmp_path / "bag") as bag:
-        meas = {int(t) for topic, t, _m in bag.messages("/saq/measurements")}
-        cmds = [m.data for _topic, _t, m in bag.messages("/saq/damper_cmd")]
-        js = {int(t) for _topic, t, _m in bag.messages("/saq/joint_states")}
+        meas = {int(t) for topic, t, _m in bag.messages(TOPIC_MEASUREMENTS)}
+        cmds = [m.data for _topic, _t, m in bag.messages(TOPIC_DAMPER_CMD)]
+        js = {int(t) for _topic, t, _m in bag.messages(TOPIC_JOINT_STATES)}
         assert IN_PROCESS_TOPICS <= set(bag.topics())
     assert meas == {k * dt_ns for k in range(run.steps + 1)}
     assert {int(c[3]) for c in cmds} >= {k * dt_ns for k in range(run.steps)}
@@ -89,6 +90,7 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
     from rclpy.parameter import Parameter
     from saq_controller.node import ControllerNode
     from saq_plant.node import PlantNode
+    from saq_plant.protocol import MEASUREMENT_CHANNELS, TOPIC_IMU, TOPIC_MEASUREMENTS
     from sensor_msgs.msg import Imu, JointState
 
     plant = PlantNode(context=ros_context, parameter_overrides=[
@@ -104,8 +106,8 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
         got["meas"] += 1
         got["last"] = m
 
-    probe = plant.create_subscription(Imu, "/saq/imu", lambda m: got.__setitem__("imu", got["imu"] + 1), 10)
-    probe2 = plant.create_subscription(JointState, "/saq/measurements", on_meas, 100)
+    probe = plant.create_subscription(Imu, TOPIC_IMU, lambda m: got.__setitem__("imu", got["imu"] + 1), 10)
+    probe2 = plant.create_subscription(JointState, TOPIC_MEASUREMENTS, on_meas, 100)
     ex = EventsExecutor(context=ros_context)
     ex.add_node(plant)
     ex.add_node(ctl)
@@ -114,8 +116,6 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
         assert got["imu"] > 0 and got["meas"] > 0 and ctl.commands_sent >= 200
         # one lockstep message per period carries the four sensor channels of §4.2 and x1';
         # /saq/imu is decimated (publish_every, default 10)
-        from saq_plant.node import MEASUREMENT_CHANNELS
-
         last = got["last"]
         assert tuple(last.name) == MEASUREMENT_CHANNELS and len(last.position) == len(MEASUREMENT_CHANNELS) == 5
         assert len(last.velocity) == 5 and len(last.effort) == 5  # kept filled

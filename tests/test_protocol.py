@@ -44,6 +44,14 @@ def test_labels_and_names_have_one_home():
         proto.TOPICS["/x"] = "y"  # type: ignore[index]
 
 
+def test_readme_topic_table_lists_every_topic(repo_root):
+    text = (repo_root / "README.md").read_text(encoding="utf-8")
+    table = text.split("## Topics and message encoding", 1)[1].split("\n### ", 1)[0]
+    assert "saq_plant/protocol.py" in table
+    for topic, msgtype in proto.GRAPH_TOPICS.items():
+        assert f"| `{topic}` | `{msgtype}` |" in table
+
+
 def test_command_codec_round_trip():
     four = encode_damper_cmd(DamperMode.FIRM, 1500.0, 0.0, 2_000_000)
     assert four == [1.0, 1500.0, 0.0, 2_000_000.0]
@@ -61,3 +69,19 @@ def test_command_codec_round_trip():
     assert not none.switches and none.next_mode == 0
     with pytest.raises(ValueError, match="at least 4"):
         decode_damper_cmd([1.0, 2.0, 3.0])
+
+
+def test_controller_commands_decode_to_the_plant_settings():
+    """The controller encodes Table A.4 stages with the mode codes the plant decodes."""
+    from saq_controller.node import ControllerConfig, ControllerCore
+    from saq_plant.node import CommandDecoder
+    from saq_plant.stepper import DamperCommand
+
+    cfg = ControllerConfig.from_values({"law": "type4", "damper": "firm", "switch_timing": "sampled"})
+    core = ControllerCore(cfg)
+    decode = CommandDecoder("table_a4", DamperCommand("setting", setting="normal"))
+    on = core.command(0, 0.01, -0.1, 0.0, 0.0)  # Phi = -z vr > 0: on (firm), Eq. 2.12
+    off = core.command(1_000_000, 0.01, 0.1, 0.0, 0.0)  # Phi < 0: off (soft)
+    assert len(on) == len(off) == 4
+    assert decode(on) == (DamperCommand("setting", setting="firm"), None)
+    assert decode(off) == (DamperCommand("setting", setting="soft"), None)

@@ -25,6 +25,7 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
     from std_msgs.msg import Float64MultiArray
 
     from saq_controller.node import ControllerConfig, ControllerNode
+    from saq_plant.protocol import TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS
     from saq_sweep.bagio import BagReader
     from saq_sweep.graph import run_graph
     from saq_sweep.replay_node import ReplayConfig, ReplayNode
@@ -34,8 +35,8 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
     bag = tmp_path / "graph_bag"
     run_graph(p, law, [25.0], 0.01, bag_dir=bag, context=ros_context, max_periods=60)
     with BagReader(bag) as reader:
-        logged = [tuple(m.data) for _, _, m in reader.messages("/saq/damper_cmd")]
-        n_meas = reader.count("/saq/measurements")
+        logged = [tuple(m.data) for _, _, m in reader.messages(TOPIC_DAMPER_CMD)]
+        n_meas = reader.count(TOPIC_MEASUREMENTS)
     assert n_meas > 100 and len(logged) >= n_meas - 1
     modes = {row[0] for row in logged}
     assert len(modes) >= 2  # the law really switches: the comparison is not trivial
@@ -46,21 +47,21 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
     ctl = ControllerNode(context=ros_context, config=cfg, node_name="replayed_controller")
     rep = ReplayNode(
         context=ros_context,
-        config=ReplayConfig(bag=str(bag), rate=0.0, only=("/saq/measurements",), clock=False,
-                            step_topic="/saq/measurements", answer_topic="/saq/damper_cmd"),
+        config=ReplayConfig(bag=str(bag), rate=0.0, only=(TOPIC_MEASUREMENTS,), clock=False,
+                            step_topic=TOPIC_MEASUREMENTS, answer_topic=TOPIC_DAMPER_CMD),
     )
     import rclpy
 
     rclpy_node = rclpy.create_node("replay_probe", context=ros_context)
     got: list[tuple[float, ...]] = []
-    rclpy_node.create_subscription(Float64MultiArray, "/saq/damper_cmd", lambda m: got.append(tuple(m.data)), 1000)
+    rclpy_node.create_subscription(Float64MultiArray, TOPIC_DAMPER_CMD, lambda m: got.append(tuple(m.data)), 1000)
     ex = SingleThreadedExecutor(context=ros_context)
     for n in (ctl, rep, rclpy_node):
         ex.add_node(n)
     try:
-        assert _wait(ex, lambda: rep.subscribers_ready(("/saq/measurements",))
-                     and ctl.count_subscribers("/saq/measurements") > 0
-                     and rclpy_node.count_publishers("/saq/damper_cmd") > 0)
+        assert _wait(ex, lambda: rep.subscribers_ready((TOPIC_MEASUREMENTS,))
+                     and ctl.count_subscribers(TOPIC_MEASUREMENTS) > 0
+                     and rclpy_node.count_publishers(TOPIC_DAMPER_CMD) > 0)
         published = rep.run(ex)
         assert _wait(ex, lambda: len(got) >= published, timeout_s=10.0)
     finally:

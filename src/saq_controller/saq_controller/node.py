@@ -42,7 +42,7 @@ Switch timing of on-off laws (``switch_timing``):
   grid), each part holding its own mid value, so that the device's sign test
   (F* vr > 0) sees the right sign on both sides.
 
-Output: ``/saq/damper_cmd`` (``saq_sweep.encoding``): ``[mode, coefficient, force, seq]``
+Output: ``/saq/damper_cmd`` (``saq_plant.protocol``): ``[mode, coefficient, force, seq]``
 with ``seq`` = the stamp (ns) of the measurement answered, which the plant uses for the
 lockstep; with ``predicted`` switch timing an on-off law appends
 ``[switch_after_s, next_mode, next_coefficient]`` (``switch_after_s`` = -1: no switch
@@ -65,6 +65,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from saq_plant.cdr import FixedLayout, read_joint_state_position
+from saq_plant.protocol import DAMPER_CMD_LABELS, MODE_OF_SETTING, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS, DamperMode
+from saq_plant.ros_support import declare_and_read, lockstep_qos, raw_sender, run_node
 from saq_plant.stepper import SWITCH_SUBSTEPS
 
 from .laws import Law, LawError, LawSettings, make_law
@@ -219,10 +221,10 @@ class ControllerCore:
         """(force spec, mode code, coefficient) of the law's stage ``on``."""
         law = self.law
         spec = law.force_spec(on)
-        code = 2.0 if law.kind == "passive" else (1.0 if on else 0.0)
+        code = float(DamperMode.PASSIVE if law.kind == "passive" else (DamperMode.ON if on else DamperMode.OFF))
         if spec.damper is not None:
             label = str(getattr(spec.damper, "label", "")).split("@")[0]
-            return spec, {"soft": 0.0, "firm": 1.0, "normal": 2.0}.get(label, code), 0.0
+            return spec, float(MODE_OF_SETTING.get(label, code)), 0.0
         return spec, code, float(spec.linear.get("vr", 0.0))
 
     def _crossing(self, sig: dict[str, float], dt: float) -> float | None:
@@ -326,19 +328,10 @@ class ControllerCore:
         return [code, coeff, 0.0, seq, float(tau), ncode, ncoeff]
 
 
-def _qos() -> Any:
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-
-
-COMMAND_LABELS = {4: "mode,coefficient_Ns_m,force_N,seq",
-                  7: "mode,coefficient_Ns_m,force_N,seq,switch_after_s,next_mode,next_coefficient_Ns_m"}
-
-
 def _command_layout(n: int) -> FixedLayout:
+    """CDR template of an ``n``-value ``/saq/damper_cmd`` (``saq_plant.protocol.DAMPER_CMD_LABELS``)."""
     msg = Float64MultiArray(data=[0.0] * n)
-    msg.layout.dim = [MultiArrayDimension(label=COMMAND_LABELS[n], size=n, stride=n)]
+    msg.layout.dim = [MultiArrayDimension(label=DAMPER_CMD_LABELS[n], size=n, stride=n)]
     return FixedLayout(msg, ("data",))
 
 
@@ -348,16 +341,14 @@ class ControllerNode(Node):
     def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
                  node_name: str = "saq_controller", config: ControllerConfig | None = None,
                  tap: Any = None) -> None:
-        """``tap``: in-process recording (``saq_plant.node.raw_sender``), one-process graph only."""
+        """``tap``: in-process recording (``saq_plant.ros_support.raw_sender``), one-process graph only."""
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
-        from saq_plant.node import declare_and_read, raw_sender
-
         values = declare_and_read(self, CONTROLLER_PARAMETERS)
         self.config = config if config is not None else ControllerConfig.from_values(values)
         self.core = ControllerCore(self.config)
-        q = _qos()
-        self._send = raw_sender(self.create_publisher(Float64MultiArray, "/saq/damper_cmd", q), tap)
-        self.create_subscription(JointState, "/saq/measurements", self._on_meas, q, raw=True)
+        q = lockstep_qos()
+        self._send = raw_sender(self.create_publisher(Float64MultiArray, TOPIC_DAMPER_CMD, q), tap)
+        self.create_subscription(JointState, TOPIC_MEASUREMENTS, self._on_meas, q, raw=True)
         self._answered_t = -1
         self._layouts = {n: _command_layout(n) for n in (4, 7)}  # packed CDR (saq_plant.cdr)
         self._cmd_raw = self._layouts[4].pack((0.0, 0.0, 0.0, -1.0))
@@ -371,19 +362,19 @@ class ControllerNode(Node):
         """One measurement in, one command out (the lockstep exchange of ``saq_plant.node``).
 
         Raw subscription: stamp and ``position`` are read from the CDR bytes
-        (``saq_plant.node.read_joint_state_position``)."""
+        (``saq_plant.cdr.read_joint_state_position``)."""
         t, p = read_joint_state_position(raw)
         if t < self._answered_t:
             return  # older than what was answered: a late duplicate
         if t > self._answered_t:
             if len(p) < 4:
                 self.get_logger().error(
-                    "/saq/measurements needs 4 channels (z, tire, vr, x1ddot): got "
+                    f"{TOPIC_MEASUREMENTS} needs 4 channels (z, tire, vr, x1ddot): got "
                     f"{len(p)}; ignoring", throttle_duration_sec=5.0)
                 return
             if len(p) < 5 and self.config.v1_source == "state" and not self._warned_no_v1:
                 self._warned_no_v1 = True  # e.g. a replayed rig recording: integrate instead
-                self.get_logger().warning("/saq/measurements has no sprung_velocity channel: "
+                self.get_logger().warning(f"{TOPIC_MEASUREMENTS} has no sprung_velocity channel: "
                                           "v1_source state falls back to the integrated accelerometer")
             data = self.core.command(t, p[0], p[2], p[3], p[4] if len(p) >= 5 else None)
             self._cmd_raw = self._layouts[len(data)].pack(data)
@@ -400,6 +391,4 @@ class ControllerNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run saq_controller controller --ros-args -p law:=type4``."""
-    from saq_plant.node import run_node
-
     return run_node(ControllerNode, args, "controller")

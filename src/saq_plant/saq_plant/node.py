@@ -8,7 +8,7 @@ the sprung mass (x1'', 4th channel) -- and waits for the damper command that ans
 integrates the next control period exactly under the held command with
 :class:`saq_plant.stepper.PlantStepper` (event handling, SA clipping and lock-up,
 Eq. 2.16).  ``/clock``, ``/saq/imu`` and the full state with the damper force on
-``/saq/joint_states`` (layout: ``saq_sweep.encoding``) follow every ``publish_every``
+``/saq/joint_states`` (layout: ``saq_plant.protocol``) follow every ``publish_every``
 control periods (default 10; 1 = every period): transmissibilities come from the
 continuous window maxima on ``/saq/period_peaks`` and do not depend on it.
 
@@ -26,7 +26,7 @@ Lockstep protocol (deterministic, independent of DDS timing)
   Within a segment the plant integrates *windows* of ``ceil(T / dt)`` control periods
   (T = 2 pi / omega: at least one excitation period), reports the continuous maxima of
   |x1''|, |x1 - x2|, |x2 - x3| over the window and the number of damper switches on
-  ``/saq/period_peaks`` (an SAQ extension topic, see ``PERIOD_PEAKS_LABEL``) and then
+  ``/saq/period_peaks`` (an SAQ extension topic, see ``protocol.PERIOD_PEAKS_LABEL``) and then
   waits for the sweep's answer on ``/saq/excitation`` (same segment: go on; new
   segment: switch).  So the sweep's decisions fall on window boundaries exactly.  If the
   sweep does not answer within ``failsafe_timeout_s`` the plant goes on (logged once).
@@ -53,66 +53,31 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-import rclpy
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
-from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from .cdr import FixedLayout, read_float64_array, read_joint_state_position  # noqa: F401 (re-exported)
+from .cdr import FixedLayout, read_float64_array
 
 from .engine import C, ONE, S, V1, V2, X1, X2
 from .params import ParameterError, QuarterCarParams, preset
+from .protocol import (
+    JOINT_NAMES, MEASUREMENT_CHANNELS, PERIOD_PEAKS_FIELDS, PERIOD_PEAKS_LABEL, SETTING_OF_MODE, TOPIC_CLOCK,
+    TOPIC_DAMPER_CMD, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS,
+    DamperCmd, DamperMode, decode_damper_cmd)
+from .ros_support import RecorderTap, declare_and_read, excitation_qos, lockstep_qos, raw_sender, run_node
 from .stepper import FAILSAFE_KINDS, SWITCH_SUBSTEPS, DamperCommand, PlantStepper
 
 __all__ = [
-    "PlantConfig", "PlantCore", "Actuator", "WindowReport", "PLANT_PARAMETERS",
-    "PERIOD_PEAKS_TOPIC", "PERIOD_PEAKS_LABEL", "MEASUREMENT_CHANNELS", "PlantNode", "main",
-    "declare_and_read", "command_from_data", "spin_events", "run_node", "excitation_qos",
-    "RecorderTap", "raw_sender",
+    "PlantConfig", "PlantCore", "Actuator", "WindowReport", "PLANT_PARAMETERS", "PlantNode", "main",
+    "CommandDecoder", "command_from_data", "switch_from_data",
 ]
 
-#: In-process recording (``saq_sweep.graph``): topic name -> the recorder's callback for
-#: that topic's CDR bytes, or None where the topic is recorded through its subscription.
-RecorderTap = Callable[[str], "Callable[[bytes], None] | None"]
-
-
-def raw_sender(publisher: Any, tap: RecorderTap | None) -> Callable[[bytes], None]:
-    """``publisher.publish`` for CDR bytes, also handing them to an in-process recorder.
-
-    In one process the sweep's recorder would otherwise receive every message through a
-    DDS subscription of its own: one more delivery and executor dispatch per message,
-    a third of the one-process graph's time at 1 kHz.  The bag gets the same bytes."""
-    record = tap(publisher.topic_name) if tap is not None else None
-    if record is None:
-        return publisher.publish
-    publish = publisher.publish
-
-    def send(raw: bytes) -> None:
-        publish(raw)
-        record(raw)
-
-    return send
-
-
-PERIOD_PEAKS_TOPIC = "/saq/period_peaks"
-#: ``/saq/measurements`` channels (JointState ``name``; values in ``position``): the two
-#: LVDTs, the LVT and the accelerometer of §4.2, and the sprung mass's absolute velocity
-#: x1' from the plant's state (what the analytical laws of Chapter 3 use; a rig would
-#: need an inertial velocity sensor) -- the controller's only input.
-MEASUREMENT_CHANNELS = ("suspension_deflection", "tire_deflection", "relative_velocity", "sprung_acceleration",
-                        "sprung_velocity")
-#: Float64MultiArray data of ``/saq/period_peaks`` (one message per window).
-PERIOD_PEAKS_LABEL = (
-    "segment_index,window_index,acc_max_m_s2,z_max_m,tire_max_m,switches,"
-    "steps,failsafe_steps,end_stamp_ns,omega_rad_s,amplitude_m"
-)
 DAMPER_MODELS = ("viscous", "table_a4")
 RCLError = _rclpy.RCLError
 
@@ -133,8 +98,9 @@ PLANT_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
     "failsafe_zeta": (float, 0.25, "damping ratio of the passive fail-safe coefficient", (0.0, 10.0)),
     "failsafe_timeout_s": (float, 0.5, "wall-clock time without commands before fail-safe (s)", (0.001, 3600.0)),
     "republish_s": (float, 0.05, "wall-clock interval to re-send unanswered measurements (s)", (0.001, 10.0)),
-    "publish_every": (int, 10, "publish /clock, /saq/imu, /saq/joint_states every N control periods (1 = every period); "
-                      "/saq/measurements and /saq/period_peaks are never decimated", (1, 1000000)),
+    "publish_every": (int, 10, f"publish {TOPIC_CLOCK}, {TOPIC_IMU}, {TOPIC_JOINT_STATES} every N control periods "
+                      f"(1 = every period); {TOPIC_MEASUREMENTS} and {TOPIC_PERIOD_PEAKS} are never decimated",
+                      (1, 1000000)),
 }
 
 
@@ -211,52 +177,61 @@ class PlantConfig:
         )
 
 
-_SETTING_OF_MODE = {0: "soft", 1: "firm", 2: "normal"}
+class CommandDecoder:
+    """The plant's side of the command codec: ``/saq/damper_cmd`` data -> DamperCommand.
+
+    Fields by :func:`saq_plant.protocol.decode_damper_cmd`; mode codes
+    (:class:`~saq_plant.protocol.DamperMode`): FORCE is a force command, SOFT/FIRM/NORMAL
+    (0/1/2) the coefficient (``viscous`` plant) or the Table A.4 setting of
+    ``SETTING_OF_MODE`` (``table_a4`` plant; an unknown code is normal), FAILSAFE the
+    fail-safe damper.  On-off laws repeat a few commands: they are built once each.
+    """
+
+    def __init__(self, damper_model: str, failsafe: DamperCommand) -> None:
+        self.damper_model = damper_model
+        self.failsafe = failsafe
+        self._cache: dict[tuple[int, float], DamperCommand] = {}
+
+    def __call__(self, data: tuple[float, ...] | list[float]) -> tuple[DamperCommand, tuple[float, DamperCommand] | None]:
+        """(command, predicted switch) of one message; the switch is (switch_after_s, next
+        command) of a 7-value message with a switch inside the period (``saq_controller.node``)."""
+        fields = decode_damper_cmd(data)
+        cmd = self.command(fields)
+        if not fields.switches:
+            return cmd, None
+        return cmd, (fields.switch_after_s, self.command(fields.after_switch()))
+
+    def command(self, fields: DamperCmd) -> DamperCommand:
+        """The DamperCommand of decoded fields (mode, coefficient, force)."""
+        mode = fields.mode
+        if mode == DamperMode.FORCE:
+            return DamperCommand("force", force_N=fields.force_N)
+        if mode == DamperMode.FAILSAFE:
+            return self.failsafe
+        key = (mode, fields.coefficient_Ns_m)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        if self.damper_model == "table_a4":
+            cmd = DamperCommand("setting", setting=SETTING_OF_MODE.get(mode, "normal"))
+        else:
+            cmd = DamperCommand("viscous", coefficient_Ns_m=max(0.0, fields.coefficient_Ns_m))
+        if len(self._cache) < 256:
+            self._cache[key] = cmd
+        return cmd
+
+
+def command_from_data(data: tuple[float, ...] | list[float], damper_model: str, failsafe: DamperCommand) -> DamperCommand:
+    """DamperCommand of ``/saq/damper_cmd`` data [mode, coefficient, force, seq, ...]
+    (one message; a node keeps one :class:`CommandDecoder`)."""
+    return CommandDecoder(damper_model, failsafe)(data)[0]
 
 
 def switch_from_data(data: tuple[float, ...] | list[float], damper_model: str,
                      failsafe: DamperCommand) -> tuple[float, DamperCommand] | None:
-    """(switch_after_s, next command) of a 7-value ``/saq/damper_cmd``, or None.
-
-    ``[mode, coefficient, force, seq, switch_after_s, next_mode, next_coefficient]``:
-    the controller's predicted switch inside the period (``saq_controller.node``);
-    with ``next_mode`` 3 (force), ``next_coefficient`` is the next force in N.
-    """
-    if len(data) < 7 or not data[4] > 0.0:
-        return None
-    if int(data[5]) == 3:  # force command: next_coefficient carries the force (N)
-        return float(data[4]), DamperCommand("force", force_N=float(data[6]))
-    return float(data[4]), command_from_data((data[5], data[6], 0.0, data[3]), damper_model, failsafe)
-
-
-def command_from_data(data: tuple[float, ...] | list[float], damper_model: str, failsafe: DamperCommand) -> DamperCommand:
-    """DamperCommand from ``/saq/damper_cmd`` data [mode, coefficient, force, seq].
-
-    Mode 3 is a force command; modes 0/1/2 are the coefficient (``viscous`` plant) or the
-    soft/firm/normal Table A.4 setting (``table_a4`` plant); -1 is the fail-safe damper.
-    """
-    mode = int(data[0])
-    if mode == 3:
-        return DamperCommand("force", force_N=float(data[2]))
-    key = (mode, data[1], damper_model)
-    hit = _COMMAND_CACHE.get(key)
-    if hit is not None:
-        return hit
-    cmd = _command(mode, data, damper_model, failsafe)
-    if mode != -1 and len(_COMMAND_CACHE) < 256:
-        _COMMAND_CACHE[key] = cmd  # on-off laws repeat a few commands: no per-period object
-    return cmd
-
-
-_COMMAND_CACHE: dict[tuple[Any, ...], DamperCommand] = {}
-
-
-def _command(mode: int, data: Any, damper_model: str, failsafe: DamperCommand) -> DamperCommand:
-    if mode == -1:
-        return failsafe
-    if damper_model == "table_a4":
-        return DamperCommand("setting", setting=_SETTING_OF_MODE.get(mode, "normal"))
-    return DamperCommand("viscous", coefficient_Ns_m=max(0.0, float(data[1])))
+    """(switch_after_s, next command) of a 7-value ``/saq/damper_cmd``, or None (no
+    switch inside the period, or 4 values); see :class:`CommandDecoder`."""
+    return CommandDecoder(damper_model, failsafe)(data)[1]
 
 
 class Actuator:
@@ -606,51 +581,6 @@ class PlantCore:
 # ----------------------------------------------------------------------------- ROS
 
 
-def declare_and_read(node: Any, table: dict[str, tuple[type, Any, str, tuple[float, float] | None]]) -> dict[str, Any]:
-    """Declare every parameter of ``table`` with a descriptor and range; return values.
-
-    Out-of-range values are refused by rclpy (``InvalidParameterValueException``);
-    callers turn that into one clear line.
-    """
-    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-    from rclpy.parameter import Parameter
-
-    kinds = {float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER, str: Parameter.Type.STRING, bool: Parameter.Type.BOOL}
-    values: dict[str, Any] = {}
-    for name, (typ, default, desc, rng) in table.items():
-        if typ is object:  # a number, a list of numbers or a comma-separated string
-            d = ParameterDescriptor(name=name, description=desc, read_only=True, dynamic_typing=True)
-            values[name] = node.declare_parameter(name, default, d).value
-            continue
-        d = ParameterDescriptor(name=name, type=kinds[typ].value, description=desc, read_only=True)
-        if rng is not None and typ is float:
-            d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
-        elif rng is not None and typ is int:
-            d.integer_range = [IntegerRange(from_value=int(rng[0]), to_value=int(rng[1]), step=1)]
-        p = node.declare_parameter(name, default, d)
-        values[name] = p.value
-    return values
-
-
-def _qos() -> Any:
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                      history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
-
-
-def excitation_qos() -> Any:
-    """``/saq/excitation``: reliable, transient-local, depth 1 -- the newest schedule
-    decision reaches a plant whose reader matched after it was sent (DDS discovery is
-    not symmetric: the sweep may see the plant's reader before the plant sees the
-    sweep's writer, and a volatile start message would be lost: the sweep would wait
-    forever)."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                      history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
 class PlantNode(Node):
     """ROS 2 wrapper around :class:`PlantCore`; see the module docstring."""
 
@@ -662,15 +592,16 @@ class PlantNode(Node):
         values = declare_and_read(self, PLANT_PARAMETERS)
         self.config = config if config is not None else PlantConfig.from_values(values)
         self.core = PlantCore(self.config)
-        q = _qos()
-        self._send_clock = raw_sender(self.create_publisher(Clock, "/clock", q), tap)
-        self._send_imu = raw_sender(self.create_publisher(Imu, "/saq/imu", q), tap)
-        self._send_meas = raw_sender(self.create_publisher(JointState, "/saq/measurements", q), tap)
-        self._send_js = raw_sender(self.create_publisher(JointState, "/saq/joint_states", q), tap)
-        self._pub_peaks = self.create_publisher(Float64MultiArray, PERIOD_PEAKS_TOPIC, q)
-        self.create_subscription(Float64MultiArray, "/saq/damper_cmd", self._on_cmd, q, raw=True)
-        self.create_subscription(Float64MultiArray, "/saq/excitation", self._on_excitation, excitation_qos())
+        q = lockstep_qos()
+        self._send_clock = raw_sender(self.create_publisher(Clock, TOPIC_CLOCK, q), tap)
+        self._send_imu = raw_sender(self.create_publisher(Imu, TOPIC_IMU, q), tap)
+        self._send_meas = raw_sender(self.create_publisher(JointState, TOPIC_MEASUREMENTS, q), tap)
+        self._send_js = raw_sender(self.create_publisher(JointState, TOPIC_JOINT_STATES, q), tap)
+        self._pub_peaks = self.create_publisher(Float64MultiArray, TOPIC_PERIOD_PEAKS, q)
+        self.create_subscription(Float64MultiArray, TOPIC_DAMPER_CMD, self._on_cmd, q, raw=True)
+        self.create_subscription(Float64MultiArray, TOPIC_EXCITATION, self._on_excitation, excitation_qos())
         self._failsafe_cmd = self.config.failsafe_command()
+        self._decode = CommandDecoder(self.config.damper_model, self._failsafe_cmd)
         self._controlled = False  # a controller has answered at least once
         self.first_step_perf: float | None = None  # perf_counter() of the first lockstep step
         self.in_failsafe = False
@@ -684,10 +615,11 @@ class PlantNode(Node):
         # Message templates: every period's messages are packed into the CDR bytes of a
         # fixed layout (saq_plant.cdr: decodes like rclpy's serializer, 5-8x faster)
         self._m_peaks = Float64MultiArray()
-        self._m_peaks.layout.dim = [MultiArrayDimension(label=PERIOD_PEAKS_LABEL, size=11, stride=11)]
+        n_peaks = len(PERIOD_PEAKS_FIELDS)
+        self._m_peaks.layout.dim = [MultiArrayDimension(label=PERIOD_PEAKS_LABEL, size=n_peaks, stride=n_peaks)]
         meas = JointState(name=list(MEASUREMENT_CHANNELS))
         meas.position = [0.0] * len(MEASUREMENT_CHANNELS)
-        meas.velocity = [0.0] * len(MEASUREMENT_CHANNELS)  # kept filled (saq_sweep.encoding)
+        meas.velocity = [0.0] * len(MEASUREMENT_CHANNELS)  # kept filled (saq_plant.protocol)
         meas.effort = [0.0] * len(MEASUREMENT_CHANNELS)
         self._lay_meas = FixedLayout(meas, ("header.stamp", "position"))
         self._lay_clock = FixedLayout(Clock(), ("clock",))
@@ -695,8 +627,9 @@ class PlantNode(Node):
         imu.orientation.w = 0.0
         imu.orientation_covariance[0] = -1.0
         self._lay_imu = FixedLayout(imu, ("header.stamp", "linear_acceleration.z"))
-        js = JointState(name=["sprung", "unsprung", "base"])
-        js.position, js.velocity, js.effort = [0.0] * 3, [0.0] * 3, [0.0] * 3
+        js = JointState(name=list(JOINT_NAMES))
+        n = len(JOINT_NAMES)
+        js.position, js.velocity, js.effort = [0.0] * n, [0.0] * n, [0.0] * n
         self._lay_js = FixedLayout(js, ("header.stamp", "position", "velocity", "effort"))
         period = min(self.config.republish_s, self.config.failsafe_timeout_s / 4.0, 0.05)
         self._watchdog = self.create_timer(period, self._on_watchdog)
@@ -743,8 +676,7 @@ class PlantNode(Node):
         self._on_cmd_data(data)
 
     def _on_cmd_data(self, data: tuple[float, ...]) -> None:
-        cmd = command_from_data(data, self.config.damper_model, self._failsafe_cmd)
-        switch = switch_from_data(data, self.config.damper_model, self._failsafe_cmd)
+        cmd, switch = self._decode(data)
         if self.in_failsafe:
             self.in_failsafe = False
             self.get_logger().info(f"commands back at t={self.core.stamp_ns * 1e-9:.3f} s: control resumed")
@@ -825,64 +757,6 @@ class PlantNode(Node):
             self._step(self._failsafe_cmd, failsafe=True)
 
 
-
-def spin_events(node: Any, until: Any = None) -> None:
-    """Spin ``node`` on an EventsExecutor until shutdown (or until Future ``until`` is done).
-
-    This is ``rclpy.spin(node)`` with the faster ``rclpy.experimental.EventsExecutor``.
-    Its own ``spin()`` busy-waits on Jazzy (measured: one core at ~90 % with an idle
-    node), so it is driven with ``spin_until_future_complete(..., timeout_sec)``, which
-    sleeps while idle; SIGINT/SIGTERM shut the context down and wake it.
-    """
-    from rclpy.experimental import EventsExecutor
-    from rclpy.task import Future
-
-    executor = EventsExecutor(context=node.context)
-    executor.add_node(node)
-    never = Future() if until is None else until
-    try:
-        while node.context.ok() and not never.done():
-            executor.spin_until_future_complete(never, timeout_sec=0.2)
-    finally:
-        executor.shutdown(timeout_sec=1.0)
-
-
-def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq", *,
-             work: Any = None, errors: tuple[type[BaseException], ...] = ()) -> int:
-    """Init, build the node (one clear line on bad parameters), run it, shut down.
-
-    ``work(node)`` runs the node (default: spin until shutdown) and may return an exit
-    status; ``errors`` are further start-up exceptions reported as one line.  The Jazzy
-    pattern: KeyboardInterrupt / ExternalShutdownException end quietly, the node is
-    destroyed and rclpy shut down on every path.
-    """
-    import sys
-
-    from rclpy.exceptions import (
-        InvalidParameterTypeException, InvalidParameterValueException, ParameterException)
-    from rclpy.executors import ExternalShutdownException
-
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = node_factory()
-        except (ParameterError, ValueError, ParameterException, InvalidParameterValueException,
-                InvalidParameterTypeException, *errors) as exc:
-            print(f"{label}: error: {exc}", file=sys.stderr)
-            return 2
-        status = (work or spin_events)(node)
-        return int(status) if status is not None else 0
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-
-
 def main(args: list[str] | None = None) -> int:
     """``ros2 run saq_plant plant [--ros-args --params-file plant.yaml]``."""
     return run_node(PlantNode, args, "plant")
-
-

@@ -21,10 +21,10 @@ Transmissibilities (§3.2) are T = peak / (A omega), as in ``saq_sweep.steady``.
 
 The sweep starts once it sees both directions to the plant matched (its
 ``/saq/excitation`` reader, its ``/saq/period_peaks`` writer); ``/saq/excitation`` is
-transient-local (``saq_plant.node.excitation_qos``), so a start sent before the plant's
+transient-local (``saq_plant.ros_support.excitation_qos``), so a start sent before the plant's
 side of discovery completes is still delivered.
 
-Every topic of ``saq_sweep.encoding.TOPICS`` plus ``/saq/period_peaks`` is recorded as
+Every topic of ``saq_plant.protocol.GRAPH_TOPICS`` (``TOPICS`` plus ``/saq/period_peaks``) is recorded as
 received (raw CDR, no re-serialisation) into a rosbag2 MCAP bag (``bag_path``) with the
 sample's sim time as log time; the bag is finalized when the node is destroyed -- at the
 end of the schedule, on Ctrl-C / SIGTERM (``main``) or on any exception.
@@ -45,14 +45,16 @@ from rclpy.task import Future
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from saq_plant.cdr import read_float64_array
+from saq_plant.protocol import (
+    CLOCK, EXCITATION_FIELDS, EXCITATION_LABEL, FLOAT64_ARRAY, GRAPH_TOPICS, IMU, JOINT_STATE, STAMPED_TOPICS, STRING,
+    TOPIC_DAMPER_CMD, TOPIC_EXCITATION, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT)
+from saq_plant.ros_support import declare_and_read, excitation_qos, run_node, spin_events
 
-from .encoding import EXCITATION_LABEL, FLOAT64_ARRAY, TOPICS, encode_segment
+from .encoding import encode_segment
 from .windows import WindowCriteria, judge_windows
 from .steady import SteadyState
 
 __all__ = ["SweepConfig", "SweepNode", "SWEEP_PARAMETERS", "main"]
-
-PERIOD_PEAKS_TOPIC = "/saq/period_peaks"
 
 SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
     "omega_start": (float, 5.0, "first frequency (rad/s)", (1e-3, 1e5)),
@@ -131,8 +133,7 @@ class _Segment:
 
 
 #: Topics this node publishes itself: written to the bag at publication.
-_OWN_TOPICS = frozenset({"/saq/segment", "/saq/excitation"})
-_STAMPED = {"/saq/joint_states", "/saq/imu", "/saq/measurements", "/clock"}
+_OWN_TOPICS = frozenset({TOPIC_SEGMENT, TOPIC_EXCITATION})
 
 
 class SweepNode(Node):
@@ -144,8 +145,6 @@ class SweepNode(Node):
         """``in_process_topics``: topics whose publishers hand their bytes to :meth:`tap`
         (the one-process graph); they are recorded from there, not subscribed to."""
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
-        from saq_plant.node import declare_and_read
-
         values = declare_and_read(self, SWEEP_PARAMETERS)
         self.config = config if config is not None else SweepConfig.from_values(values)
         self.results: list[SteadyState] = []
@@ -161,30 +160,28 @@ class SweepNode(Node):
             from .bagio import BagWriter
 
             self._bag = BagWriter(self.config.bag_path)
-            for topic, msgtype in {**TOPICS, PERIOD_PEAKS_TOPIC: FLOAT64_ARRAY}.items():
+            for topic, msgtype in GRAPH_TOPICS.items():
                 self._handles[topic] = self._bag.add_topic(topic, msgtype)
-        types = {"rosgraph_msgs/msg/Clock": "rosgraph_msgs.msg", "sensor_msgs/msg/JointState": "sensor_msgs.msg",
-                 "sensor_msgs/msg/Imu": "sensor_msgs.msg", "std_msgs/msg/Float64MultiArray": "std_msgs.msg",
-                 "std_msgs/msg/String": "std_msgs.msg"}
+        types = {CLOCK: "rosgraph_msgs.msg", JOINT_STATE: "sensor_msgs.msg", IMU: "sensor_msgs.msg",
+                 FLOAT64_ARRAY: "std_msgs.msg", STRING: "std_msgs.msg"}
         import importlib
 
-        for topic, msgtype in {**TOPICS, PERIOD_PEAKS_TOPIC: FLOAT64_ARRAY}.items():
+        for topic, msgtype in GRAPH_TOPICS.items():
             if topic in _OWN_TOPICS:
                 continue  # recorded when published (the last end marker must not race the close)
-            if self._bag is None and topic != PERIOD_PEAKS_TOPIC:
+            if self._bag is None and topic != TOPIC_PERIOD_PEAKS:
                 continue  # without a bag only the window reports are needed
-            if topic in in_process_topics and topic != PERIOD_PEAKS_TOPIC:
+            if topic in in_process_topics and topic != TOPIC_PERIOD_PEAKS:
                 continue  # recorded through tap()
             cls = getattr(importlib.import_module(types[msgtype]), msgtype.rsplit("/", 1)[1])
             sub = self.create_subscription(cls, topic, self._recorder(topic), q, raw=True)
-            if topic == PERIOD_PEAKS_TOPIC:
+            if topic == TOPIC_PERIOD_PEAKS:
                 self._sub_peaks = sub
-        from saq_plant.node import excitation_qos
-
-        self._pub_exc = self.create_publisher(Float64MultiArray, "/saq/excitation", excitation_qos())
-        self._pub_seg = self.create_publisher(String, "/saq/segment", q)
+        self._pub_exc = self.create_publisher(Float64MultiArray, TOPIC_EXCITATION, excitation_qos())
+        self._pub_seg = self.create_publisher(String, TOPIC_SEGMENT, q)
         self._exc = Float64MultiArray()
-        self._exc.layout.dim = [MultiArrayDimension(label=EXCITATION_LABEL, size=4, stride=4)]
+        n_exc = len(EXCITATION_FIELDS)
+        self._exc.layout.dim = [MultiArrayDimension(label=EXCITATION_LABEL, size=n_exc, stride=n_exc)]
         self._seg: _Segment | None = None
         self._first_report: tuple[float, int] | None = None  # (perf_counter, end stamp ns)
         self._last_report: tuple[float, int] | None = None
@@ -196,9 +193,9 @@ class SweepNode(Node):
 
     # -- recording ---------------------------------------------------------------------
     def tap(self, topic: str) -> Any:
-        """The recorder callback for ``topic`` (``saq_plant.node.RecorderTap``), or None
+        """The recorder callback for ``topic`` (``saq_plant.ros_support.RecorderTap``), or None
         without a bag or for a topic this node does not record that way."""
-        if topic in _OWN_TOPICS or topic == PERIOD_PEAKS_TOPIC or topic not in self._handles:  # no bag: no handles
+        if topic in _OWN_TOPICS or topic == TOPIC_PERIOD_PEAKS or topic not in self._handles:  # no bag: no handles
             return None
         return self._recorder(topic)
 
@@ -209,9 +206,9 @@ class SweepNode(Node):
         ``/clock``), ``seq`` (= the stamp of the answered measurement, the last float64
         of the CDR payload) for ``/saq/damper_cmd``, else the newest sample stamp seen.
         """
-        stamped = topic in _STAMPED
-        is_peaks = topic == PERIOD_PEAKS_TOPIC
-        is_cmd = topic == "/saq/damper_cmd"
+        stamped = topic in STAMPED_TOPICS
+        is_peaks = topic == TOPIC_PERIOD_PEAKS
+        is_cmd = topic == TOPIC_DAMPER_CMD
         unpack = struct.Struct("<iI").unpack_from
 
         def cb(raw: bytes) -> None:
@@ -248,7 +245,7 @@ class SweepNode(Node):
     def _publish_exc(self, w: float, a: float, idx: int) -> None:
         self._exc.data = [float(w), float(a), float(idx), 0.0]
         self._pub_exc.publish(self._exc)
-        self._record_own("/saq/excitation", self._exc)
+        self._record_own(TOPIC_EXCITATION, self._exc)
 
     def _record_own(self, topic: str, msg: Any) -> None:
         """Write a message this node publishes straight into the bag, at the current sim time."""
@@ -272,7 +269,7 @@ class SweepNode(Node):
                      "periods": int(result.periods), "result": result.status}
         msg.data = encode_segment(event, idx, w, self.config.amplitude_m, status, extra=extra).data
         self._pub_seg.publish(msg)
-        self._record_own("/saq/segment", msg)
+        self._record_own(TOPIC_SEGMENT, msg)
 
     def _start_segment(self) -> None:
         i = self._next
@@ -329,8 +326,6 @@ class SweepNode(Node):
 
 def _run_schedule(node: SweepNode) -> int:
     """Spin until the schedule is done; write the CSV and print the results."""
-    from saq_plant.node import spin_events
-
     spin_events(node, until=node.done)
     if not node.done.done():
         return 1  # shut down (SIGINT/SIGTERM) before the schedule was done; bag finalized on destroy
@@ -358,6 +353,4 @@ def main(args: list[str] | None = None) -> int:
 
     Spins until the schedule is done; the bag is finalized on every exit path.
     """
-    from saq_plant.node import run_node
-
     return run_node(SweepNode, args, "sweep", work=_run_schedule)

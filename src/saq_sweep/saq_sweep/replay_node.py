@@ -27,6 +27,8 @@ from typing import Any
 
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from saq_plant.protocol import TOPIC_CLOCK
+from saq_plant.ros_support import declare_and_read, run_node
 
 __all__ = ["ReplayConfig", "ReplayNode", "REPLAY_PARAMETERS", "message_class", "main"]
 
@@ -34,9 +36,9 @@ REPLAY_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] 
     "bag": (str, "", "rosbag2 bag directory or .mcap file to replay", None),
     "rate": (float, 1.0, "playback rate factor (1 = recorded timing; 0 = as fast as possible)", (0.0, 1000.0)),
     "remap": (str, "", "comma-separated topic remappings FROM:=TO", None),
-    "exclude": (str, "/clock", "comma-separated topics that are not replayed", None),
+    "exclude": (str, TOPIC_CLOCK, "comma-separated topics that are not replayed", None),
     "only": (str, "", "comma-separated topics to replay (empty: every topic not excluded)", None),
-    "clock": (bool, True, "publish /clock with the bag's log time", None),
+    "clock": (bool, True, f"publish {TOPIC_CLOCK} with the bag's log time", None),
     "step_topic": (str, "", "after each message on this topic, wait for one on answer_topic", None),
     "answer_topic": (str, "", "topic whose messages answer step_topic (lockstep replay)", None),
     "answer_timeout_s": (float, 5.0, "longest wait for an answer (s, wall clock)", (0.001, 3600.0)),
@@ -64,7 +66,7 @@ class ReplayConfig:
     bag: str
     rate: float = 1.0
     remap: tuple[tuple[str, str], ...] = ()
-    exclude: tuple[str, ...] = ("/clock",)
+    exclude: tuple[str, ...] = (TOPIC_CLOCK,)
     only: tuple[str, ...] = ()
     clock: bool = True
     step_topic: str = ""
@@ -109,8 +111,6 @@ class ReplayNode(Node):
     def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
                  config: ReplayConfig | None = None, node_name: str = "saq_replay") -> None:
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
-        from saq_plant.node import declare_and_read
-
         from .bagio import BagReader
 
         values = declare_and_read(self, REPLAY_PARAMETERS)
@@ -126,7 +126,7 @@ class ReplayNode(Node):
         if self.config.clock:
             from rosgraph_msgs.msg import Clock
 
-            self._clock_pub = self.create_publisher(Clock, "/clock", qos)
+            self._clock_pub = self.create_publisher(Clock, TOPIC_CLOCK, qos)
         self.answers = 0
         if self.config.answer_topic:
             # Any type will do: the raw subscription only counts answers.
@@ -223,7 +223,7 @@ def _overrides(ns: Any) -> list[Any]:
     if ns.remap:
         out.append(Parameter("remap", value=",".join(ns.remap)))
     if ns.exclude:
-        out.append(Parameter("exclude", value=",".join(["/clock", *ns.exclude])))
+        out.append(Parameter("exclude", value=",".join([TOPIC_CLOCK, *ns.exclude])))
     if ns.only:
         out.append(Parameter("only", value=",".join(ns.only)))
     if ns.no_clock:
@@ -250,7 +250,6 @@ def main(args: list[str] | None = None) -> int:
     import sys
 
     from rclpy.utilities import remove_ros_args
-    from saq_plant.node import run_node
 
     from .bagio import BagError
 

@@ -1,0 +1,156 @@
+"""ROS 2 helpers the SAQ nodes share: QoS, parameters, in-process recording, running.
+
+Used by the plant, controller, sweep and replay nodes (names, types and layouts of the
+topics: :mod:`saq_plant.protocol`; CDR reading and packing: :mod:`saq_plant.cdr`).
+
+* :func:`lockstep_qos`, :func:`excitation_qos`: the QoS profiles of the README's
+  "Topics and message encoding" (every topic reliable and volatile but
+  ``/saq/excitation``: transient-local, depth 1).
+* :func:`declare_and_read`: declare a node's parameter table with descriptors (ranges,
+  descriptions, read-only) and return the values.
+* :data:`RecorderTap`, :func:`raw_sender`: publishers that also hand their CDR bytes
+  to an in-process recorder (``saq_sweep.graph``).
+* :func:`spin_events`, :func:`run_node`: the Jazzy run pattern of every node's
+  ``main`` (one clear line on bad parameters, quiet Ctrl-C, shutdown on every path).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+
+from .params import ParameterError
+
+__all__ = [
+    "ParameterTable", "RecorderTap", "lockstep_qos", "excitation_qos", "declare_and_read", "raw_sender",
+    "spin_events", "run_node",
+]
+
+#: A node's parameters: name -> (type, default, description, (lo, hi) or None);
+#: ``object`` is any number, list or string.
+ParameterTable = dict[str, tuple[type, Any, str, "tuple[float, float] | None"]]
+
+#: In-process recording (``saq_sweep.graph``): topic name -> the recorder's callback for
+#: that topic's CDR bytes, or None where the topic is recorded through its subscription.
+RecorderTap = Callable[[str], "Callable[[bytes], None] | None"]
+
+
+def lockstep_qos() -> Any:
+    """Reliable, volatile, keep last 100: every SAQ topic of the plant and the controller
+    but ``/saq/excitation`` (README, "Topics and message encoding")."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+
+
+def excitation_qos() -> Any:
+    """``/saq/excitation``: reliable, transient-local, depth 1 -- the newest schedule
+    decision reaches a plant whose reader matched after it was sent (DDS discovery is
+    not symmetric: the sweep may see the plant's reader before the plant sees the
+    sweep's writer, and a volatile start message would be lost: the sweep would wait
+    forever)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def declare_and_read(node: Any, table: ParameterTable) -> dict[str, Any]:
+    """Declare every parameter of ``table`` with a descriptor and range; return values.
+
+    Out-of-range values are refused by rclpy (``InvalidParameterValueException``);
+    callers turn that into one clear line.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.parameter import Parameter
+
+    kinds = {float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER, str: Parameter.Type.STRING, bool: Parameter.Type.BOOL}
+    values: dict[str, Any] = {}
+    for name, (typ, default, desc, rng) in table.items():
+        if typ is object:  # a number, a list of numbers or a comma-separated string
+            d = ParameterDescriptor(name=name, description=desc, read_only=True, dynamic_typing=True)
+            values[name] = node.declare_parameter(name, default, d).value
+            continue
+        d = ParameterDescriptor(name=name, type=kinds[typ].value, description=desc, read_only=True)
+        if rng is not None and typ is float:
+            d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
+        elif rng is not None and typ is int:
+            d.integer_range = [IntegerRange(from_value=int(rng[0]), to_value=int(rng[1]), step=1)]
+        p = node.declare_parameter(name, default, d)
+        values[name] = p.value
+    return values
+
+
+def raw_sender(publisher: Any, tap: RecorderTap | None) -> Callable[[bytes], None]:
+    """``publisher.publish`` for CDR bytes, also handing them to an in-process recorder.
+
+    In one process the sweep's recorder would otherwise receive every message through a
+    DDS subscription of its own: one more delivery and executor dispatch per message,
+    a third of the one-process graph's time at 1 kHz.  The bag gets the same bytes."""
+    record = tap(publisher.topic_name) if tap is not None else None
+    if record is None:
+        return publisher.publish
+    publish = publisher.publish
+
+    def send(raw: bytes) -> None:
+        publish(raw)
+        record(raw)
+
+    return send
+
+
+def spin_events(node: Any, until: Any = None) -> None:
+    """Spin ``node`` on an EventsExecutor until shutdown (or until Future ``until`` is done).
+
+    This is ``rclpy.spin(node)`` with the faster ``rclpy.experimental.EventsExecutor``.
+    Its own ``spin()`` busy-waits on Jazzy (measured: one core at ~90 % with an idle
+    node), so it is driven with ``spin_until_future_complete(..., timeout_sec)``, which
+    sleeps while idle; SIGINT/SIGTERM shut the context down and wake it.
+    """
+    from rclpy.experimental import EventsExecutor
+    from rclpy.task import Future
+
+    executor = EventsExecutor(context=node.context)
+    executor.add_node(node)
+    never = Future() if until is None else until
+    try:
+        while node.context.ok() and not never.done():
+            executor.spin_until_future_complete(never, timeout_sec=0.2)
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+
+
+def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq", *,
+             work: Any = None, errors: tuple[type[BaseException], ...] = ()) -> int:
+    """Init, build the node (one clear line on bad parameters), run it, shut down.
+
+    ``work(node)`` runs the node (default: spin until shutdown) and may return an exit
+    status; ``errors`` are further start-up exceptions reported as one line.  The Jazzy
+    pattern: KeyboardInterrupt / ExternalShutdownException end quietly, the node is
+    destroyed and rclpy shut down on every path.
+    """
+    from rclpy.exceptions import (
+        InvalidParameterTypeException, InvalidParameterValueException, ParameterException)
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = node_factory()
+        except (ParameterError, ValueError, ParameterException, InvalidParameterValueException,
+                InvalidParameterTypeException, *errors) as exc:
+            print(f"{label}: error: {exc}", file=sys.stderr)
+            return 2
+        status = (work or spin_events)(node)
+        return int(status) if status is not None else 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
