@@ -7,7 +7,8 @@ topics: :mod:`saq_plant.protocol`; CDR reading and packing: :mod:`saq_plant.cdr`
   "Topics and message encoding" (every topic reliable and volatile but
   ``/saq/excitation``: transient-local, depth 1).
 * :func:`declare_and_read`: declare a node's parameter table with descriptors (ranges,
-  descriptions, read-only) and return the values.
+  descriptions, read-only) and return the values, checked; a wrong value raises one
+  :class:`~saq_plant.params.ParameterError` line ``name: problem``.
 * :data:`RecorderTap`, :func:`raw_sender`: publishers that also hand their CDR bytes
   to an in-process recorder (``saq_sweep.graph``).
 * :func:`spin_events`, :func:`run_node`: the Jazzy run pattern of every node's
@@ -29,8 +30,8 @@ __all__ = [
     "spin_events", "run_node",
 ]
 
-#: A node's parameters: name -> (type, default, description, (lo, hi) or None);
-#: ``object`` is any number, list or string.
+#: A node's parameters: name -> (type, default, description, (lo, hi) or None).  ``float``
+#: parameters accept integers (``zeta:=1``); ``object`` is any number, list or string.
 ParameterTable = dict[str, tuple[type, Any, str, "tuple[float, float] | None"]]
 
 #: In-process recording (``saq_sweep.graph``): topic name -> the recorder's callback for
@@ -59,29 +60,73 @@ def excitation_qos() -> Any:
                       history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+def _number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _bounds(rng: tuple[float, float], typ: type) -> str:
+    if typ is int:
+        return f"[{int(rng[0])}, {int(rng[1])}]"
+    return f"[{rng[0]:g}, {rng[1]:g}]"
+
+
+def _refused_value(node: Any, name: str, desc: str) -> Any:
+    """The value rclpy refused for ``name`` (its override), read back for the error line.
+
+    rclpy's exceptions carry no value; a declaration without type or range cannot be
+    refused and returns the override.  Only called on the way to stopping the node."""
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    d = ParameterDescriptor(name=name, description=desc, read_only=True, dynamic_typing=True)
+    return node.declare_parameter(name, None, d).value
+
+
 def declare_and_read(node: Any, table: ParameterTable) -> dict[str, Any]:
     """Declare every parameter of ``table`` with a descriptor and range; return values.
 
-    Out-of-range values are refused by rclpy (``InvalidParameterValueException``);
-    callers turn that into one clear line.
+    Parameters are read-only.  A ``float`` parameter is declared with dynamic typing,
+    so an integer given for it (``-p zeta:=1``) is accepted and returned as a float
+    (rclpy keeps the override's INTEGER type); the range is checked here for both.
+    A wrong type or an out-of-range value raises :class:`ParameterError` naming the
+    parameter once, e.g. ``zeta: must be in [-1, 100] (got -3.0)``.
     """
     from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
     from rclpy.parameter import Parameter
 
-    kinds = {float: Parameter.Type.DOUBLE, int: Parameter.Type.INTEGER, str: Parameter.Type.STRING, bool: Parameter.Type.BOOL}
+    kinds = {int: Parameter.Type.INTEGER, str: Parameter.Type.STRING, bool: Parameter.Type.BOOL}
+    expected = {float: "a number", int: "an integer", str: "a string", bool: "true or false"}
     values: dict[str, Any] = {}
     for name, (typ, default, desc, rng) in table.items():
         if typ is object:  # a number, a list of numbers or a comma-separated string
             d = ParameterDescriptor(name=name, description=desc, read_only=True, dynamic_typing=True)
             values[name] = node.declare_parameter(name, default, d).value
             continue
-        d = ParameterDescriptor(name=name, type=kinds[typ].value, description=desc, read_only=True)
+        if typ is float:
+            d = ParameterDescriptor(name=name, description=desc, read_only=True, dynamic_typing=True)
+        else:
+            d = ParameterDescriptor(name=name, type=kinds[typ].value, description=desc, read_only=True)
         if rng is not None and typ is float:
             d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
         elif rng is not None and typ is int:
             d.integer_range = [IntegerRange(from_value=int(rng[0]), to_value=int(rng[1]), step=1)]
-        p = node.declare_parameter(name, default, d)
-        values[name] = p.value
+        try:
+            value = node.declare_parameter(name, default, d).value
+        except InvalidParameterTypeException:
+            raise ParameterError(f"{name}: expected {expected[typ]} "
+                                 f"(got {_refused_value(node, name, desc)!r})") from None
+        except InvalidParameterValueException:  # out of the descriptor's range
+            if rng is None:
+                raise
+            raise ParameterError(f"{name}: must be in {_bounds(rng, typ)} "
+                                 f"(got {_refused_value(node, name, desc)!r})") from None
+        if typ is float:
+            if not _number(value):
+                raise ParameterError(f"{name}: expected a number (got {value!r})")
+            value = float(value)
+            if rng is not None and not rng[0] <= value <= rng[1]:  # (an integer: rclpy checked doubles)
+                raise ParameterError(f"{name}: must be in {_bounds(rng, typ)} (got {value!r})")
+        values[name] = value
     return values
 
 
