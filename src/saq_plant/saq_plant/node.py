@@ -191,22 +191,23 @@ class CommandDecoder:
         self.damper_model = damper_model
         self.failsafe = failsafe
         self._cache: dict[tuple[int, float], DamperCommand] = {}
+        self._force_code, self._failsafe_code = int(DamperMode.FORCE), int(DamperMode.FAIL_SAFE)  # plain ints: 1 kHz path
 
     def __call__(self, data: tuple[float, ...] | list[float]) -> tuple[DamperCommand, tuple[float, DamperCommand] | None]:
         """(command, predicted switch) of one message; the switch is (switch_after_s, next
         command) of a 7-value message with a switch inside the period (``saq_controller.node``)."""
         fields = decode_damper_cmd(data)
         cmd = self.command(fields)
-        if not fields.switches:
+        if not fields.switch_after_s > 0.0:  # DamperCmd.switches
             return cmd, None
         return cmd, (fields.switch_after_s, self.command(fields.after_switch()))
 
     def command(self, fields: DamperCmd) -> DamperCommand:
         """The DamperCommand of decoded fields (mode, coefficient, force)."""
         mode = fields.mode
-        if mode == DamperMode.FORCE:
+        if mode == self._force_code:
             return DamperCommand("force", force_N=fields.force_N)
-        if mode == DamperMode.FAILSAFE:
+        if mode == self._failsafe_code:
             return self.failsafe
         key = (mode, fields.coefficient_Ns_m)
         hit = self._cache.get(key)

@@ -177,6 +177,7 @@ MODE_OF_SETTING: Mapping[str, int] = types.MappingProxyType({s: m for m, s in SE
 # -- the command codec -----------------------------------------------------------------
 #: ``switch_after_s`` of a 7-value command without a switch inside the period.
 NO_SWITCH = -1.0
+_FORCE = int(DamperMode.FORCE)  # a plain int: an enum member look-up costs ~0.15 us at 1 kHz
 
 
 class DamperCmd(NamedTuple):
@@ -202,8 +203,8 @@ class DamperCmd(NamedTuple):
 
     def after_switch(self) -> DamperCmd:
         """The command in effect after the switch (same ``seq``, no further switch)."""
-        if self.next_mode == DamperMode.FORCE:
-            return DamperCmd(int(DamperMode.FORCE), 0.0, self.next_value, self.seq)
+        if self.next_mode == _FORCE:
+            return DamperCmd(_FORCE, 0.0, self.next_value, self.seq)
         return DamperCmd(self.next_mode, self.next_value, 0.0, self.seq)
 
 
@@ -228,7 +229,7 @@ def decode_damper_cmd(data: Sequence[float]) -> DamperCmd:
     """
     if len(data) < 4:
         raise ValueError(f"/saq/damper_cmd needs at least 4 values (got {len(data)})")
-    mode, coefficient, force, seq = int(data[0]), float(data[1]), float(data[2]), float(data[3])
     if len(data) < 7 or not data[4] > 0.0:  # no switch (the next_* fields are not read)
-        return DamperCmd(mode, coefficient, force, seq)
-    return DamperCmd(mode, coefficient, force, seq, float(data[4]), int(data[5]), float(data[6]))
+        return DamperCmd(int(data[0]), float(data[1]), float(data[2]), float(data[3]))
+    return DamperCmd(int(data[0]), float(data[1]), float(data[2]), float(data[3]),
+                     float(data[4]), int(data[5]), float(data[6]))
