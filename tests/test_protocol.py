@@ -62,7 +62,8 @@ def test_command_codec_round_trip():
     cmd = decode_damper_cmd(seven)
     assert cmd.switches and cmd.switch_after_s == 2.5e-4
     assert cmd.after_switch() == (1, 3000.0, 0.0, 5.0, proto.NO_SWITCH, 0, 0.0)
-    force = decode_damper_cmd(encode_damper_cmd(DamperMode.FORCE, 0.0, 12.0, 5.0, switch=(1e-4, DamperMode.FORCE, -7.0)))
+    force = decode_damper_cmd(
+        encode_damper_cmd(DamperMode.FORCE, 0.0, 12.0, 5.0, switch=(1e-4, DamperMode.FORCE, -7.0)))
     assert force.after_switch().force_N == -7.0 and force.after_switch().mode == DamperMode.FORCE
     # a 7-value command without a switch in the period: the next_* fields are not read
     none = decode_damper_cmd([2.0, 10.0, 0.0, 1.0, -1.0, float("nan"), float("nan")])

@@ -24,9 +24,9 @@ The sweep starts once it sees both directions to the plant matched (its
 transient-local (``saq_plant.ros_support.excitation_qos``), so a start sent before the plant's
 side of discovery completes is still delivered.
 
-Every topic of ``saq_plant.protocol.GRAPH_TOPICS`` (``TOPICS`` plus ``/saq/period_peaks``) is recorded as
-received (raw CDR, no re-serialisation) into a rosbag2 MCAP bag (``bag_path``) with the
-sample's sim time as log time; the bag is finalized when the node is destroyed -- at the
+Every topic of ``saq_plant.protocol.GRAPH_TOPICS`` (``TOPICS`` plus ``/saq/period_peaks``)
+is recorded as received (raw CDR, no re-serialisation) into a rosbag2 MCAP bag
+(``bag_path``) with the sample's sim time as log time; the bag is finalized when the node is destroyed -- at the
 end of the schedule, on Ctrl-C / SIGTERM (``main``) or on any exception.
 """
 
