@@ -56,13 +56,13 @@ def sample_messages(n: int):
         x = [0.01 * i, 0.005 * i, 0.002 * i]
         xd = [0.1 + i, 0.2 + i, 0.3 + i]
         msgs = [
-            ('/clock', enc.make_clock(base)),
-            ('/saq/joint_states', enc.encode_joint_states(base, x, xd, [10.0 * i, 0.5, -0.5])),
-            ('/saq/imu', enc.encode_imu(base, -9.81 + i)),
-            ('/saq/measurements', enc.encode_measurements_from_state(base, x, xd)),
-            ('/saq/damper_cmd', enc.encode_damper_cmd(enc.DamperMode.FIRM, 1500.0, 0.0, i)),
-            ('/saq/excitation', enc.encode_excitation(2 * np.pi, 0.01, i // 10, 0.1 * i)),
-            ('/saq/segment', enc.encode_segment('start', i, 6.28, 0.01)),
+            (enc.TOPIC_CLOCK, enc.make_clock(base)),
+            (enc.TOPIC_JOINT_STATES, enc.encode_joint_states(base, x, xd, [10.0 * i, 0.5, -0.5])),
+            (enc.TOPIC_IMU, enc.encode_imu(base, -9.81 + i)),
+            (enc.TOPIC_MEASUREMENTS, enc.encode_measurements_from_state(base, x, xd)),
+            (enc.TOPIC_DAMPER_CMD, enc.encode_damper_cmd(enc.DamperMode.FIRM, 1500.0, 0.0, i)),
+            (enc.TOPIC_EXCITATION, enc.encode_excitation(2 * np.pi, 0.01, i // 10, 0.1 * i)),
+            (enc.TOPIC_SEGMENT, enc.encode_segment('start', i, 6.28, 0.01)),
         ]
         out.extend((topic, base + k, msg) for k, (topic, msg) in enumerate(msgs))
     return out
@@ -110,7 +110,7 @@ def test_round_trip_both_readers(tmp_path):
         assert r.duration_ns == expected[-1][1] - expected[0][1]
         assert not r.truncated
         got = list(r.messages())
-        only_imu = list(r.messages('/saq/imu'))
+        only_imu = list(r.messages(enc.TOPIC_IMU))
     assert [(t, ts) for t, ts, _ in got] == [(t, ts) for t, ts, _ in expected]
     for (_, _, want), (_, _, have) in zip(expected, got):
         assert norm(have) == norm(want)
@@ -157,7 +157,7 @@ def test_exception_inside_with_leaves_finalized_bag(tmp_path):
     bag = tmp_path / 'crash'
     with pytest.raises(RuntimeError, match='boom'):
         with BagWriter(bag) as w:
-            h = w.add_topic('/clock', enc.CLOCK)
+            h = w.add_topic(enc.TOPIC_CLOCK, enc.CLOCK)
             for i in range(7):
                 w.write(h, i, enc.make_clock(i))
             assert not bag.exists()  # invisible under the final name while open
@@ -170,7 +170,7 @@ def test_exception_inside_with_leaves_finalized_bag(tmp_path):
 
 def test_close_idempotent_and_closed_errors(tmp_path):
     w = BagWriter(tmp_path / 'c')
-    h = w.add_topic('/saq/segment', enc.STRING)
+    h = w.add_topic(enc.TOPIC_SEGMENT, enc.STRING)
     w.write(h, 5, enc.make_string('x'))
     w.close()
     w.close()
@@ -212,7 +212,7 @@ def test_truncated_mcap_yields_complete_messages(tmp_path):
         warnings.simplefilter('always')
         with BagReader(cut_bag) as r:
             got = list(r.messages())
-            again = list(r.messages('/saq/imu'))
+            again = list(r.messages(enc.TOPIC_IMU))
             assert r.truncated
             assert r.count() == len(want)
             assert r.topics() == dict(enc.TOPICS)
@@ -223,7 +223,7 @@ def test_truncated_mcap_yields_complete_messages(tmp_path):
     for (t, ts, m), (t2, ts2, m2) in zip(want, got):
         assert (t, ts) == (t2, ts2)
         assert norm(m) == norm(m2)
-    assert len(again) == sum(1 for e in want if e[0] == '/saq/imu')
+    assert len(again) == sum(1 for e in want if e[0] == enc.TOPIC_IMU)
 
     with pytest.raises(TruncatedBagError):
         BagReader(cut_bag, strict=True)
@@ -232,7 +232,7 @@ def test_truncated_mcap_yields_complete_messages(tmp_path):
 def test_unfinalized_partial_dir_is_recoverable(tmp_path):
     """What SIGKILL leaves behind: mcap without summary and no metadata.yaml."""
     w = BagWriter(tmp_path / 'k', chunk_size=1024)
-    h = w.add_topic('/clock', enc.CLOCK)
+    h = w.add_topic(enc.TOPIC_CLOCK, enc.CLOCK)
     for i in range(300):
         w.write(h, i, enc.make_clock(i))
     inner = tmp_path / '.k.partial' / 'k_0'
@@ -305,8 +305,8 @@ def test_write_raw_rclpy_bytes_decode_with_both_readers(tmp_path):
     arr.layout.dim = [MultiArrayDimension(label=enc.DAMPER_CMD_LABEL, size=4, stride=4)]
     bag = tmp_path / 'raw'
     with BagWriter(bag) as w:
-        hj = w.add_topic('/saq/joint_states', enc.JOINT_STATE)
-        hd = w.add_topic('/saq/damper_cmd', enc.FLOAT64_ARRAY)
+        hj = w.add_topic(enc.TOPIC_JOINT_STATES, enc.JOINT_STATE)
+        hd = w.add_topic(enc.TOPIC_DAMPER_CMD, enc.FLOAT64_ARRAY)
         w.write_raw(hj, 1, ser.serialize_message(js_empty))
         w.write_raw(hj, 2, ser.serialize_message(js_full))
         w.write_raw(hd, 3, ser.serialize_message(arr))
@@ -342,7 +342,7 @@ CHILD = textwrap.dedent('''
     from saq_sweep.bagio import BagWriter
     from saq_sweep import encoding as enc
     with BagWriter(sys.argv[1]) as bag:
-        h = bag.add_topic('/clock', enc.CLOCK)
+        h = bag.add_topic(enc.TOPIC_CLOCK, enc.CLOCK)
         i = 0
         while True:
             bag.write(h, i * 1000, enc.make_clock(i * 1000))
