@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from saq_controller.laws import LawSettings, make_law
+from saq_controller.laws import make_law
 from saq_plant.engine import QuarterCarSystem, Simulator
 from saq_plant.params import preset
 from saq_plant.peaks import continuous_peaks, hermite_max, hermite_peaks, peak_forms, sample_peaks
@@ -23,7 +23,7 @@ def test_exact_and_hermite_refinements_agree(law_name: str) -> None:
     """One period (lock-up and switchings included): both refinements find the same
     maxima to O(h^4) of the grid (64+ steps a period), and neither is below the sampled maxima."""
     p = preset("chalasani")
-    law = make_law(law_name, LawSettings(), omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    law = make_law(law_name, {}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
     system = QuarterCarSystem(p, law, 8.16, 0.01)  # type: ignore[arg-type]
     sim = Simulator(system)
     y = passive_guess(system)
