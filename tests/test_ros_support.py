@@ -78,7 +78,7 @@ def test_cli_prints_the_bad_parameter_once(tmp_path):
     exe = os.path.join(os.path.dirname(sys.executable), "controller")
     if not os.path.exists(exe):
         pytest.skip("console scripts not installed")
-    for args, line in ((["zeta:=-3.0"], "controller: error: zeta: must be in [-1, 100] (got -3.0)"),
+    for args, line in ((["zeta:=-3.0"], "controller: error: zeta: must be in [0, 100] (got -3.0)"),
                        # zeta:=1 parses as an integer: accepted, the next problem is the law
                        (["zeta:=1", "law:=type9"], "controller: error: law: unknown law 'type9'")):
         r = subprocess.run([exe, "--ros-args", *(a for arg in args for a in ("-p", arg))],
