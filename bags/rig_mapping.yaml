@@ -1,5 +1,5 @@
 # Topic mapping for `saq report` on the SYNTHETIC shaker-rig bags of bags/rig_synthetic/
-# (layout of saq_sweep.rigbag: raw std_msgs channels, bag log time, no markers).
+# (layout of saq_sweep.offline.rigbag: raw std_msgs channels, bag log time, no markers).
 # There are no excitation or segment topics: `saq report` segments by the shaker
 # displacement (zero crossings, sine fit for omega and A).
 #

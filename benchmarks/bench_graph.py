@@ -3,7 +3,7 @@
 Throughput (default): simulated seconds per wall second in lockstep at 1 kHz, one
 process (three nodes, one EventsExecutor, ``saq_sweep.graph.run_graph``) and three
 processes (the ``plant``, ``controller`` and ``sweep`` console scripts), beside the
-ideal engine's rate (``saq_sweep.steady.steady_state``: integrated periods / wall time).
+ideal engine's rate (``saq_plant.model.steady.steady_state``: integrated periods / wall time).
 Wall time runs from the first lockstep step (one process) or the first window report
 (three processes) to the end: DDS discovery (~0.5-2 s) is excluded and printed.
 
@@ -42,9 +42,9 @@ def _law(name: str):
 def throughput(a: argparse.Namespace) -> int:
     """Each case ``--repeat`` times, interleaved (the machine's speed drifts between
     runs); the best run is the least disturbed estimate, the range shows the noise."""
-    from saq_plant.params import preset
+    from saq_plant.model.params import preset
     from saq_sweep.graph import GraphOptions, run_graph
-    from saq_sweep.steady import steady_state
+    from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
     law = _law(a.law)
@@ -205,9 +205,9 @@ def echo_ceiling(n: int = 5000) -> float:
 
 def accuracy_table(a: argparse.Namespace) -> int:
     """Graph vs ideal, per law and control rate (markdown table on stdout)."""
-    from saq_plant.params import preset
+    from saq_plant.model.params import preset
     from saq_sweep.graph import GraphOptions, run_graph
-    from saq_sweep.steady import steady_state
+    from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
     omegas = [float(w) for w in a.omegas.split(",")]

@@ -1,4 +1,4 @@
-"""Throughput of ``saq_sweep.report.analyze_bag`` against rosbags' raw read rate.
+"""Throughput of ``saq_sweep.offline.report.analyze_bag`` against rosbags' raw read rate.
 
 Builds (once, cached) an SAQ-layout bag with >= 1 M messages -- 1 kHz samples on
 /clock, /saq/joint_states, /saq/imu, /saq/measurements, /saq/damper_cmd plus
@@ -97,7 +97,7 @@ def main() -> int:
     args = ap.parse_args()
 
     from saq_sweep.bagio import BagReader
-    from saq_sweep.report import analyze_bag
+    from saq_sweep.offline.report import analyze_bag
 
     bag = args.bag_dir / f'saq_{args.steps}'
     if not bag.exists():

@@ -17,12 +17,10 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGES = ("saq_plant", "saq_controller", "saq_sweep")
 ROS_MODULES = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "rosgraph_msgs", "builtin_interfaces")
 #: ROS-free by the design card: model, laws and analysis are plain Python.
-ROS_FREE = (
-    "saq_plant.params", "saq_plant.dampers", "saq_plant.signals", "saq_plant.engine", "saq_plant.stepper",
-    "saq_controller.laws", "saq_controller.laws.base", "saq_controller.laws.registry",
-    "saq_controller.laws.thesis", "saq_controller.laws.hooks", "saq_sweep.steady", "saq_sweep.windows",
-    "saq_sweep.cli", "saq_sweep.cli.common",
-)
+#: Packages (and their submodules) that are ROS-free by the design card: the model core,
+#: the law registry, the wire protocol and the steady-state rule are plain Python.
+ROS_FREE_PACKAGES = ("saq_plant.model", "saq_controller.laws", "saq_plant.protocol", "saq_sweep.windows",
+                     "saq_sweep.cli.common")
 
 
 def _modules() -> dict[str, Path]:
@@ -108,7 +106,7 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 
 def test_the_source_tree_is_found():
-    assert "saq_plant.engine" in MODULES and "saq_controller.laws.registry" in MODULES and "saq_sweep.cli" in MODULES
+    assert "saq_plant.model.engine" in MODULES and "saq_controller.laws.registry" in MODULES and "saq_sweep.cli" in MODULES
 
 
 def test_cycle_finder_finds_a_cycle():
@@ -133,8 +131,14 @@ def test_no_private_names_imported_across_modules():
     assert not bad, "\n".join(bad)
 
 
+ROS_FREE = sorted(m for m in MODULES if any(m == p or m.startswith(p + ".") for p in ROS_FREE_PACKAGES))
+
+
+def test_ros_free_packages_exist():
+    assert {"saq_plant.model.engine", "saq_plant.model.steady", "saq_controller.laws.registry"} <= set(ROS_FREE)
+
+
 @pytest.mark.parametrize("name", ROS_FREE)
 def test_model_core_and_laws_import_no_ros(name):
-    assert name in MODULES, name
     ros = [f"line {line}: {mod}" for mod, _, line in _imports(name, MODULES[name]) if mod.split(".")[0] in ROS_MODULES]
     assert not ros, f"{name} imports ROS: {ros}"

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import yaml
 
-from saq_plant.params import preset
+from saq_plant.model.params import preset
 
 HEADER = "omega_rad_s,T_acc,T_susp,T_tire,status,periods"
 
@@ -91,7 +91,7 @@ def test_sweep_writes_csv_and_run_yaml(tmp_path):
 def test_sweep_same_numbers_as_library(tmp_path):
     """The CSV carries the library's numbers (repr round-trip), e.g. passive zeta = 0.25."""
     from saq_controller.laws import make_law
-    from saq_sweep.steady import steady_state
+    from saq_plant.model.steady import steady_state
 
     out = tmp_path / "o"
     proc = saq("sweep", "--law", "passive", "--zeta", "0.25", "--preset", "chalasani",

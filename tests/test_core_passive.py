@@ -23,10 +23,10 @@ import numpy as np
 import pytest
 
 from saq_controller.laws import make_law
-from saq_plant.dampers import NISSAN_300ZX, damper_model
-from saq_plant.engine import QuarterCarSystem
-from saq_plant.params import PRESETS, preset
-from saq_sweep.steady import steady_state
+from saq_plant.model.dampers import NISSAN_300ZX, damper_model
+from saq_plant.model.engine import QuarterCarSystem
+from saq_plant.model.params import PRESETS, preset
+from saq_plant.model.steady import steady_state
 
 P = preset("chalasani")
 OMEGAS = np.geomspace(0.5, 300.0, 25)

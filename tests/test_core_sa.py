@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from saq_controller.laws import make_law
-from saq_plant.dampers import damper_model
-from saq_plant.engine import QuarterCarSystem, Simulator
-from saq_plant.params import preset
-from saq_sweep.steady import STATUSES, steady_state
+from saq_plant.model.dampers import damper_model
+from saq_plant.model.engine import QuarterCarSystem, Simulator
+from saq_plant.model.params import preset
+from saq_plant.model.steady import STATUSES, steady_state
 
 P = preset("chalasani")
 W1 = P.omega1_rad_s  # 8.165 rad/s

@@ -1,4 +1,4 @@
-"""Tests for saq_plant.damper_fit (Rengarajan 1991, Appendix 1, Tables A.1-A.4).
+"""Tests for saq_sweep.offline.damper_fit (Rengarajan 1991, Appendix 1, Tables A.1-A.4).
 
 Run from the repo root:  PYTHONPATH=src/saq_plant python -m pytest tests/test_damper_fit.py -q
 """
@@ -16,7 +16,7 @@ _SRC = Path(__file__).resolve().parents[1] / "src" / "saq_plant"
 if str(_SRC) not in sys.path:
     sys.path.insert(0, str(_SRC))
 
-from saq_plant import damper_fit as dfit  # noqa: E402
+from saq_sweep.offline import damper_fit as dfit  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -90,9 +90,9 @@ def test_table_a4_as_printed(table):
 
 
 def test_plant_dampers_are_table_a4_as_printed(table):
-    """One copy of Table A.4: the plant's Nissan 300ZX dampers (saq_plant.dampers) give,
+    """One copy of Table A.4: the plant's Nissan 300ZX dampers (saq_plant.model.dampers) give,
     on each stroke, the force of the table's law under the "as_printed" reading."""
-    from saq_plant.dampers import damper_model
+    from saq_plant.model.dampers import damper_model
 
     v = np.linspace(0.0, 1.2, 49)
     for mode, t in table.items():

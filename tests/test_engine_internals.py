@@ -9,10 +9,10 @@ import pytest
 import scipy.linalg
 
 from saq_controller.laws import make_law
-from saq_plant.engine import V1, V2, X1, X2, expm
-from saq_plant.params import preset
-from saq_plant.stepper import DamperCommand, PlantStepper
-from saq_sweep.steady import steady_state
+from saq_plant.model.engine import V1, V2, X1, X2, expm
+from saq_plant.model.params import preset
+from saq_plant.model.stepper import DamperCommand, PlantStepper
+from saq_plant.model.steady import steady_state
 
 
 @pytest.mark.parametrize("scale", [1e-3, 1.0, 40.0])
@@ -90,7 +90,7 @@ def _force_system(friction_N: float = 0.0):
 def test_release_inconsistent_sliding_lockup_breakaway() -> None:
     """Lock-up (vr = 0, §2.5) under a force device: kept while the force Eq. 2.16 needs lies
     in (0, F*), released towards the side whose bound it crossed once F* is too small."""
-    from saq_plant.engine import C, NSTATE, ONE, U
+    from saq_plant.model.engine import C, NSTATE, ONE, U
 
     system = _force_system()
     y = np.zeros(NSTATE)
@@ -108,7 +108,7 @@ def test_release_inconsistent_sliding_lockup_breakaway() -> None:
 def test_release_inconsistent_sliding_leaves_only_consistent_modes() -> None:
     """Guide friction (Eq. 5.2) on both masses, both sticking: after the release every
     channel still sliding is consistent -- releasing one changes the other's force."""
-    from saq_plant.engine import C, NSTATE, ONE, S
+    from saq_plant.model.engine import C, NSTATE, ONE, S
 
     system = _force_system(friction_N=300.0)
     stuck = tuple(0 if ci > 0 else 1 for ci, _ in system.surface_owner)
@@ -130,7 +130,7 @@ def test_release_inconsistent_sliding_leaves_only_consistent_modes() -> None:
 def test_base_at_rest_drops_the_base_term_only() -> None:
     """``base_at_rest``: Eq. 2.8 without its base term K2 x3 / m2 (x3 = 0 in every form),
     on the step grid the excitation given would have -- the plant before any segment."""
-    from saq_plant.engine import NSTATE, ONE, S, QuarterCarSystem
+    from saq_plant.model.engine import NSTATE, ONE, S, QuarterCarSystem
 
     p = preset("chalasani")
     rest = PlantStepper(p, 1e-3).system_for(DamperCommand("force", force_N=1.0))[1]  # no excitation yet

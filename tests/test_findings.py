@@ -1,4 +1,4 @@
-"""Thesis findings SAQ reproduces (or explains), from small sweeps (see saq_sweep.findings)."""
+"""Thesis findings SAQ reproduces (or explains), from small sweeps (see saq_sweep.offline.findings)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from saq_sweep import findings as F
-from saq_sweep.figures import Curve, HistoryKey, SweepKey, params_for, probe_omegas
+from saq_sweep.offline import findings as F
+from saq_sweep.offline.figures import Curve, HistoryKey, SweepKey, params_for, probe_omegas
 
 pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
 

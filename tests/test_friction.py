@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from saq_controller.laws import make_law
-from saq_plant.dampers import damper_model
-from saq_plant.params import RIG_GUIDE_FRICTION_N, preset
-from saq_sweep.steady import steady_state
+from saq_plant.model.dampers import damper_model
+from saq_plant.model.params import RIG_GUIDE_FRICTION_N, preset
+from saq_plant.model.steady import steady_state
 
 A_RIG = 6.35e-3  # 12.7 mm peak-to-peak (§4.2)
 

@@ -59,9 +59,9 @@ def _rel(g, i):
 def test_graph_reproduces_ideal_engine_at_1kHz(ros_context, law_name, omegas):
     """1 kHz, instant actuator: within 2 % of the ideal engine where it converges; where
     it does not (chattering / not_converged) the graph reports no converged number."""
-    from saq_plant.params import preset
+    from saq_plant.model.params import preset
     from saq_sweep.graph import run_graph
-    from saq_sweep.steady import steady_state
+    from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
     law = _law(law_name)
@@ -85,9 +85,9 @@ def test_sampling_error_shrinks_with_control_rate_and_predicted_switching_remove
     switch falls at the extrapolated zero of Phi inside the period and the velocity
     estimate knows the commanded force steps -- at 1 kHz a quarter of the sampled 4 kHz
     error at most, and within 0.5 %."""
-    from saq_plant.params import preset
+    from saq_plant.model.params import preset
     from saq_sweep.graph import GraphOptions, run_graph
-    from saq_sweep.steady import steady_state
+    from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
     law = _law("type2star")
@@ -112,7 +112,7 @@ def test_rig_switching_time_loses_the_sa_benefit_at_high_frequency(ros_context):
     """Type 4 on the rig (Table A.4 firm/soft, A = 6.35 mm): the 180 ms shutter changes
     little at 0.5-1 Hz and costs a lot above the switching limit; completed switches per
     period can never exceed T / 0.18 s."""
-    from saq_plant.params import preset
+    from saq_plant.model.params import preset
     from saq_sweep.graph import GraphOptions, run_graph
 
     p = preset("rig")
@@ -201,9 +201,9 @@ def _check_bag(bag_dir):
 
 
 def test_three_processes_write_the_same_csv_as_one(ros_context, tmp_path):
-    from saq_plant.params import preset
+    from saq_plant.model.params import preset
     from saq_sweep.graph import run_graph
-    from saq_sweep.steady import Transmissibility
+    from saq_plant.model.steady import Transmissibility
 
     p = preset("chalasani")
     omegas = (8.16, 20.0, 40.0)

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from saq_controller.laws import LAWS, LawChoice, make_law
-from saq_plant.engine import QuarterCarSystem
-from saq_plant.params import preset
-from saq_sweep.steady import STATUSES, log_omegas, steady_state
+from saq_plant.model.engine import QuarterCarSystem
+from saq_plant.model.params import preset
+from saq_plant.model.steady import STATUSES, log_omegas, steady_state
 
 P = preset("chalasani")
 W1 = P.omega1_rad_s

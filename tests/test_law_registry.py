@@ -14,8 +14,8 @@ from dataclasses import fields
 import pytest
 
 from saq_controller.laws import LAWS, Law, LawChoice, LawError, gain_table, make_law, table_dampers
-from saq_plant.params import preset
-from saq_plant.signals import SIGNALS
+from saq_plant.model.params import preset
+from saq_plant.model.signals import SIGNALS
 
 P = preset("chalasani")
 
@@ -215,7 +215,7 @@ def test_controller_signals_and_rates_agree_with_the_signal_table():
 def test_condition_function_units_follow_the_signal_table():
     """Phi's unit (the figures' axis label) from its factors: Table 2.1's x1'(x1' - x2')
     is in m²/s², (x1 - x2)(x1' - x2') in m²/s."""
-    from saq_plant.signals import product_unit
+    from saq_plant.model.signals import product_unit
 
     assert product_unit(LAWS["type1"].factors) == "m²/s²"
     assert product_unit(LAWS["type4"].factors) == "m²/s"

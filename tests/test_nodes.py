@@ -31,11 +31,11 @@ def _built(choice, params):
 
 
 def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
-    from saq_plant.params import preset
+    from saq_plant.model.params import preset
     from saq_sweep.bagio import BagReader
     from saq_plant.protocol import TOPIC_DAMPER_CMD, TOPICS
     from saq_sweep.graph import run_graph
-    from saq_sweep.steady import steady_state
+    from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
     law = _law("passive")
@@ -69,7 +69,7 @@ def test_one_process_recording_keeps_every_lockstep_exchange(ros_context, tmp_pa
     their publishers (``saq_plant.ros_support.raw_sender``), not through DDS subscriptions:
     every control period's measurement and its answering command are in the bag, and
     ``/saq/joint_states`` every ``publish_every`` periods."""
-    from saq_plant.params import preset
+    from saq_plant.model.params import preset
     from saq_plant.protocol import TOPIC_DAMPER_CMD, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS
     from saq_sweep.bagio import BagReader
     from saq_sweep.graph import IN_PROCESS_TOPICS, run_graph
@@ -158,7 +158,7 @@ def test_plant_rejects_invalid_parameters(ros_context, overrides):
     from rclpy.exceptions import InvalidParameterValueException
     from rclpy.parameter import Parameter
     from saq_plant.node import PlantNode
-    from saq_plant.params import ParameterError
+    from saq_plant.model.params import ParameterError
 
     with pytest.raises((InvalidParameterValueException, ParameterError)) as info:
         PlantNode(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in overrides])
@@ -169,7 +169,7 @@ def test_plant_rejects_invalid_parameters(ros_context, overrides):
 def test_controller_rejects_unknown_timing_or_velocity_source(ros_context, name, value):
     from rclpy.parameter import Parameter
     from saq_controller.node import ControllerNode
-    from saq_plant.params import ParameterError
+    from saq_plant.model.params import ParameterError
 
     with pytest.raises(ParameterError, match=f"^{name}: must be one of"):
         ControllerNode(context=ros_context, parameter_overrides=[Parameter("law", value="type2star"),
@@ -192,7 +192,7 @@ def test_cli_rejects_unknown_law_in_one_line(repo_root, tmp_path):
 
 
 def test_lockstep_is_deterministic(ros_context):
-    from saq_plant.params import preset
+    from saq_plant.model.params import preset
     from saq_sweep.graph import GraphOptions, run_graph
 
     p = preset("chalasani")

@@ -1,4 +1,4 @@
-"""saq_plant.peaks: the continuous maxima of |x1''|, |x1 - x2|, |x2 - x3| (§3.2) -- the
+"""saq_plant.model.peaks: the continuous maxima of |x1''|, |x1 - x2|, |x2 - x3| (§3.2) -- the
 ideal engine's exact refinement and the plant node's Hermite refinement agree."""
 
 from __future__ import annotations
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from saq_controller.laws import make_law
-from saq_plant.engine import QuarterCarSystem, Simulator
-from saq_plant.params import preset
-from saq_plant.peaks import continuous_peaks, hermite_max, hermite_peaks, peak_forms, sample_peaks
-from saq_sweep.steady import passive_guess
+from saq_plant.model.engine import QuarterCarSystem, Simulator
+from saq_plant.model.params import preset
+from saq_plant.model.peaks import continuous_peaks, hermite_max, hermite_peaks, peak_forms, sample_peaks
+from saq_plant.model.steady import passive_guess
 
 
 def test_hermite_max_of_a_parabola_and_of_monotone_data() -> None:

@@ -25,7 +25,7 @@ def test_mode_codes_are_the_readme_table():
     assert DamperMode.FAILSAFE is DamperMode.FAIL_SAFE
     assert dict(proto.SETTING_OF_MODE) == {0: "soft", 1: "firm", 2: "normal"}
     assert {m: s for s, m in proto.MODE_OF_SETTING.items()} == dict(proto.SETTING_OF_MODE)
-    from saq_sweep.rigbag import MODE_CODES
+    from saq_sweep.offline.rigbag import MODE_CODES
 
     assert dict(MODE_CODES) == dict(proto.MODE_OF_SETTING)  # the rig bags use the same codes
 
@@ -76,7 +76,7 @@ def test_controller_commands_decode_to_the_plant_settings():
     """The controller encodes Table A.4 stages with the mode codes the plant decodes."""
     from saq_controller.node import ControllerConfig, ControllerCore
     from saq_plant.node import CommandDecoder
-    from saq_plant.stepper import DamperCommand
+    from saq_plant.model.stepper import DamperCommand
 
     cfg = ControllerConfig.from_values({"law": "type4", "damper": "firm", "switch_timing": "sampled"})
     core = ControllerCore(cfg)

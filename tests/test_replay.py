@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from saq_controller.laws import LawChoice
-from saq_plant.params import preset
+from saq_plant.model.params import preset
 
 
 def _wait(ex, cond, timeout_s: float = 30.0) -> bool:
@@ -92,9 +92,9 @@ def test_model_validation_against_synthetic_rig_recording(tmp_path, ros_context)
     """(b): the recorded base motion drives the plant; with the model that made the
     (noise-free) recording, the model's transmissibility matches the measured one."""
     from saq_sweep.graph import GraphOptions
-    from saq_sweep.report import TopicMapping
-    from saq_sweep.rigbag import NoiseLevels, RigRun, generate_rig_bag
-    from saq_sweep.validate import validate_model
+    from saq_sweep.offline.report import TopicMapping
+    from saq_sweep.offline.rigbag import NoiseLevels, RigRun, generate_rig_bag
+    from saq_sweep.offline.validate import validate_model
 
     from pathlib import Path
 

@@ -1,4 +1,4 @@
-"""Tests of ``saq report`` (saq_sweep.report, report_cmd, history_plots).
+"""Tests of ``saq report`` (saq_sweep.offline.report, report_cmd, history_plots).
 
 Synthetic bags are written with BagWriter: the exact linear passive steady state of
 the chalasani quarter car (closed form, plus a decaying transient at the start of
@@ -21,10 +21,10 @@ import pytest
 
 from saq_sweep import encoding as enc
 from saq_sweep.bagio import BagTruncatedWarning, BagWriter, NotABagError
-from saq_sweep.report import (
+from saq_sweep.offline.report import (
     MappingError, ReportError, TopicMapping, analyze_bag, write_report,
 )
-from saq_sweep.steady import Transmissibility
+from saq_plant.model.steady import Transmissibility
 
 REPO = Path(__file__).resolve().parents[1]
 PYTHONPATH = os.pathsep.join(str(REPO / 'src' / p) for p in ('saq_plant', 'saq_controller', 'saq_sweep'))
@@ -350,9 +350,9 @@ def test_write_report_and_plots(bags, tmp_path):
 
 def test_history_plots(tmp_path):
     from saq_controller.laws import make_law
-    from saq_plant.params import preset
-    from saq_sweep.history_plots import plot_lissajous, plot_time_history
-    from saq_sweep.steady import steady_state
+    from saq_plant.model.params import preset
+    from saq_sweep.offline.history_plots import plot_lissajous, plot_time_history
+    from saq_plant.model.steady import steady_state
 
     p = preset('chalasani')
     law = make_law('type1', {'zeta': 0.25}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
@@ -400,7 +400,7 @@ def test_cli_several_bags_overlaid(bags, tmp_path):
 def test_report_cmd_imports_light():
     """report_cmd's top level (with the CLI's shared helpers) imports no numerics."""
     code = ('import sys; import saq_sweep.cli.report_cmd; '
-            'bad = [m for m in ("numpy", "rosbags", "matplotlib", "saq_sweep.report") if m in sys.modules]; '
+            'bad = [m for m in ("numpy", "rosbags", "matplotlib", "saq_sweep.offline.report") if m in sys.modules]; '
             'print(bad); sys.exit(1 if bad else 0)')
     r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                        env=dict(os.environ, PYTHONPATH=PYTHONPATH))
@@ -427,7 +427,7 @@ def test_progress_bar_only_on_a_tty(bags, tmp_path, monkeypatch, capsys):
 
 def test_quasi_periodic_block_test():
     """Peaks wandering by 0.3 % from period to period (sampled controller): the block test."""
-    from saq_sweep.report import AnalysisSettings, _analyze_segment, _Seg, _Series
+    from saq_sweep.offline.report import AnalysisSettings, _analyze_segment, _Seg, _Series
 
     w = 20.0
     t = np.arange(0, 40 * 2 * math.pi / w, 1e-3)

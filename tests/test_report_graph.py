@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from saq_controller.laws import LawChoice
-from saq_plant.params import preset
+from saq_plant.model.params import preset
 
 
 @pytest.mark.timeout(600)
 def test_report_of_graph_bag_reproduces_the_run(tmp_path, ros_context) -> None:
     from saq_sweep.graph import run_graph
-    from saq_sweep.report import analyze_bag
-    from saq_sweep.steady import Transmissibility
+    from saq_sweep.offline.report import analyze_bag
+    from saq_plant.model.steady import Transmissibility
 
     p = preset("chalasani")
     law = LawChoice.of("type4", {"zeta_on": 0.707, "zeta_off": 0.05})

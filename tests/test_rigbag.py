@@ -1,4 +1,4 @@
-"""SYNTHETIC shaker-rig bags (saq_sweep.rigbag, saq make-rig-bag) and the shipped bags."""
+"""SYNTHETIC shaker-rig bags (saq_sweep.offline.rigbag, saq make-rig-bag) and the shipped bags."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 import yaml
 
-from saq_sweep import rigbag
+from saq_sweep.offline import rigbag
 from saq_sweep.bagio import BagReader
-from saq_sweep.rigbag import MODE_CODES, TOPICS, NoiseLevels, RigRun, generate_rig_bag
+from saq_sweep.offline.rigbag import MODE_CODES, TOPICS, NoiseLevels, RigRun, generate_rig_bag
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED = REPO / 'bags' / 'rig_synthetic'
@@ -132,10 +132,10 @@ def test_switching_time_180_ms(small):
 
 def test_report_recovers_ideal_transmissibility(small):
     from saq_controller.laws import make_law
-    from saq_plant.dampers import damper_model
-    from saq_plant.params import preset
-    from saq_sweep.report import TopicMapping, analyze_bag
-    from saq_sweep.steady import sweep
+    from saq_plant.model.dampers import damper_model
+    from saq_plant.model.params import preset
+    from saq_sweep.offline.report import TopicMapping, analyze_bag
+    from saq_plant.model.steady import sweep
 
     rep = analyze_bag(small[0].bags[0], TopicMapping.from_yaml(MAPPING))
     assert len(rep.segments) == 3

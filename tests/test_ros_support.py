@@ -62,7 +62,7 @@ def test_integer_overrides_reach_the_nodes(ros_context):
     ("name", 3, "name: expected a string (got 3)"),
 ])
 def test_a_wrong_value_is_one_line_naming_the_parameter_once(ros_context, name, value, message):
-    from saq_plant.params import ParameterError
+    from saq_plant.model.params import ParameterError
 
     with pytest.raises(ParameterError) as info:
         _declare(ros_context, **{name: value})

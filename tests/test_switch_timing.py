@@ -10,8 +10,8 @@ import numpy as np
 
 from saq_controller.node import ControllerConfig, ControllerCore
 from saq_plant.node import PlantConfig, PlantCore, command_from_data, switch_from_data, X1, X2, V1, V2
-from saq_plant.params import preset
-from saq_plant.stepper import SWITCH_SUBSTEPS, DamperCommand
+from saq_plant.model.params import preset
+from saq_plant.model.stepper import SWITCH_SUBSTEPS, DamperCommand
 
 DT = 1e-3
 NS = 1_000_000
@@ -122,7 +122,7 @@ def _lockstep_worst(law_name: str, omega: float, timing: str, windows: int, v1_s
     """Largest relative difference of the last 20 window peaks to the ideal engine, in
     the graph's exchange without ROS (PlantCore <-> ControllerCore, 1 kHz)."""
     from saq_controller.laws import make_law
-    from saq_sweep.steady import steady_state
+    from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
     ideal = steady_state(p, make_law(law_name, {}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg), omega, 0.01)

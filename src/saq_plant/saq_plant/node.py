@@ -6,7 +6,7 @@ lockstep message, ``/saq/measurements``: what the rig of §4.2 measured -- the t
 the sprung mass (x1'', 4th channel) -- and waits for the damper command that answers it
 (``/saq/damper_cmd``, ``seq`` = the stamp in ns of the measurement it answers); then it
 integrates the next control period exactly under the held command with
-:class:`saq_plant.stepper.PlantStepper` (event handling, SA clipping and lock-up,
+:class:`saq_plant.model.stepper.PlantStepper` (event handling, SA clipping and lock-up,
 Eq. 2.16).  ``/clock``, ``/saq/imu`` and the full state with the damper force on
 ``/saq/joint_states`` (layout: ``saq_plant.protocol``) follow every ``publish_every``
 control periods (default 10; 1 = every period): transmissibilities come from the
@@ -64,15 +64,15 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from .cdr import FixedLayout, read_float64_array
 
-from .engine import C, ONE, S, V1, V2, X1, X2
-from .params import PRESETS, ParameterError, QuarterCarParams, hardware_profile, preset
-from .peaks import hermite_peaks, peak_forms
+from saq_plant.model.engine import C, ONE, S, V1, V2, X1, X2
+from saq_plant.model.params import PRESETS, ParameterError, QuarterCarParams, hardware_profile, preset
+from saq_plant.model.peaks import hermite_peaks, peak_forms
 from .protocol import (
     JOINT_NAMES, MEASUREMENT_CHANNELS, PERIOD_PEAKS_FIELDS, PERIOD_PEAKS_LABEL, SETTING_OF_MODE, TOPIC_CLOCK,
     TOPIC_DAMPER_CMD, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS,
     DamperCmd, DamperMode, decode_damper_cmd)
 from .ros_support import RecorderTap, declare_and_read, excitation_qos, lockstep_qos, raw_sender, run_node
-from .stepper import FAILSAFE_KINDS, SWITCH_SUBSTEPS, DamperCommand, PlantStepper
+from saq_plant.model.stepper import FAILSAFE_KINDS, SWITCH_SUBSTEPS, DamperCommand, PlantStepper
 
 __all__ = [
     "PlantConfig", "PlantCore", "Actuator", "WindowReport", "PLANT_PARAMETERS", "PlantNode", "main",
@@ -330,7 +330,7 @@ class _PeakStepper(PlantStepper):
     maxima of |x1''|, |x1 - x2|, |x2 - x3| are taken at every segment end (both one-sided
     limits at switching instants) and, where a quantity's derivative changes sign inside
     a segment, at the extremum of its cubic Hermite interpolant (error O(dt^4);
-    :func:`saq_plant.peaks.hermite_peaks`).
+    :func:`saq_plant.model.peaks.hermite_peaks`).
     """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:

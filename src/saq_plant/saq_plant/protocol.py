@@ -1,7 +1,7 @@
 """The SAQ topic protocol: names, types, layouts, mode codes and the command codec.
 
 One home for what the plant, the controller, the sweep and replay nodes, the bag
-tools (``saq_sweep.encoding``, ``saq_sweep.report``) and the tests agree on.  Pure
+tools (``saq_sweep.encoding``, ``saq_sweep.offline.report``) and the tests agree on.  Pure
 Python: no rclpy, rosbags or numpy, so every side can import it (the README table
 "Topics and message encoding" is the same contract in short).  Only stock ROS 2
 Jazzy message types are used.
@@ -70,7 +70,7 @@ Mode codes (:class:`DamperMode`)
 -1 fail-safe damper, 0 off / soft, 1 on / firm, 2 normal / passive, 3 force command.
 On a ``viscous`` plant the codes 0-2 carry the coefficient; on a ``table_a4`` plant
 they are the Table A.4 settings of :data:`SETTING_OF_MODE` (soft, firm, normal; the
-synthetic rig bags of ``saq_sweep.rigbag`` use the same codes).
+synthetic rig bags of ``saq_sweep.offline.rigbag`` use the same codes).
 """
 
 from __future__ import annotations
@@ -167,7 +167,7 @@ class DamperMode(enum.IntEnum):
     FORCE = 3
 
 
-#: Table A.4 setting (``saq_plant.dampers``) of the mode codes 0, 1, 2 (plain ints).
+#: Table A.4 setting (``saq_plant.model.dampers``) of the mode codes 0, 1, 2 (plain ints).
 SETTING_OF_MODE: Mapping[int, str] = types.MappingProxyType({
     int(DamperMode.SOFT): "soft", int(DamperMode.FIRM): "firm", int(DamperMode.NORMAL): "normal"})
 #: Mode code of each Table A.4 setting, soft, firm, normal (the inverse of SETTING_OF_MODE).

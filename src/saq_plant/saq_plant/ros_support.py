@@ -8,7 +8,7 @@ topics: :mod:`saq_plant.protocol`; CDR reading and packing: :mod:`saq_plant.cdr`
   ``/saq/excitation``: transient-local, depth 1).
 * :func:`declare_and_read`: declare a node's parameter table with descriptors (ranges,
   descriptions, read-only) and return the values, checked; a wrong value raises one
-  :class:`~saq_plant.params.ParameterError` line ``name: problem``.
+  :class:`~saq_plant.model.params.ParameterError` line ``name: problem``.
 * :data:`RecorderTap`, :func:`raw_sender`: publishers that also hand their CDR bytes
   to an in-process recorder (``saq_sweep.graph``).
 * :func:`spin_events`, :func:`run_node`: the Jazzy run pattern of every node's
@@ -23,7 +23,7 @@ from typing import Any
 
 import rclpy
 
-from .params import ParameterError
+from saq_plant.model.params import ParameterError
 
 __all__ = [
     "ParameterTable", "RecorderTap", "lockstep_qos", "excitation_qos", "declare_and_read", "raw_sender",

@@ -83,7 +83,7 @@ class BagTruncatedWarning(UserWarning):
 @functools.lru_cache(maxsize=1)
 def jazzy_typestore() -> Typestore:
     """The ROS 2 Jazzy message typestore, built once per process and shared by every
-    bag writer and reader here (``saq_sweep.rigbag`` too).  Shared: never register
+    bag writer and reader here (``saq_sweep.offline.rigbag`` too).  Shared: never register
     further types in it -- a reader that must (a bag's own schemas) builds its own."""
     return get_typestore(Stores.ROS2_JAZZY)
 

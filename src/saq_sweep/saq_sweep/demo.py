@@ -6,10 +6,10 @@ from pathlib import Path
 
 from saq_controller.laws import LawChoice
 from saq_plant.atomic import write_atomic
-from saq_plant.params import preset
+from saq_plant.model.params import preset
 
 from .plotting import plot_transmissibility
-from .steady import log_omegas, sweep
+from saq_plant.model.steady import log_omegas, sweep
 
 __all__ = ["DEMO_CASES", "run_demo"]
 

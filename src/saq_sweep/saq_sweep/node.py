@@ -17,7 +17,7 @@ than ``block_spread`` (2 %); the reported peaks are then the block maxima.  A re
 that wanders more is not periodic (type 3 at 30 rad/s: ~30 % spread; the ideal engine
 finds its periodic orbit unstable) and is not accepted.  After ``max_periods`` windows
 and at least ``min_segment_s`` of simulated time it is ``not_converged``.
-Transmissibilities (§3.2) are T = peak / (A omega), as in ``saq_sweep.steady``.
+Transmissibilities (§3.2) are T = peak / (A omega), as in ``saq_plant.model.steady``.
 
 The sweep starts once it sees both directions to the plant matched (its
 ``/saq/excitation`` reader, its ``/saq/period_peaks`` writer); ``/saq/excitation`` is
@@ -52,7 +52,7 @@ from saq_plant.ros_support import declare_and_read, excitation_qos, run_node, sp
 
 from .encoding import encode_segment
 from .windows import WindowCriteria, judge_windows
-from .steady import SteadyState
+from saq_plant.model.steady import SteadyState
 
 __all__ = ["SweepConfig", "SweepNode", "SWEEP_PARAMETERS", "main"]
 
@@ -344,7 +344,7 @@ def _run_schedule(node: SweepNode) -> int:
     if not node.done.done():
         return 1  # shut down (SIGINT/SIGTERM) before the schedule was done; bag finalized on destroy
     node.close_bag()
-    from .steady import Transmissibility
+    from saq_plant.model.steady import Transmissibility
 
     csv = Transmissibility.from_results(node.results).to_csv()
     path = node.config.csv_path

@@ -7,7 +7,7 @@ Two uses (issue "Bags in, transmissibility out"):
     ``step_topic``/``answer_topic`` make the replay wait for the controller's answer to
     each measurement (lockstep), so the comparison with the damper commands logged in the
     bag is exact, independent of DDS timing.
-(b) *Model validation* -- see ``saq_sweep.validate``: the recorded base motion drives the
+(b) *Model validation* -- see ``saq_sweep.offline.validate``: the recorded base motion drives the
     plant and the model's response is compared with the measured one.
 
 Messages are published as the serialized CDR bytes found in the bag (no decode), so any

@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from .steady import DEFAULT_MAX_PERIODS, SteadyState
+from saq_plant.model.steady import DEFAULT_MAX_PERIODS, SteadyState
 
 __all__ = ["WindowCriteria", "judge_windows"]
 

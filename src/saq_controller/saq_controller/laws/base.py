@@ -8,7 +8,7 @@ A law is one frozen dataclass subclass of :class:`Law` whose *class* attributes 
   so holding the masses together at vr = 0 -- lock-up, Eq. 2.16 -- is physical) or
   ``"on-off"`` (an orifice switched between two settings);
 * ``factors`` / ``phi_sign`` -- the condition function Phi = phi_sign * prod(factors)
-  of Table 2.1, each factor a signal of ``saq_plant.signals.SIGNALS``;
+  of Table 2.1, each factor a signal of ``saq_plant.model.signals.SIGNALS``;
 * ``signals`` -- every signal the law reads (its factors and its forces);
 * ``gain_schema`` -- its gains (:class:`Gain`: name, unit, default, range, help, and
   how the dimensionless value becomes the SI field of the dataclass);
@@ -32,7 +32,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol
 
-from saq_plant.signals import SIGNALS
+from saq_plant.model.signals import SIGNALS
 
 __all__ = ["LawError", "DamperCharacteristic", "ForceSpec", "Gain", "Law", "GAIN_SCALES"]
 
@@ -42,7 +42,7 @@ class LawError(ValueError):
 
 
 class DamperCharacteristic(Protocol):
-    """A force-velocity law F(vr); see ``saq_plant.dampers``."""
+    """A force-velocity law F(vr); see ``saq_plant.model.dampers``."""
 
     def breakpoints_m_s(self) -> tuple[float, ...]: ...
 

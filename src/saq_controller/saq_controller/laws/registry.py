@@ -46,7 +46,7 @@ def table_dampers(name: str, setting: str | None, capacity: float = 1.0) -> dict
     each with its fixed setting or, where that is None, the chosen one."""
     if not setting:
         return {}
-    from saq_plant.dampers import damper_model
+    from saq_plant.model.dampers import damper_model
 
     cls = law_class(name)
     if not cls.table_a4:

@@ -35,7 +35,7 @@ COMMANDS = {
 #: Errors that are the user's: each message starts with the parameter it names.
 def _user_errors() -> tuple[type[BaseException], ...]:
     from saq_controller.laws import LawError
-    from saq_plant.params import ParameterError
+    from saq_plant.model.params import ParameterError
 
     return (CliError, LawError, ParameterError)
 

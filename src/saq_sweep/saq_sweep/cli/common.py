@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from saq_controller.laws import LAWS, LawChoice, LawError, gain_table
-from saq_plant.params import PRESETS, SWITCH_TIMINGS, V1_SOURCES
+from saq_plant.model.params import PRESETS, SWITCH_TIMINGS, V1_SOURCES
 
 __all__ = [
     "CliError", "Parser", "omega_spec", "nonneg", "positive", "capacity", "check_out",
@@ -23,7 +23,7 @@ __all__ = [
     "versions", "DAMPER_SETTINGS",
 ]
 
-#: Table A.4 settings (``saq_plant.dampers.NISSAN_300ZX``; listed here so that building
+#: Table A.4 settings (``saq_plant.model.dampers.NISSAN_300ZX``; listed here so that building
 #: the parser imports no numerics).
 DAMPER_SETTINGS = ("firm", "normal", "soft")
 
@@ -150,7 +150,7 @@ def add_car_options(p: argparse.ArgumentParser, *, default_preset: str | None = 
 
 def resolve_params(args: argparse.Namespace) -> Any:
     """The quarter car of ``--params`` or ``--preset`` (default chalasani), ``--friction`` applied."""
-    from saq_plant.params import ParameterError, load_params_yaml, preset
+    from saq_plant.model.params import ParameterError, load_params_yaml, preset
 
     try:
         if args.params is not None:
@@ -202,7 +202,7 @@ def versions() -> dict[str, str]:
     import saq_controller
     import saq_plant
 
-    from .. import __version__ as sweep_version
+    from saq_sweep import __version__ as sweep_version
 
     out = {
         "python": sys.version.split()[0],

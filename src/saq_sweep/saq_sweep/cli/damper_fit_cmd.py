@@ -19,7 +19,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from saq_plant import damper_fit
+    from ..offline import damper_fit
     from saq_plant.atomic import write_atomic
 
     check_out(args.out)

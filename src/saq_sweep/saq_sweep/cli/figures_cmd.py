@@ -26,7 +26,7 @@ def _jobs(text: str) -> int:
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:  # type: ignore[type-arg]
     p = subparsers.add_parser(
         "figures", help="reproduce the thesis figures (Chapters 3-4, A.7-A.9) and check its findings",
-        description="Computes every figure of the registry in saq_sweep.figures in parallel, writes one PNG per "
+        description="Computes every figure of the registry in saq_sweep.offline.figures in parallel, writes one PNG per "
                     "thesis figure (fig_3_2a.png ...), then report.md and report.html with the findings table.")
     p.add_argument("--out", type=Path, required=True, help="output folder (must not exist or be empty)")
     p.add_argument("--jobs", type=_jobs, default=None, help="worker processes (default: os.cpu_count())")
@@ -39,8 +39,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     import time
 
-    from ..figures import FIGURES
-    from ..reproduce import run_all
+    from saq_sweep.offline.figures import FIGURES
+    from saq_sweep.offline.reproduce import run_all
 
     check_out(args.out)
     ids = None

@@ -1,6 +1,6 @@
 """``saq report BAG [BAG...] --out DIR [--mapping FILE] [--label TEXT]``.
 
-Analyses recorded bags (:func:`saq_sweep.report.analyze_bag`) and writes, per run,
+Analyses recorded bags (:func:`saq_sweep.offline.report.analyze_bag`) and writes, per run,
 ``transmissibility.csv`` (the ``saq sweep`` format), ``segments.csv`` (quality per
 segment), ``report.yaml`` and plots.  One bag: everything in DIR.  Several bags:
 one sub-folder per bag (DIR/<bag name>/...) and DIR/transmissibility.png with all
@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     import warnings
 
     from ..bagio import BagError, BagTruncatedWarning
-    from ..report import MappingError, ReportError, TopicMapping, analyze_bag, write_report
+    from saq_sweep.offline.report import MappingError, ReportError, TopicMapping, analyze_bag, write_report
 
     out: Path = args.out
     check_out(out)

@@ -1,7 +1,7 @@
 """``saq make-rig-bag --out PATH [--seed N]``: write the SYNTHETIC shaker-rig bags.
 
 One rosbag2 (MCAP) bag per damper configuration (passive firm / normal / soft, type 4
-firm/soft) under PATH, plus PATH/SYNTHETIC.md; see :mod:`saq_sweep.rigbag`.  PATH must
+firm/soft) under PATH, plus PATH/SYNTHETIC.md; see :mod:`saq_sweep.offline.rigbag`.  PATH must
 not exist or be empty.  Only argparse/pathlib/typing at module level.
 """
 
@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     check_out(out)
     if args.seed < 0:
         raise CliError(f'--seed: must be >= 0 (got {args.seed})')
-    from ..rigbag import generate_rig_bag
+    from saq_sweep.offline.rigbag import generate_rig_bag
 
     summary = generate_rig_bag(out, seed=args.seed)
     for bag in summary.bags:

@@ -62,10 +62,10 @@ def history_csv(hist: Any) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from saq_plant.atomic import write_atomic
-    from saq_plant.signals import SIGNALS, friction_conflict
+    from saq_plant.model.signals import SIGNALS, friction_conflict
 
     from ..runyaml import dump_yaml  # not PyYAML: its import alone is ~12 ms of start-up
-    from ..steady import DEFAULT_MAX_PERIODS, log_omegas, steady_state, Transmissibility
+    from saq_plant.model.steady import DEFAULT_MAX_PERIODS, log_omegas, steady_state, Transmissibility
     from ..windows import WindowCriteria
 
     check_out(args.out)

@@ -35,8 +35,8 @@ def run(args: argparse.Namespace) -> int:
     from saq_plant.atomic import write_atomic
 
     from ..bagio import BagError
-    from ..report import MappingError, ReportError, TopicMapping
-    from ..validate import validate_model
+    from saq_sweep.offline.report import MappingError, ReportError, TopicMapping
+    from saq_sweep.offline.validate import validate_model
 
     check_out(args.out)
     params = resolve_params(args)

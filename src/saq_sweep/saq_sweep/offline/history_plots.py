@@ -1,7 +1,7 @@
 """Time-history and Lissajous plots (matplotlib, Agg); computing is elsewhere.
 
 * :func:`plot_time_history` -- the stacked steady-state panels of Figs. 3.3-3.5 for a
-  :class:`saq_sweep.steady.TimeHistory`: x1'', relative velocity vr, condition
+  :class:`saq_plant.model.steady.TimeHistory`: x1'', relative velocity vr, condition
   function Φ, damper force F_d with the active reference F_d*, and the resultant R_f.
 * :func:`plot_lissajous` -- damper force vs displacement (Figs. A.3-A.6).
 
@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .plotting import save_figure_atomic
+from ..plotting import save_figure_atomic
 
 __all__ = ['plot_time_history', 'plot_lissajous', 'HISTORY_PANELS']
 
@@ -42,7 +42,7 @@ def _pyplot() -> Any:
 def plot_time_history(hist: Any, path: str | Path, *, title: str = '') -> Path:
     """Stacked panels of one steady-state period (Figs. 3.3-3.5) -> PNG at ``path``.
 
-    ``hist`` is a :class:`saq_sweep.steady.TimeHistory` (or any object with its
+    ``hist`` is a :class:`saq_plant.model.steady.TimeHistory` (or any object with its
     attributes).  The time axis is in s and also in periods ωt/2π on top.
     Lock-up intervals (``hist.locked``) are shaded; a panel whose data are all
     non-finite says so instead of drawing.

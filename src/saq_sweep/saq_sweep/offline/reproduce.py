@@ -1,7 +1,7 @@
 """``saq figures``' run: every thesis figure computed once, plotted, then the findings.
 
 ``run_all(out_dir, jobs)`` computes every distinct sweep of the figure registry
-(``saq_sweep.figures``) and of the findings (``saq_sweep.findings``) once, in parallel
+(``saq_sweep.offline.figures``) and of the findings (``saq_sweep.offline.findings``) once, in parallel
 across processes, plots all figures in parallel, evaluates the findings and writes
 ``report.md`` / ``report.html``.  Apart from both modules so that neither imports the
 other's caller.

@@ -1,7 +1,7 @@
 """Periodic steady state under harmonic base input and the transmissibility sweep.
 
 For each excitation frequency w the quarter car is integrated period by period
-(``saq_plant.engine``) until two successive periods agree: the relative change of the
+(``saq_plant.model.engine``) until two successive periods agree: the relative change of the
 three peaks max|x1''|, max|x1 - x2|, max|x2 - x3| is below ``tol`` (1e-6) and the state
 at the period boundaries repeats.  Newton shooting on the period map (its Jacobian
 comes from the engine) restarts the integration close to the periodic orbit, so
@@ -14,7 +14,7 @@ Transmissibilities are those of §3.2 / Fig. 3.2 (ratios to the input velocity A
 
 with maxima of the continuous response (local extrema refined on the exact solution,
 one-sided limits at switching instants included), not of samples
-(``saq_plant.peaks.continuous_peaks``).
+(``saq_plant.model.peaks.continuous_peaks``).
 
 A run that does not settle reports its status instead of numbers:
 ``not_converged`` (bounded, periods still differ after ``max_periods``),
@@ -31,12 +31,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from saq_plant.engine import (
+from .engine import (
     C, NSTATE, ONE, S, V1, X1, X2,
     ChatteringError, PeriodResult, QuarterCarSystem, Segment, Simulator,
 )
-from saq_plant.params import QuarterCarParams
-from saq_plant.peaks import continuous_peaks, sample_peaks
+from .params import QuarterCarParams
+from .peaks import continuous_peaks, sample_peaks
 
 __all__ = [
     "STATUSES",
@@ -160,7 +160,7 @@ def passive_guess(system: QuarterCarSystem) -> np.ndarray:
     zeta = 0.25 car -- always well damped, so the solve stays well conditioned even at a
     natural frequency where one of the law's stages is undamped.  The start of
     :func:`steady_state`'s integration (and of the transient studies in
-    ``saq_sweep.findings``); returns the state at t = 0 (sin = 0, cos = 1).
+    ``saq_sweep.offline.findings``); returns the state at t = 0 (sin = 0, cos = 1).
     """
     if system.law_channel.kind == "passive":
         M = system.mode(tuple(1 for _ in range(system.n_surfaces))).M

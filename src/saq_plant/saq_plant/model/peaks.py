@@ -15,7 +15,7 @@ largest of
 :func:`peak_forms` defines the quantities for both users.  They refine the interior
 extrema in two ways, of different cost:
 
-* :func:`continuous_peaks` (the ideal engine's steady state, ``saq_sweep.steady``):
+* :func:`continuous_peaks` (the ideal engine's steady state, ``saq_plant.model.steady``):
   locates the zero of the derivative on the mode's exact Taylor series around the
   largest sampled maxima -- exact to round-off, done once per converged period;
 * :func:`hermite_peaks` (the plant node, once per 1 ms control period): takes the

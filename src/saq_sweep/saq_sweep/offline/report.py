@@ -76,8 +76,8 @@ from typing import Any
 
 import numpy as np
 
-from .bagio import BagReader, BagTruncatedWarning, NotABagError
-from .steady import Transmissibility
+from ..bagio import BagReader, BagTruncatedWarning, NotABagError
+from saq_plant.model.steady import Transmissibility
 
 __all__ = [
     'AnalysisSettings', 'BagReport', 'Channel', 'ExcitationSpec', 'MappingError',
@@ -973,7 +973,7 @@ def _with_window_result(q: SegmentQuality, s: _Seg, series: dict[str, Any]) -> S
     """
     if 'pp_index' not in series or not math.isfinite(s.omega) or not math.isfinite(s.amplitude):
         return q
-    from .windows import WindowCriteria, judge_windows
+    from ..windows import WindowCriteria, judge_windows
 
     sel = np.flatnonzero(series['pp_index'].v == s.index)
     if not len(sel):
@@ -1164,7 +1164,7 @@ def write_report(report: BagReport, out_dir: str | Path, *, lissajous: bool = Tr
     ``report.yaml``, ``transmissibility.png`` and (with damper force) one
     ``lissajous_<index>.png`` per segment into ``out_dir``, each atomically."""
     from saq_plant.atomic import write_atomic
-    from .plotting import plot_transmissibility
+    from ..plotting import plot_transmissibility
 
     out = Path(out_dir)
     written = []

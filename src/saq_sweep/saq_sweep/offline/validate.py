@@ -2,7 +2,7 @@
 
 The recorded base motion drives the plant node: each steady segment of the measured
 bag is reduced to the harmonic the shaker was following (omega and amplitude from a
-least-squares sine fit of the recorded base displacement, ``saq_sweep.report``), and the
+least-squares sine fit of the recorded base displacement, ``saq_sweep.offline.report``), and the
 node graph (plant + controller + sweep, lockstep) is run on that schedule.  The model's
 transmissibility is computed from its own bag by the same analysis as the measurement,
 and both are returned -- and plotted overlaid -- so that they differ only by the model.
@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .steady import Transmissibility
+from saq_plant.model.steady import Transmissibility
 
 __all__ = ["Validation", "validate_model"]
 
@@ -44,8 +44,8 @@ def validate_model(measured_bag: str | Path, params: Any, law: Any, out_dir: Pat
     """Run the node graph on the measured bag's excitation schedule; compare (see module doc).
 
     ``law``: a ``saq_controller.laws.LawChoice``; ``options``: ``saq_sweep.graph.GraphOptions``."""
-    from .graph import run_graph
-    from .plotting import plot_transmissibility
+    from ..graph import run_graph
+    from ..plotting import plot_transmissibility
     from .report import ReportError, analyze_bag
 
     measured = analyze_bag(measured_bag, mapping, label=f"measured: {Path(measured_bag).name}", settings=settings)

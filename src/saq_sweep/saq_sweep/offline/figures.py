@@ -8,10 +8,10 @@ amplitude) and which panel to draw.  Computing is separate from plotting:
   and steady-state histories the figure needs;
 * ``plot_figure(data, path)`` draws one PNG.
 
-``saq_sweep.reproduce.run_all(out_dir, jobs)`` computes every distinct sweep once (cache key: preset,
+``saq_sweep.offline.reproduce.run_all(out_dir, jobs)`` computes every distinct sweep once (cache key: preset,
 friction, law, gains, damper model, zero-finder, grid, amplitude -- so e.g. Figs. 3.6-3.8
 and 3.25-3.27 share one type-1 sweep), in parallel across processes, then plots all
-figures in parallel, evaluates ``saq_sweep.findings`` and writes ``report.md`` /
+figures in parallel, evaluates ``saq_sweep.offline.findings`` and writes ``report.md`` /
 ``report.html``.
 
 Grids: Chapter 3 (``chalasani``, Table 3.1): 0.1-150 rad/s, A = 10 mm (the Chapter 3
@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from saq_controller.laws import law_class
-from saq_plant.signals import product_unit
+from saq_plant.model.signals import product_unit
 
 __all__ = [
     "Curve",
@@ -112,7 +112,7 @@ class Curve:
 
 
 def params_for(preset_name: str, friction_N: float) -> Any:
-    from saq_plant.params import preset
+    from saq_plant.model.params import preset
 
     p = preset(preset_name)
     return p.with_friction(friction_N) if friction_N else p
@@ -132,7 +132,7 @@ class SweepKey:
     friction_N: float = 0.0
 
     def compute(self) -> Any:
-        from .steady import sweep
+        from saq_plant.model.steady import sweep
 
         p = params_for(self.preset, self.friction_N)
         kw = self.curve.solver_kwargs()
@@ -163,7 +163,7 @@ class SettledSweepKey(SweepKey):
     periods: int = 40  # the findings quote this bound
 
     def compute(self) -> Any:
-        from .steady import Transmissibility, steady_state
+        from saq_plant.model.steady import Transmissibility, steady_state
 
         p = params_for(self.preset, self.friction_N)
         law = self.curve.make(p)
@@ -189,7 +189,7 @@ class HistoryKey:
     friction_N: float = 0.0
 
     def compute(self) -> Any:
-        from .steady import steady_state
+        from saq_plant.model.steady import steady_state
 
         p = params_for(self.preset, self.friction_N)
         kw = self.curve.solver_kwargs()
@@ -416,8 +416,7 @@ def _get(cache: dict[Any, Any] | None, key: Any) -> Any:
 def compute_figure(spec: FigureSpec, cache: dict[Any, Any] | None = None) -> FigureData:
     """Everything ``plot_figure`` needs for ``spec``; sweeps come from ``cache`` when there."""
     if spec.kind == "damper":
-        from saq_plant import damper_fit
-
+        from . import damper_fit
         key = "damper_fit"
         if cache is not None and key in cache:
             res = cache[key]
@@ -463,7 +462,7 @@ def _plot_history(data: FigureData, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plotting import save_figure_atomic
+    from ..plotting import save_figure_atomic
 
     spec = data.spec
     ss = data.histories[0]
@@ -514,8 +513,7 @@ def plot_figure(data: FigureData, path: str | os.PathLike[str]) -> Path:
     path = Path(path)
     spec = data.spec
     if spec.kind == "damper":
-        from saq_plant import damper_fit
-
+        from . import damper_fit
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=path.parent))
         try:
@@ -526,7 +524,7 @@ def plot_figure(data: FigureData, path: str | os.PathLike[str]) -> Path:
         return path
     if spec.kind == "history":
         return _plot_history(data, path)
-    from .plotting import plot_transmissibility
+    from ..plotting import plot_transmissibility
 
     return plot_transmissibility(list(data.runs), path, natural_frequencies_rad_s=data.natural_frequencies_rad_s,
                                  title=_title(spec), panels=(spec.panel,))

@@ -1,7 +1,7 @@
 """The signal table: every quantity a semi-active law may switch on or scale by.
 
 One home for the names the law registry (``saq_controller.laws``), the ideal engine
-(``saq_plant.engine``) and the controller node (``saq_controller.node``) use.  Each
+(``saq_plant.model.engine``) and the controller node (``saq_controller.node``) use.  Each
 signal is a linear form of the quarter car's mechanical state (x1, x1', x2, x2') of
 Eqs. 2.7-2.8, so the engine can watch its zero crossings exactly, and its time
 derivative is the same form applied to (x1', x1'', x2', x2'') -- what the controller

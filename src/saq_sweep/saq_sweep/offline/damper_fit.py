@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 
-from .dampers import NISSAN_300ZX
+from saq_plant.model.dampers import NISSAN_300ZX
 
 MODES: tuple[str, ...] = ("firm", "normal", "soft")
 STROKES: tuple[str, ...] = ("extension", "compression")
@@ -291,7 +291,7 @@ def load_measured() -> dict[str, MeasuredDamper]:
 def load_table_a4() -> dict[str, BilinearTable]:
     """Table A.4 (bilinear coefficients and break velocities) as printed.
 
-    The table's one copy is :data:`saq_plant.dampers.NISSAN_300ZX` (the dampers the
+    The table's one copy is :data:`saq_plant.model.dampers.NISSAN_300ZX` (the dampers the
     plant simulates), stored there by the section headings: its ``comp_*`` values are
     the COMPRESSION section, its ``ext_*`` values the EXTENSION section.
 
@@ -630,7 +630,7 @@ def format_fit_report(result: ComparisonResult, *, csv_format: bool = False) -> 
 # plotting
 # --------------------------------------------------------------------------
 def _atomic_savefig(fig: "object", path: Path, dpi: int) -> None:
-    from .atomic import atomic_path
+    from saq_plant.atomic import atomic_path
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)  # type: ignore[attr-defined]

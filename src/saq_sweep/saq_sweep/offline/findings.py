@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from saq_plant.params import hardware_profile
+from saq_plant.model.params import hardware_profile
 
 from .figures import (
     CH3_A_M, CH3_GRID, RIG_A_M, RIG_GRID, VEHICLE_GRID, ZF_STEPS, Curve, HistoryKey, SweepKey, grid, params_for,
@@ -98,9 +98,9 @@ class GraphRigKey:
     switch_times_s: tuple[float, ...] = (0.0, SWITCH_TIME_S)
 
     def compute(self) -> dict[float, dict[float, tuple[str, float, float]]]:
-        from saq_plant.params import preset
+        from saq_plant.model.params import preset
 
-        from .graph import GraphOptions, run_graph
+        from ..graph import GraphOptions, run_graph
 
         p = preset("rig")
         law = _rig_curve("type4").choice()
@@ -132,9 +132,9 @@ class LongRunKey:
     window: int = 10
 
     def compute(self) -> dict[str, Any]:
-        from saq_plant.engine import V1, V2, X1, X2, ChatteringError, QuarterCarSystem, Simulator
+        from saq_plant.model.engine import V1, V2, X1, X2, ChatteringError, QuarterCarSystem, Simulator
 
-        from .steady import passive_guess
+        from saq_plant.model.steady import passive_guess
 
         p = params_for(self.preset, 0.0)
         system = QuarterCarSystem(p, self.curve.make(p), self.omega_rad_s, self.amplitude_m)
