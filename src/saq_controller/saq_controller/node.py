@@ -28,7 +28,7 @@ Switch timing of on-off laws (``switch_timing``):
   (Table 2.1) to first order -- x1' with the accelerometer, z with vr, vr with its
   backward difference -- and when one reaches zero inside the coming period it sends
   the switch instant with the next stage; the plant changes the damper there, on the
-  grid dt / ``saq_plant.stepper.SWITCH_SUBSTEPS`` (64), to which the controller rounds.
+  grid dt / ``saq_plant.model.stepper.SWITCH_SUBSTEPS`` (64), to which the controller rounds.
   It also integrates x1'' knowing the force steps it commanded: a step DeltaF at time
   tau in the period makes x1'' jump by -DeltaF/m1 (Eq. 2.7), and the trapezoidal rule,
   which assumes continuity, is corrected by -DeltaF/m1 (dt/2 - tau); the change of
@@ -66,11 +66,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from saq_plant.cdr import FixedLayout, read_joint_state_position
-from saq_plant.protocol import DAMPER_CMD_LABELS, MODE_OF_SETTING, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS, DamperMode
+from saq_plant.protocol import (DAMPER_CMD_LABELS, MODE_OF_SETTING, NO_SWITCH, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS,
+                                DamperMode)
 from saq_plant.ros_support import declare_and_read, lockstep_qos, raw_sender, run_node
-from saq_plant.stepper import SWITCH_SUBSTEPS
+from saq_plant.model.stepper import SWITCH_SUBSTEPS
 
 from .laws import LAWS, Law, LawChoice, law_class
+
+_FORCE = float(DamperMode.FORCE)  # a plain float in the 1 kHz command lists
 
 __all__ = ["ControllerConfig", "ControllerCore", "ControllerNode", "CONTROLLER_PARAMETERS", "main"]
 
@@ -119,7 +122,7 @@ class ControllerConfig:
     def from_values(cls, values: Mapping[str, Any]) -> "ControllerConfig":
         """From ROS parameter values (or any mapping: missing keys take the defaults);
         the law's gains under their registry names."""
-        from saq_plant.params import ParameterError, V1_SOURCES, SWITCH_TIMINGS, hardware_profile, preset
+        from saq_plant.model.params import ParameterError, V1_SOURCES, SWITCH_TIMINGS, hardware_profile, preset
 
         name = str(values.get("preset", "chalasani"))
         base = preset(name)  # ParameterError naming ``preset`` if unknown
@@ -196,7 +199,7 @@ class ControllerCore:
         self._a_prev, self._t_prev, self._vr_prev = acc, stamp_ns, vr
         if dt > 0.0:
             self._dt_prev = dt
-        # every signal of saq_plant.signals.SIGNALS: x2' = x1' - vr (estimate plus LVT)
+        # every signal of saq_plant.model.signals.SIGNALS: x2' = x1' - vr (estimate plus LVT)
         out = {"z": z, "vr": vr, "v1": self.v1, "v2": self.v1 - vr, "acc": acc}
         if vr_rate is not None:
             out["vr_rate"] = vr_rate
@@ -258,8 +261,8 @@ class ControllerCore:
             q = round(f0 / (f0 - f1) * SWITCH_SUBSTEPS)
             if 0 < q < SWITCH_SUBSTEPS:
                 tau = q * dt / SWITCH_SUBSTEPS
-                return [3.0, 0.0, force_at(0.5 * tau), seq, tau, 3.0, force_at(0.5 * (tau + dt))]
-        return [3.0, 0.0, force_at(0.5 * dt), seq, -1.0, 3.0, 0.0]
+                return [_FORCE, 0.0, force_at(0.5 * tau), seq, tau, _FORCE, force_at(0.5 * (tau + dt))]
+        return [_FORCE, 0.0, force_at(0.5 * dt), seq, NO_SWITCH, _FORCE, 0.0]
 
     def _step_correction(self, before: Any, after: Any, at: dict[str, float], vr_rate: float,
                          tau: float, dt: float) -> float:
@@ -294,7 +297,7 @@ class ControllerCore:
             spec = law.force_spec(True)  # F*, unclipped: the device clips
             dt = self._dt_prev
             if not self._lead or dt is None:
-                return [3.0, 0.0, float(spec.evaluate(sig)), seq]
+                return [_FORCE, 0.0, float(spec.evaluate(sig)), seq]
             return self._force_command(spec, sig, dt, seq)
         on = law.is_on(sig)
         dt = self._dt_prev
@@ -314,7 +317,7 @@ class ControllerCore:
         self._spec_end = spec
         if tau is None:
             self._dv1_pending = dv
-            return [code, coeff, 0.0, seq, -1.0, code, coeff]
+            return [code, coeff, 0.0, seq, NO_SWITCH, code, coeff]
         nspec, ncode, ncoeff = self._stage(not on)
         if correct:
             dv += self._step_correction(spec, nspec, self._ahead(sig, tau), sig.get("vr_rate", 0.0), tau, dt)
@@ -346,7 +349,7 @@ class ControllerNode(Node):
         self.create_subscription(JointState, TOPIC_MEASUREMENTS, self._on_meas, q, raw=True)
         self._answered_t = -1
         self._layouts = {n: _command_layout(n) for n in (4, 7)}  # packed CDR (saq_plant.cdr)
-        self._cmd_raw = self._layouts[4].pack((0.0, 0.0, 0.0, -1.0))
+        self._cmd_raw = self._layouts[4].pack((0.0, 0.0, 0.0, -1.0))  # seq -1: answers no measurement
         self.commands_sent = 0
         self._warned_no_v1 = False
         timing = f", switch timing {self.config.switch_timing}" if self.config.law.kind != "passive" else ""

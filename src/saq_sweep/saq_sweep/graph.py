@@ -10,7 +10,7 @@ answering the previous one; excitation changes only on window boundaries, see
 one-process and a three-process run are identical.
 
 Defaults (``GraphOptions``): 1 kHz control rate and the preset's hardware
-(``saq_plant.params.hardware_profile``: an instant actuator, except on the rig preset,
+(``saq_plant.model.params.hardware_profile``: an instant actuator, except on the rig preset,
 whose Nissan 300ZX damper needs 180 ms per switch, §4.2); ``--control-rate`` and
 ``--switch-time`` override.  Each node receives its configuration as ROS parameter
 overrides, so its declared parameters are the values in use.  The sweep is continuous (each frequency starts from the state the previous
@@ -27,16 +27,16 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from saq_controller.laws import LawChoice
-from saq_plant.params import QuarterCarParams, hardware_profile, switch_timing_for
+from saq_plant.model.params import QuarterCarParams, hardware_profile, switch_timing_for
 
 from .encoding import TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS
-from .steady import Transmissibility
+from saq_plant.model.steady import Transmissibility
 from .windows import WindowCriteria
 
 __all__ = ["GraphRun", "GraphOptions", "IN_PROCESS_TOPICS", "graph_parameters", "build_graph", "run_graph", "graph_sweep",
            "graph_sweep_record", "ensure_loopback_dds"]
 
-#: Recorded from the publishers in one process (``saq_plant.node.raw_sender``).
+#: Recorded from the publishers in one process (``saq_plant.ros_support.raw_sender``).
 IN_PROCESS_TOPICS = frozenset({TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS})
 
 
@@ -69,7 +69,7 @@ class GraphOptions:
     """How the graph runs, besides the car, the law and the schedule: control rate, the
     damper's switching time, the controller's switch timing and x1' source, state-topic
     decimation, and the sweep's steady-state criteria (``saq_sweep.windows``).  ``None``:
-    the preset's hardware (``saq_plant.params.hardware_profile``) decides."""
+    the preset's hardware (``saq_plant.model.params.hardware_profile``) decides."""
 
     control_rate_hz: float = 1000.0
     switch_time_s: float | None = None
