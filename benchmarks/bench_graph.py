@@ -49,9 +49,9 @@ def throughput(a: argparse.Namespace) -> int:
     p = preset("chalasani")
     law = _law(a.law)
     ideal_law = law.build(omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
-    # tol 1e-300, block > windows and no minimum segment time: exactly `windows`
+    # tol 0, block > windows and no minimum segment time: exactly `windows`
     # periods (not_converged expected)
-    kw = dict(options=GraphOptions(max_periods=a.windows, min_segment_s=0.0, tol=1e-300, block=a.windows + 1,
+    kw = dict(options=GraphOptions(max_periods=a.windows, min_segment_s=0.0, tol=0.0, block=a.windows + 1,
                                    publish_every=a.publish_every))
     runs: dict[str, list[float]] = {k: [] for k in ("ideal", "one", "one_nobag", "three", "ceiling")}
     startup = three_start = math.nan

@@ -69,7 +69,7 @@ SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
     "max_periods": (int, _RULE.max_periods, "windows before a frequency is not_converged", (2, 1000000)),
     "min_segment_s": (float, _RULE.min_segment_s, "simulated seconds a frequency gets at least before it is "
                       "not_converged", (0.0, 1e7)),
-    "tol": (float, _RULE.tol, "relative tolerance of the steady test", (1e-12, 1.0)),
+    "tol": (float, _RULE.tol, "relative tolerance of the steady test (0: only identical windows agree)", (0.0, 1.0)),
     "block": (int, _RULE.block, "windows per block of the quasi-periodic steady test", (1, 10000)),
     "block_tol": (float, _RULE.block_tol, "relative tolerance of the quasi-periodic (block maxima) test",
                   (1e-12, 1.0)),
