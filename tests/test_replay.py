@@ -92,7 +92,7 @@ def test_model_validation_against_synthetic_rig_recording(tmp_path, ros_context)
     """(b): the recorded base motion drives the plant; with the model that made the
     (noise-free) recording, the model's transmissibility matches the measured one."""
     from saq_sweep.graph import GraphOptions
-    from saq_sweep.offline.report import TopicMapping
+    from saq_sweep.offline.mapping import TopicMapping
     from saq_sweep.offline.rigbag import NoiseLevels, RigRun, generate_rig_bag
     from saq_sweep.offline.validate import validate_model
 

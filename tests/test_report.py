@@ -21,9 +21,8 @@ import pytest
 
 from saq_sweep import encoding as enc
 from saq_sweep.bagio import BagTruncatedWarning, BagWriter, NotABagError
-from saq_sweep.offline.report import (
-    MappingError, ReportError, TopicMapping, analyze_bag, write_report,
-)
+from saq_sweep.offline.mapping import MappingError, ReportError, TopicMapping
+from saq_sweep.offline.report import analyze_bag, write_report
 from saq_plant.model.steady import Transmissibility
 
 REPO = Path(__file__).resolve().parents[1]
@@ -427,18 +426,21 @@ def test_progress_bar_only_on_a_tty(bags, tmp_path, monkeypatch, capsys):
 
 def test_quasi_periodic_block_test():
     """Peaks wandering by 0.3 % from period to period (sampled controller): the block test."""
-    from saq_sweep.offline.report import AnalysisSettings, _analyze_segment, _Seg, _Series
+    from saq_sweep.offline.bagdata import Series
+    from saq_sweep.offline.mapping import AnalysisSettings
+    from saq_sweep.offline.report import analyze_segment
+    from saq_sweep.offline.segmentation import SegmentSpan
 
     w = 20.0
     t = np.arange(0, 40 * 2 * math.pi / w, 1e-3)
     wobble = 1 + 3e-3 * np.sin(2 * math.pi * t * w / (2 * math.pi) / 2.7)  # beats over 2.7 periods
-    series = {'base_displacement': _Series(t, A * np.sin(w * t)),
-              'sprung_acceleration': _Series(t, 2.0 * np.sin(w * t + 0.3) * wobble),
-              'suspension_deflection': _Series(t, 1e-3 * np.sin(w * t + 0.1)),
-              'tire_deflection': _Series(t, 2e-4 * np.sin(w * t + 0.2))}
-    seg = _Seg(0, 0.0, float(t[-1]), w, A, 'excitation')
-    q, _ = _analyze_segment(seg, series, AnalysisSettings())
+    series = {'base_displacement': Series(t, A * np.sin(w * t)),
+              'sprung_acceleration': Series(t, 2.0 * np.sin(w * t + 0.3) * wobble),
+              'suspension_deflection': Series(t, 1e-3 * np.sin(w * t + 0.1)),
+              'tire_deflection': Series(t, 2e-4 * np.sin(w * t + 0.2))}
+    seg = SegmentSpan(0, 0.0, float(t[-1]), w, A, 'excitation')
+    q, _ = analyze_segment(seg, series, AnalysisSettings())
     assert q.converged and q.periods == 10
     assert q.T_acc == pytest.approx(2.0 * (1 + 3e-3) / (A * w), rel=2e-4)
-    q, _ = _analyze_segment(seg, series, AnalysisSettings(block=1))
+    q, _ = analyze_segment(seg, series, AnalysisSettings(block=1))
     assert not q.converged

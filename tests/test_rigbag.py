@@ -134,7 +134,8 @@ def test_report_recovers_ideal_transmissibility(small):
     from saq_controller.laws import make_law
     from saq_plant.model.dampers import damper_model
     from saq_plant.model.params import preset
-    from saq_sweep.offline.report import TopicMapping, analyze_bag
+    from saq_sweep.offline.mapping import TopicMapping
+    from saq_sweep.offline.report import analyze_bag
     from saq_plant.model.steady import sweep
 
     rep = analyze_bag(small[0].bags[0], TopicMapping.from_yaml(MAPPING))

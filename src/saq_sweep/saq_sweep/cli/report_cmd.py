@@ -66,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
     import warnings
 
     from ..bagio import BagError, BagTruncatedWarning
-    from saq_sweep.offline.report import MappingError, ReportError, TopicMapping, analyze_bag, write_report
+    from saq_sweep.offline.mapping import MappingError, ReportError, TopicMapping
+    from saq_sweep.offline.report import analyze_bag, write_report
 
     out: Path = args.out
     check_out(out)

@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     from saq_plant.atomic import write_atomic
 
     from ..bagio import BagError
-    from saq_sweep.offline.report import MappingError, ReportError, TopicMapping
+    from saq_sweep.offline.mapping import MappingError, ReportError, TopicMapping
     from saq_sweep.offline.validate import validate_model
 
     check_out(args.out)

@@ -46,7 +46,8 @@ def validate_model(measured_bag: str | Path, params: Any, law: Any, out_dir: Pat
     ``law``: a ``saq_controller.laws.LawChoice``; ``options``: ``saq_sweep.graph.GraphOptions``."""
     from ..graph import run_graph
     from ..plotting import plot_transmissibility
-    from .report import ReportError, analyze_bag
+    from .mapping import ReportError
+    from .report import analyze_bag
 
     measured = analyze_bag(measured_bag, mapping, label=f"measured: {Path(measured_bag).name}", settings=settings)
     segs = [s for s in measured.segments if s.converged]
