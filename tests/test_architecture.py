@@ -16,11 +16,10 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGES = ("saq_plant", "saq_controller", "saq_sweep")
 ROS_MODULES = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "rosgraph_msgs", "builtin_interfaces")
-#: ROS-free by the design card: model, laws and analysis are plain Python.
 #: Packages (and their submodules) that are ROS-free by the design card: the model core,
 #: the law registry, the wire protocol and the steady-state rule are plain Python.
-ROS_FREE_PACKAGES = ("saq_plant.model", "saq_controller.laws", "saq_plant.protocol", "saq_sweep.windows",
-                     "saq_sweep.cli.common")
+ROS_FREE_PACKAGES = ("saq_plant.model", "saq_plant.core", "saq_controller.laws", "saq_plant.protocol",
+                     "saq_sweep.windows", "saq_sweep.cli.common")
 
 
 def _modules() -> dict[str, Path]:

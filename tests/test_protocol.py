@@ -75,7 +75,7 @@ def test_command_codec_round_trip():
 def test_controller_commands_decode_to_the_plant_settings():
     """The controller encodes Table A.4 stages with the mode codes the plant decodes."""
     from saq_controller.node import ControllerConfig, ControllerCore
-    from saq_plant.node import CommandDecoder
+    from saq_plant.core import CommandDecoder
     from saq_plant.model.stepper import DamperCommand
 
     cfg = ControllerConfig.from_values({"law": "type4", "damper": "firm", "switch_timing": "sampled"})

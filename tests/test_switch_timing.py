@@ -9,7 +9,8 @@ import math
 import numpy as np
 
 from saq_controller.node import ControllerConfig, ControllerCore
-from saq_plant.node import PlantConfig, PlantCore, command_from_data, switch_from_data, X1, X2, V1, V2
+from saq_plant.core import PlantConfig, PlantCore, command_from_data, switch_from_data
+from saq_plant.model.engine import V1, V2, X1, X2
 from saq_plant.model.params import preset
 from saq_plant.model.stepper import SWITCH_SUBSTEPS, DamperCommand
 

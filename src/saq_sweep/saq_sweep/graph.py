@@ -103,7 +103,7 @@ def graph_parameters(params: QuarterCarParams, law: LawChoice, omegas: Sequence[
     """The ROS parameters of the plant, controller and sweep nodes for one graph run,
     every value explicit (defaults resolved), so that each node's declared parameters
     are the values it uses (``ros2 param get`` tells the truth)."""
-    from saq_plant.node import PlantConfig
+    from saq_plant.core import PlantConfig
 
     from .node import SweepConfig
 
