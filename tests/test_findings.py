@@ -129,3 +129,15 @@ def test_compute_findings_marks_missing_inputs_pending() -> None:
     out = F.compute_findings({})
     assert out and all(f.verdict in ("pending", "n/a") for f in out)
     assert {f.verdict for f in out} <= set(F.VERDICTS)
+
+
+def test_every_marked_finding_is_listed_once():
+    """``FINDINGS`` is the one list the report evaluates: every function marked with the
+    inputs it needs is in it, once."""
+    import inspect
+
+    from saq_sweep.offline import findings as fmod
+
+    marked = {n for n, fn in inspect.getmembers(fmod, inspect.isfunction) if hasattr(fn, "needs")}
+    listed = [fn.__name__ for fn in fmod.FINDINGS]
+    assert sorted(listed) == sorted(marked) and len(set(listed)) == len(listed)

@@ -328,12 +328,12 @@ def _count(ok: Sequence[bool]) -> str:
 # ----------------------------------------------------------------------------- findings
 
 FindingFn = Callable[[Mapping[str, Any]], Finding]
-FINDINGS: list[tuple[tuple[str, ...], FindingFn]] = []
 
 
 def _finding(*needs: str) -> Callable[[FindingFn], FindingFn]:
+    """Mark a finding function with the inputs (``required_inputs`` names) it needs."""
+
     def deco(fn: FindingFn) -> FindingFn:
-        FINDINGS.append((needs, fn))
         fn.needs = needs  # type: ignore[attr-defined]
         return fn
 
@@ -970,13 +970,22 @@ def f_vehicle(inp: Mapping[str, Any]) -> Finding:
     )
 
 
+#: Every finding, in report order (§3.7, §4.6, §5.2).
+FINDINGS: tuple[FindingFn, ...] = (
+    f_lockup, f_type1_phi, f_type3_phi, f_accel_natural, f_type1_best_n1, f_type3_best_mid, f_type2s_compromise,
+    f_type2_unstable, f_type3_alpha_gt1, f_susp, f_tire, f_zero_finder, f_rig_single_peak, f_rig_2dof,
+    f_rig_accel_order, f_rig_type4_vs_soft, f_rig_susp, f_rig_tire, f_correlation, f_switching_limit, f_vehicle,
+)
+
+
 # ----------------------------------------------------------------------------- run / report
 
 
 def compute_findings(sweeps: Mapping[str, Any]) -> list[Finding]:
     """Evaluate every finding whose inputs are in ``sweeps`` (the others come back ``pending``)."""
     out = []
-    for needs, fn in FINDINGS:
+    for fn in FINDINGS:
+        needs = fn.needs  # type: ignore[attr-defined]
         missing = [n for n in needs if n not in sweeps]
         if missing:
             out.append(Finding(fn.__name__[2:], "", fn.__doc__ or "", {}, "pending", "",
