@@ -204,3 +204,28 @@ def test_lockstep_is_deterministic(ros_context):
         [(r.T_acc, r.T_susp, r.T_tire, r.periods) for r in b.results]
     assert all(math.isfinite(r.T_acc) for r in a.results) or a.results[0].status != "converged"
     assert np.isfinite(a.results[0].switches_per_period)
+
+
+def test_a_late_sweep_does_not_put_the_plant_into_failsafe(ros_context):
+    """The plant waits at a window boundary for the sweep.  When the sweep is later than
+    ``failsafe_timeout_s`` the plant goes on without it -- and serves the controller's
+    answer that arrived meanwhile, instead of counting the wait against the controller
+    and entering fail-safe one watchdog tick later."""
+    import time as _time
+
+    from rclpy.parameter import Parameter
+    from saq_plant.node import PlantNode
+
+    plant = PlantNode(context=ros_context, parameter_overrides=[Parameter("failsafe_timeout_s", value=0.2)])
+    try:
+        plant._controlled = True  # a controller has answered before
+        step = plant.core.k
+        plant._waiting_sweep = True
+        plant._held_cmd = (2.0, 1000.0, 0.0, float(plant.core.stamp_ns))  # passive, answers this step
+        plant._last_progress = _time.monotonic() - 0.3  # the sweep is 0.3 s late
+        plant._on_watchdog()
+        assert plant.core.k == step + 1 and not plant._waiting_sweep
+        plant._on_watchdog()  # the next tick: the controller is not late
+        assert not plant.in_failsafe and plant.failsafe_entries == 0
+    finally:
+        plant.destroy_node()

@@ -235,6 +235,10 @@ class PlantNode(Node):
         self._last_progress = time.monotonic()
         if self._pending_segment is not None and not self._controlled:
             self._apply_segment()
+        self._serve_held()
+
+    def _serve_held(self) -> None:
+        """Step on the command that answered this step while the plant waited for the sweep."""
         held, self._held_cmd = self._held_cmd, None
         if held is not None and int(held[3]) == self.core.stamp_ns:
             self._on_cmd_data(held)
@@ -247,7 +251,11 @@ class PlantNode(Node):
                 if not self._sweep_timeout_logged:
                     self.get_logger().warning("sweep did not answer a window report: going on without it")
                     self._sweep_timeout_logged = True
+                # The controller is not late: restart its clock and serve the answer that
+                # arrived while the plant waited (else the next tick enters fail-safe).
                 self._waiting_sweep = False
+                self._last_progress = now
+                self._serve_held()
             return
         if self._controlled and not self.in_failsafe and idle > self.config.failsafe_timeout_s:
             self.in_failsafe = True
