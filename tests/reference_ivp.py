@@ -1,0 +1,191 @@
+"""An independent reference for the ideal engine: the thesis laws integrated from rest
+with scipy's ``solve_ivp``, written apart from ``saq_plant.model`` and sharing no code
+with it (only scipy and numpy).
+
+The 4-state quarter car of Eqs. 2.7-2.8 (m1 x1'' = -K1 z - F_d, m2 x2'' = K1 z -
+K2 (x2 - x3) + F_d, z = x1 - x2, x3 = A sin wt) under the laws of Table 2.1 (and the groundhook
+mirror of type 1, F* = -c x2') with their gains in SI units.  Between events every force is smooth; each factor of the condition
+function (x1', z, vr = x1' - x2') is a terminal event, and the integration restarts in
+the new stage.  A continuous law (types 1, 3) locks the masses together at vr = 0
+(§2.5) while the holding force F_h = -(K1 z + m1 v') with v' = K2 (x3 - x2) / (m1 + m2)
+(Eq. 2.16) lies between 0 and the demanded force F* (c x1' for type 1, -alpha K1 z for
+type 3); the locked system is integrated until F_h reaches either end.  Periods are
+integrated until two successive ones agree (end state and peaks, ``tol``); the peaks
+of the last period come from the dense output, sampled and refined by a bounded
+scalar minimisation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import minimize_scalar
+
+LAW_FACTORS = {"type1": ("v1", "vr"), "type2star": ("v1", "vr"), "type2": ("v1", "vr"), "type3": ("z", "vr"),
+               "type4": ("z", "vr"), "groundhook": ("v2", "vr")}
+LAW_SIGN = {"type1": 1.0, "type2star": 1.0, "type2": 1.0, "type3": -1.0, "type4": -1.0, "groundhook": -1.0}
+CONTINUOUS = {"type1", "type3", "groundhook"}
+
+
+@dataclass
+class Result:
+    T_acc: float
+    T_susp: float
+    T_tire: float
+    periods: int
+
+
+class Reference:
+    def __init__(self, law: str, gains: dict[str, float], m1: float, m2: float, k1: float, k2: float,
+                 omega: float, amp: float) -> None:
+        self.law, self.g = law, gains
+        self.m1, self.m2, self.k1, self.k2 = m1, m2, k1, k2
+        self.w, self.a = omega, amp
+        self.T = 2.0 * math.pi / omega
+
+    # -- the law ---------------------------------------------------------------------
+    def factor(self, name: str, y: np.ndarray) -> float:
+        return {"v1": y[1], "v2": y[3], "z": y[0] - y[2], "vr": y[1] - y[3]}[name]
+
+    def on(self, y: np.ndarray) -> bool:
+        p = LAW_SIGN[self.law]
+        for f in LAW_FACTORS[self.law]:
+            p *= self.factor(f, y)
+        return p > 0.0
+
+    def demanded(self, y: np.ndarray) -> float:
+        """F* of a continuous law (applied in its 'on' stage)."""
+        if self.law == "type1":
+            return self.g["c"] * y[1]
+        if self.law == "groundhook":
+            return -self.g["c"] * y[3]
+        return -self.g["alpha_k1"] * (y[0] - y[2])
+
+    def force(self, y: np.ndarray, on: bool) -> float:
+        vr = y[1] - y[3]
+        if self.law in CONTINUOUS:
+            return self.demanded(y) if on else 0.0
+        if self.law in ("type2", "type2star"):
+            c0 = self.g.get("c0", 0.0)
+            return (self.g["c"] + c0) * vr if on else c0 * vr
+        return (self.g["c_on"] if on else self.g["c_off"]) * vr  # type4
+
+    # -- dynamics --------------------------------------------------------------------
+    def rhs(self, t: float, y: np.ndarray, on: bool) -> np.ndarray:
+        z = y[0] - y[2]
+        x3 = self.a * math.sin(self.w * t)
+        f = self.force(y, on)
+        return np.array([y[1], (-self.k1 * z - f) / self.m1, y[3],
+                         (self.k1 * z - self.k2 * (y[2] - x3) + f) / self.m2])
+
+    def locked_accel(self, t: float, y: np.ndarray) -> float:
+        return self.k2 * (self.a * math.sin(self.w * t) - y[2]) / (self.m1 + self.m2)
+
+    def holding(self, t: float, y: np.ndarray) -> float:
+        return -(self.k1 * (y[0] - y[2]) + self.m1 * self.locked_accel(t, y))
+
+    def rhs_locked(self, t: float, y: np.ndarray) -> np.ndarray:
+        v = self.locked_accel(t, y)
+        return np.array([y[1], v, y[3], v])
+
+    def lock_holds(self, t: float, y: np.ndarray) -> bool:
+        h, fs = self.holding(t, y), self.demanded(y)
+        return h * fs >= 0.0 and abs(h) <= abs(fs)
+
+    # -- one period --------------------------------------------------------------------
+    def period(self, t0: float, y0: np.ndarray, state: tuple[str, bool]) -> tuple[np.ndarray, tuple[str, bool], list]:
+        t, y, (kind, on) = t0, y0.copy(), state
+        t_end = t0 + self.T
+        segs = []
+        opts = dict(method="DOP853", rtol=1e-12, atol=1e-15, dense_output=True)
+        while t < t_end - 1e-15:
+            if kind == "locked":
+                def ev_zero(tt, yy):
+                    return self.holding(tt, yy)
+
+                def ev_full(tt, yy):
+                    return self.holding(tt, yy) - self.demanded(yy)
+
+                for e in (ev_zero, ev_full):
+                    e.terminal = True
+                sol = solve_ivp(self.rhs_locked, (t, t_end), y, events=(ev_zero, ev_full), **opts)
+            else:
+                evs = []
+                for name in LAW_FACTORS[self.law]:
+                    def ev(tt, yy, name=name):
+                        return self.factor(name, yy)
+
+                    ev.terminal = True
+                    evs.append(ev)
+                sol = solve_ivp(lambda tt, yy: self.rhs(tt, yy, on), (t, t_end), y, events=evs, **opts)
+            segs.append((kind, on, sol.sol, t, sol.t[-1]))
+            t_new, y_new = sol.t[-1], sol.y[:, -1].copy()
+            if sol.status == 1 and t_new < t_end:
+                if t_new - t < 1e-13 and kind != "locked":
+                    # re-triggered at the start: step over the surface with the old stage
+                    sol = solve_ivp(lambda tt, yy: self.rhs(tt, yy, on), (t, min(t + 1e-9, t_end)), y, **opts)
+                    t_new, y_new = sol.t[-1], sol.y[:, -1].copy()
+                kind, on = self.after_event(t_new, y_new, kind, on)
+                if kind == "locked":
+                    y_new[3] = y_new[1]  # exactly together
+            t, y = t_new, y_new
+        return y, (kind, on), segs
+
+    def after_event(self, t: float, y: np.ndarray, kind: str, on: bool) -> tuple[str, bool]:
+        if kind == "locked":
+            return "free", self.stage_just_after(t, y)
+        vr = y[1] - y[3]
+        if self.law in CONTINUOUS and abs(vr) < 1e-10 * max(1.0, abs(y[1])) and self.lock_holds(t, y):
+            return "locked", True
+        return "free", self.stage_just_after(t, y)
+
+    def stage_just_after(self, t: float, y: np.ndarray) -> bool:
+        """The stage an instant after ``t``: factors at zero move with their rate."""
+        h = 1e-9 * self.T
+        for on in (True, False):
+            yy = y + h * self.rhs(t, y, on)
+            if self.on(yy) == on:
+                return on
+        return self.on(y + h * self.rhs(t, y, self.on(y)))
+
+    # -- steady state ------------------------------------------------------------------
+    def peaks(self, segs: list) -> np.ndarray:
+        best = np.zeros(3)
+        for kind, on, dense, ta, tb in segs:
+            if tb <= ta:
+                continue
+
+            def quantities(tt: float) -> np.ndarray:
+                yy = dense(tt)
+                acc = self.locked_accel(tt, yy) if kind == "locked" else self.rhs(tt, yy, on)[1]
+                return np.array([abs(acc), abs(yy[0] - yy[2]), abs(yy[2] - self.a * math.sin(self.w * tt))])
+
+            ts = np.linspace(ta, tb, 200)
+            vals = np.array([quantities(tt) for tt in ts])
+            for q in range(3):
+                i = int(np.argmax(vals[:, q]))
+                lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, len(ts) - 1)]
+                v = vals[i, q]
+                if hi > lo:
+                    r = minimize_scalar(lambda tt: -quantities(tt)[q], bounds=(lo, hi), method="bounded",
+                                        options={"xatol": 1e-13 * self.T})
+                    v = max(v, -float(r.fun))
+                best[q] = max(best[q], v)
+        return best
+
+    def steady(self, tol: float = 1e-9, max_periods: int = 3000) -> Result:
+        y = np.zeros(4)
+        state = ("free", self.stage_just_after(0.0, y))
+        prev_y, prev_p = None, None
+        for k in range(1, max_periods + 1):
+            y, state, segs = self.period((k - 1) * self.T, y, state)
+            p = self.peaks(segs)
+            if prev_y is not None and np.max(np.abs(y - prev_y)) <= tol * np.max(np.abs(y)) \
+                    and np.max(np.abs(p - prev_p) / p) <= tol:
+                s = self.a * self.w
+                return Result(p[0] / s, p[1] / s, p[2] / s, k)
+            prev_y, prev_p = y, p
+        raise RuntimeError(f"{self.law} at {self.w} rad/s: no steady state in {max_periods} periods")
