@@ -130,6 +130,7 @@ class ControllerConfig:
         k1 = float(values.get("k1_N_m", 0.0)) or base.k1_N_m
         m2 = float(values.get("m2_kg", 0.0)) or base.m2_kg
         law_cls = law_class(str(values.get("law", "passive")))
+        law_cls.require_graph()
         gains = {g.name: values[g.name] for g in law_cls.gain_schema if g.name in values}
         choice = LawChoice.of(law_cls.name, gains, str(values.get("damper", "")), float(values.get("capacity", 1.0)))
         law = choice.build(omega1_rad_s=math.sqrt(k1 / m1), m1_kg=m1)

@@ -262,7 +262,7 @@ class _PeakStepper(PlantStepper):
 
     def set_excitation(self, omega_rad_s: float, amplitude_m: float) -> None:
         super().set_excitation(omega_rad_s, amplitude_m)
-        if not self._systems:
+        if not self.has_cached_systems:
             self._forms_cache.clear()
 
     def _forms(self, system: Any, mode: Any) -> tuple[np.ndarray, np.ndarray]:

@@ -32,7 +32,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol
 
-from saq_plant.model.signals import SIGNALS
+from saq_plant.model.signals import SIGNALS, condition_on
 
 __all__ = ["LawError", "DamperCharacteristic", "ForceSpec", "Gain", "Law", "GAIN_SCALES"]
 
@@ -129,6 +129,9 @@ class Law:
     signals: ClassVar[tuple[str, ...]] = ("vr",)
     gain_schema: ClassVar[tuple[Gain, ...]] = ()
     table_a4: ClassVar[Mapping[str, str | None]] = {}
+    #: The controller node can run it: its force reaches the plant as one held command
+    #: that the damper delivers where it dissipates (a force, or a coefficient/setting).
+    graph_ready: ClassVar[bool] = True
 
     def force_spec(self, on: bool) -> ForceSpec:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -145,11 +148,18 @@ class Law:
         return phi
 
     def is_on(self, signals: Mapping[str, float]) -> bool:
-        return not self.factors or self.condition(signals) > 0.0
+        return condition_on(self.phi_sign, [signals[f] for f in self.factors])
+
+    def stage_spec(self, signs: tuple[int, ...]) -> ForceSpec:
+        """The force of the stage whose factors have ``signs`` (+1/-1 each; 0 on a
+        surface counts as neither): the "on" or "off" force by Table 2.1's product rule.  A law with more than two stages (each
+        part clipped by its own condition) overrides this."""
+        return self.force_spec(condition_on(self.phi_sign, signs))
 
     def force(self, signals: Mapping[str, float]) -> float:
         """F_d for measured ``signals`` (a mapping with the keys of ``signals``)."""
-        return self.force_spec(self.is_on(signals)).evaluate(signals)
+        signs = tuple((signals[f] > 0.0) - (signals[f] < 0.0) for f in self.factors)  # 0 on a surface
+        return self.stage_spec(signs).evaluate(signals)
 
     def gains(self) -> dict[str, float]:
         """The SI gains in use (``run.yaml``'s ``law_gains``)."""
@@ -171,6 +181,13 @@ class Law:
         if spec.damper is not None:
             return "setting", 0.0, spec.damper
         return "viscous", float(spec.linear.get("vr", 0.0)), None
+
+    @classmethod
+    def require_graph(cls) -> None:
+        """``LawError`` naming ``law`` if the controller node cannot run this law."""
+        if not cls.graph_ready:
+            raise LawError(f"law: {cls.name} runs in the ideal engine only (the graph's damper command "
+                           "cannot carry its two-sided lock-up range yet)")
 
     @classmethod
     def gain(cls, name: str) -> Gain:
@@ -226,4 +243,5 @@ class Law:
                 for g in cls.gain_schema
             ],
             "table_a4": dict(cls.table_a4),
+            "engines": ["ideal", "graph"] if cls.graph_ready else ["ideal"],
         }

@@ -43,7 +43,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from .params import QuarterCarParams
-from .signals import SIGNALS, friction_conflict
+from .signals import SIGNALS, condition_on, friction_conflict
 
 __all__ = [
     "X1", "V1", "X2", "V2", "S", "C", "ONE", "U", "NSTATE",
@@ -77,6 +77,8 @@ class LawLike(Protocol):
     phi_sign: float
 
     def force_spec(self, on: bool) -> Any: ...
+
+    def stage_spec(self, signs: tuple[int, ...]) -> Any: ...
 
 
 def expm(A: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
@@ -131,10 +133,14 @@ class _LawChannel(_Channel):
         self.signal_forms = signal_forms
         self.n_factors = len(law.factors)
         self.factor_forms = [signal_forms[f] for f in law.factors]
-        self.on_spec = law.force_spec(True)
-        self.off_spec = law.force_spec(False)
+        # The force of every stage: one per sign pattern of the factors (on/off by Table
+        # 2.1's product rule for the thesis laws; a law may distinguish more stages).
+        patterns = [()]
+        for _ in law.factors:
+            patterns = [p + (s,) for p in patterns for s in (1, -1)]
+        self.stage_specs = {p: law.stage_spec(p) for p in patterns}
         breaks: set[float] = set()
-        for spec in (self.on_spec, self.off_spec):
+        for spec in self.stage_specs.values():
             if spec.damper is not None:
                 breaks.update(spec.damper.breakpoints_m_s())
         self.breakpoints = sorted(breaks)
@@ -144,12 +150,7 @@ class _LawChannel(_Channel):
         self._cache: dict[tuple[int, ...], np.ndarray] = {}
 
     def is_on(self, signs: Sequence[int]) -> bool:
-        if self.n_factors == 0:
-            return True
-        prod = self.law.phi_sign
-        for s in signs[: self.n_factors]:
-            prod *= s
-        return prod > 0
+        return condition_on(self.law.phi_sign, signs[: self.n_factors])
 
     def _spec_form(self, spec: Any, signs: Sequence[int]) -> np.ndarray:
         form = np.zeros(NSTATE)
@@ -171,8 +172,7 @@ class _LawChannel(_Channel):
         key = tuple(signs)
         form = self._cache.get(key)
         if form is None:
-            spec = self.on_spec if self.is_on(signs) else self.off_spec
-            form = self._spec_form(spec, signs)
+            form = self._spec_form(self.stage_specs[key[: self.n_factors]], signs)
             self._cache[key] = form
         return form
 
@@ -347,7 +347,7 @@ class QuarterCarSystem:
         M = self.M0.copy()
         ch = self.law_channel
         worst = np.zeros(NSTATE)
-        for spec in (ch.on_spec, ch.off_spec):
+        for spec in ch.stage_specs.values():
             for signs in self._all_break_regions():
                 form = ch._spec_form(spec, signs)
                 if np.abs(form[:4]).sum() > np.abs(worst[:4]).sum():

@@ -16,11 +16,11 @@ Pure Python: no numpy, no ROS.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 
-__all__ = ["Signal", "SIGNALS", "signal_names", "friction_conflict", "product_unit"]
+__all__ = ["Signal", "SIGNALS", "signal_names", "friction_conflict", "product_unit", "condition_on"]
 
 
 @dataclass(frozen=True)
@@ -84,3 +84,14 @@ def product_unit(names: tuple[str, ...]) -> str:
         return "1" if not seconds else f"1/s{_SUPERSCRIPT[seconds]}"
     out = f"m{_SUPERSCRIPT[metres]}"
     return out + (f"/s{_SUPERSCRIPT[seconds]}" if seconds else "")
+
+
+def condition_on(phi_sign: float, factors: Sequence[float]) -> bool:
+    """Table 2.1's rule: the "on" stage where Phi = phi_sign * prod(factors) > 0 (always
+    on without factors).  ``factors`` may be signal values or their signs."""
+    if not factors:
+        return True
+    phi = phi_sign
+    for f in factors:
+        phi *= f
+    return phi > 0.0

@@ -27,6 +27,7 @@ import numpy as np
 from .dampers import damper_model
 from .engine import C, NSTATE, ONE, S, U, V1, QuarterCarSystem, Simulator
 from .params import QuarterCarParams
+from .signals import condition_on
 
 __all__ = ["DamperCommand", "PlantStepper", "StepOutput", "FAILSAFE_KINDS", "SWITCH_SUBSTEPS"]
 
@@ -80,6 +81,9 @@ class _ViscousDevice:
     def reference_force_spec(self) -> _Spec:
         return self.force_spec(True)
 
+    def stage_spec(self, signs: tuple[int, ...]) -> _Spec:
+        return self.force_spec(condition_on(self.phi_sign, signs))
+
 
 @dataclass(frozen=True)
 class _ForceDevice:
@@ -95,6 +99,9 @@ class _ForceDevice:
 
     def reference_force_spec(self) -> _Spec:
         return _Spec({"u": 1.0})
+
+    def stage_spec(self, signs: tuple[int, ...]) -> _Spec:
+        return self.force_spec(condition_on(self.phi_sign, signs))
 
 
 @dataclass(frozen=True)
@@ -130,6 +137,11 @@ class PlantStepper:
             self.forget_signs()
         self.omega = float(omega_rad_s)
         self.amplitude = float(amplitude_m)
+
+    @property
+    def has_cached_systems(self) -> bool:
+        """Whether propagators for the current excitation are cached (cleared by a new one)."""
+        return bool(self._systems)
 
     def forget_signs(self) -> None:
         """Forget the surface signs (and sliding modes) the last step ended in.
