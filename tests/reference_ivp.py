@@ -6,10 +6,11 @@ The 4-state quarter car of Eqs. 2.7-2.8 (m1 x1'' = -K1 z - F_d, m2 x2'' = K1 z -
 K2 (x2 - x3) + F_d, z = x1 - x2, x3 = A sin wt) under the laws of Table 2.1 (and the groundhook
 mirror of type 1, F* = -c x2') with their gains in SI units.  Between events every force is smooth; each factor of the condition
 function (x1', z, vr = x1' - x2') is a terminal event, and the integration restarts in
-the new stage.  A continuous law (types 1, 3) locks the masses together at vr = 0
-(§2.5) while the holding force F_h = -(K1 z + m1 v') with v' = K2 (x3 - x2) / (m1 + m2)
-(Eq. 2.16) lies between 0 and the demanded force F* (c x1' for type 1, -alpha K1 z for
-type 3); the locked system is integrated until F_h reaches either end.  Periods are
+the new stage (a stage is the sign pattern of the factors).  A continuous law (types
+1, 3, groundhook, hybrid) locks the masses together at vr = 0 (§2.5) while the holding
+force F_h = -(K1 z + m1 v') with v' = K2 (x3 - x2) / (m1 + m2) (Eq. 2.16) lies between
+the law's forces just above and just below vr = 0 (for type 1: between 0 and c x1');
+the locked system is integrated until F_h reaches either end.  Periods are
 integrated until two successive ones agree (end state and peaks, ``tol``); the peaks
 of the last period come from the dense output, sampled and refined by a bounded
 scalar minimisation.
@@ -25,9 +26,9 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
 LAW_FACTORS = {"type1": ("v1", "vr"), "type2star": ("v1", "vr"), "type2": ("v1", "vr"), "type3": ("z", "vr"),
-               "type4": ("z", "vr"), "groundhook": ("v2", "vr")}
+               "type4": ("z", "vr"), "groundhook": ("v2", "vr"), "hybrid": ("v1", "v2", "vr")}
 LAW_SIGN = {"type1": 1.0, "type2star": 1.0, "type2": 1.0, "type3": -1.0, "type4": -1.0, "groundhook": -1.0}
-CONTINUOUS = {"type1", "type3", "groundhook"}
+CONTINUOUS = {"type1", "type3", "groundhook", "hybrid"}
 
 
 @dataclass
@@ -50,34 +51,36 @@ class Reference:
     def factor(self, name: str, y: np.ndarray) -> float:
         return {"v1": y[1], "v2": y[3], "z": y[0] - y[2], "vr": y[1] - y[3]}[name]
 
-    def on(self, y: np.ndarray) -> bool:
-        p = LAW_SIGN[self.law]
-        for f in LAW_FACTORS[self.law]:
-            p *= self.factor(f, y)
-        return p > 0.0
+    def signs(self, y: np.ndarray) -> tuple[int, ...]:
+        return tuple(1 if self.factor(f, y) > 0.0 else -1 for f in LAW_FACTORS[self.law])
 
-    def demanded(self, y: np.ndarray) -> float:
-        """F* of a continuous law (applied in its 'on' stage)."""
-        if self.law == "type1":
-            return self.g["c"] * y[1]
-        if self.law == "groundhook":
-            return -self.g["c"] * y[3]
-        return -self.g["alpha_k1"] * (y[0] - y[2])
-
-    def force(self, y: np.ndarray, on: bool) -> float:
+    def force(self, y: np.ndarray, stage: tuple[int, ...]) -> float:
+        """F_d in the stage whose factors have the signs ``stage``."""
         vr = y[1] - y[3]
-        if self.law in CONTINUOUS:
-            return self.demanded(y) if on else 0.0
+        if self.law == "hybrid":
+            s1, s2, sr = stage
+            c, b = self.g["c"], self.g["blend"]
+            return (b * c * y[1] if s1 * sr > 0 else 0.0) - ((1.0 - b) * c * y[3] if -s2 * sr > 0 else 0.0)
+        p = LAW_SIGN[self.law]
+        for s in stage:
+            p *= s
+        on = p > 0
+        if self.law == "type1":
+            return self.g["c"] * y[1] if on else 0.0
+        if self.law == "groundhook":
+            return -self.g["c"] * y[3] if on else 0.0
+        if self.law == "type3":
+            return -self.g["alpha_k1"] * (y[0] - y[2]) if on else 0.0
         if self.law in ("type2", "type2star"):
             c0 = self.g.get("c0", 0.0)
             return (self.g["c"] + c0) * vr if on else c0 * vr
         return (self.g["c_on"] if on else self.g["c_off"]) * vr  # type4
 
     # -- dynamics --------------------------------------------------------------------
-    def rhs(self, t: float, y: np.ndarray, on: bool) -> np.ndarray:
+    def rhs(self, t: float, y: np.ndarray, stage: tuple[int, ...]) -> np.ndarray:
         z = y[0] - y[2]
         x3 = self.a * math.sin(self.w * t)
-        f = self.force(y, on)
+        f = self.force(y, stage)
         return np.array([y[1], (-self.k1 * z - f) / self.m1, y[3],
                          (self.k1 * z - self.k2 * (y[2] - x3) + f) / self.m2])
 
@@ -91,27 +94,33 @@ class Reference:
         v = self.locked_accel(t, y)
         return np.array([y[1], v, y[3], v])
 
+    def side_forces(self, y: np.ndarray) -> tuple[float, float]:
+        """The forces just above and just below vr = 0 (the other factors' signs as at y)."""
+        base = self.signs(y)[:-1]  # vr is the last factor of every continuous law here
+        return self.force(y, base + (1,)), self.force(y, base + (-1,))
+
     def lock_holds(self, t: float, y: np.ndarray) -> bool:
-        h, fs = self.holding(t, y), self.demanded(y)
-        return h * fs >= 0.0 and abs(h) <= abs(fs)
+        h = self.holding(t, y)
+        fp, fm = self.side_forces(y)
+        return min(fp, fm) <= h <= max(fp, fm)
 
     # -- one period --------------------------------------------------------------------
-    def period(self, t0: float, y0: np.ndarray, state: tuple[str, bool]) -> tuple[np.ndarray, tuple[str, bool], list]:
+    def period(self, t0: float, y0: np.ndarray, state: tuple[str, tuple[int, ...]]) -> tuple[np.ndarray, tuple, list]:
         t, y, (kind, on) = t0, y0.copy(), state
         t_end = t0 + self.T
         segs = []
         opts = dict(method="DOP853", rtol=1e-12, atol=1e-15, dense_output=True)
         while t < t_end - 1e-15:
             if kind == "locked":
-                def ev_zero(tt, yy):
-                    return self.holding(tt, yy)
+                def ev_plus(tt, yy):
+                    return self.holding(tt, yy) - self.side_forces(yy)[0]
 
-                def ev_full(tt, yy):
-                    return self.holding(tt, yy) - self.demanded(yy)
+                def ev_minus(tt, yy):
+                    return self.holding(tt, yy) - self.side_forces(yy)[1]
 
-                for e in (ev_zero, ev_full):
+                for e in (ev_plus, ev_minus):
                     e.terminal = True
-                sol = solve_ivp(self.rhs_locked, (t, t_end), y, events=(ev_zero, ev_full), **opts)
+                sol = solve_ivp(self.rhs_locked, (t, t_end), y, events=(ev_plus, ev_minus), **opts)
             else:
                 evs = []
                 for name in LAW_FACTORS[self.law]:
@@ -134,22 +143,26 @@ class Reference:
             t, y = t_new, y_new
         return y, (kind, on), segs
 
-    def after_event(self, t: float, y: np.ndarray, kind: str, on: bool) -> tuple[str, bool]:
+    def after_event(self, t: float, y: np.ndarray, kind: str, stage: tuple[int, ...]) -> tuple[str, tuple[int, ...]]:
         if kind == "locked":
             return "free", self.stage_just_after(t, y)
         vr = y[1] - y[3]
         if self.law in CONTINUOUS and abs(vr) < 1e-10 * max(1.0, abs(y[1])) and self.lock_holds(t, y):
-            return "locked", True
+            return "locked", stage
         return "free", self.stage_just_after(t, y)
 
-    def stage_just_after(self, t: float, y: np.ndarray) -> bool:
-        """The stage an instant after ``t``: factors at zero move with their rate."""
+    def stage_just_after(self, t: float, y: np.ndarray) -> tuple[int, ...]:
+        """The stage an instant after ``t``: a stage whose own flow keeps it (factors at
+        zero move with their rate)."""
         h = 1e-9 * self.T
-        for on in (True, False):
-            yy = y + h * self.rhs(t, y, on)
-            if self.on(yy) == on:
-                return on
-        return self.on(y + h * self.rhs(t, y, self.on(y)))
+        n = len(LAW_FACTORS[self.law])
+        stages = [()]
+        for _ in range(n):
+            stages = [st + (s,) for st in stages for s in (1, -1)]
+        for stage in [self.signs(y)] + stages:
+            if self.signs(y + h * self.rhs(t, y, stage)) == stage:
+                return stage
+        return self.signs(y + h * self.rhs(t, y, self.signs(y)))
 
     # -- steady state ------------------------------------------------------------------
     def peaks(self, segs: list) -> np.ndarray:

@@ -1,7 +1,8 @@
 """The ideal engine against an independent reference (``tests/reference_ivp.py``:
 ``solve_ivp`` from rest with event restarts and the §2.5 lock-up, sharing no code with
 ``saq_plant.model``), for the thesis laws of Table 2.1 and §3.4.2 at their Fig. 3.25
-gains on the chalasani preset (Table 3.1), A = 10 mm.
+gains, and groundhook and hybrid at their defaults, on the chalasani preset (Table 3.1),
+A = 10 mm.
 
 Observed at the time of writing (max relative difference over T_acc, T_susp, T_tire):
 1e-12 .. 3e-9, and 3.8e-7 for type 4 at 30 rad/s (the reference's own stopping rule,
@@ -29,12 +30,14 @@ CASES = [
     ("type3", 2.0), ("type3", 8.16), ("type3", 20.0),
     ("type4", 8.16), ("type4", 30.0),
     ("groundhook", 15.0), ("groundhook", 30.0),  # beyond the thesis (Valášek et al. 1997), lock-up at 15
+    ("hybrid", 4.08), ("hybrid", 8.16), ("hybrid", 30.0),  # B = 0.5: two-sided lock-up range
 ]
 
 
 def _si_gains(law) -> dict[str, float]:
     """The law's SI gains under the reference's names."""
-    names = {"c_Ns_m": "c", "c0_Ns_m": "c0", "alpha_k1_N_m": "alpha_k1", "c_on_Ns_m": "c_on", "c_off_Ns_m": "c_off"}
+    names = {"c_Ns_m": "c", "c0_Ns_m": "c0", "alpha_k1_N_m": "alpha_k1", "c_on_Ns_m": "c_on", "c_off_Ns_m": "c_off",
+             "blend": "blend"}
     return {names[k]: v for k, v in law.gains().items()}
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from .base import ForceSpec, Gain, Law
 
-__all__ = ["GroundHook", "LAWS"]
+__all__ = ["GroundHook", "Hybrid", "LAWS"]
 
 
 @dataclass(frozen=True)
@@ -41,5 +41,48 @@ class GroundHook(Law):
         return ForceSpec({"v2": -self.c_Ns_m}) if on else ForceSpec({})
 
 
+@dataclass(frozen=True)
+class Hybrid(Law):
+    """Hybrid sky-hook/groundhook: F_d = B F_sky + (1 - B) F_gh, each part clipped by its
+    own condition (Ahmadian, Song & Southward, "No-jerk skyhook control methods for
+    semiactive suspensions", J. Vib. Acoust. 126, 2004; the hybrid of Ahmadian &
+    Pare, 2000): F_sky = c x1' where x1' vr > 0 (type 1, Eq. 2.9), F_gh = -c x2' where
+    -x2' vr > 0 (groundhook).  B = 1 is type 1, B = 0 groundhook, with the same c.
+
+    Three factors (x1', x2', vr), four stages (``stage_spec``).  Continuous: at vr = 0 the
+    damper locks up while the holding force lies between the forces on the two sides of
+    vr = 0, here [-(1 - B) c v, B c v] for the common velocity v > 0 (both signs).
+    """
+
+    c_Ns_m: float = 0.0
+    blend: float = 0.5
+    name = "hybrid"
+    title = "hybrid: B·sky-hook + (1−B)·groundhook, each where it dissipates (continuous)"
+    reference = "Ahmadian et al. 2004; B = 1: Eq. 2.9, B = 0: groundhook"
+    kind = "continuous"
+    factors = ("v1", "v2", "vr")
+    signals = ("v1", "v2", "vr")
+    gain_schema = (
+        Gain("zeta", "ζ", 0.707, 0.0, 100.0, "damping ratio of both parts, c = 2ζω₁m₁", "c_Ns_m"),
+        Gain("blend", "B", 0.5, 0.0, 1.0, "share of the sky-hook part (1: type 1, 0: groundhook)", "blend",
+             scale="as_is"),
+    )
+    graph_ready = False
+
+    def stage_spec(self, signs: tuple[int, ...]) -> ForceSpec:
+        s1, s2, sr = signs
+        linear: dict[str, float] = {}
+        if s1 * sr > 0:
+            linear["v1"] = self.blend * self.c_Ns_m
+        if -s2 * sr > 0:
+            linear["v2"] = -(1.0 - self.blend) * self.c_Ns_m
+        return ForceSpec(linear)
+
+    def force_spec(self, on: bool) -> ForceSpec:
+        """"On": both parts, unclipped -- the active reference force F_d* of Figs. 3.3-3.5."""
+        return ForceSpec({"v1": self.blend * self.c_Ns_m, "v2": -(1.0 - self.blend) * self.c_Ns_m}) if on \
+            else ForceSpec({})
+
+
 #: This module's laws, in listing order (the registry collects them).
-LAWS: tuple[type[Law], ...] = (GroundHook,)
+LAWS: tuple[type[Law], ...] = (GroundHook, Hybrid)
