@@ -226,7 +226,31 @@ def test_three_processes_write_the_same_csv_as_one(ros_context, tmp_path):
     _check_bag(tmp_path / "bag")
 
 
-def test_sigint_on_the_sweep_leaves_a_finalized_bag(tmp_path):
+def _wait_for_windows(context, n: int, timeout_s: float = 120.0) -> int:
+    """Block until the plant has reported ``n`` windows on /saq/period_peaks (the graph
+    is past discovery and in lockstep), or the timeout; returns how many were seen."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from std_msgs.msg import Float64MultiArray
+
+    from saq_plant.protocol import TOPIC_PERIOD_PEAKS
+
+    seen = []
+    probe = rclpy.create_node("window_probe", context=context)
+    probe.create_subscription(Float64MultiArray, TOPIC_PERIOD_PEAKS, seen.append, 100)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(probe)
+    try:
+        deadline = time.monotonic() + timeout_s
+        while len(seen) < n and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+    finally:
+        ex.shutdown(timeout_sec=1.0)
+        probe.destroy_node()
+    return len(seen)
+
+
+def test_sigint_on_the_sweep_leaves_a_finalized_bag(tmp_path, ros_context):
     logs = [open(tmp_path / f"{n}.log", "w") for n in ("plant", "controller")]
     procs = [_start([_exe("plant")], logs[0]),
              _start([_exe("controller"), "--ros-args", "-p", "law:=type4"], logs[1])]
@@ -236,7 +260,7 @@ def test_sigint_on_the_sweep_leaves_a_finalized_bag(tmp_path):
                                   "-p", "max_periods:=100000", "-p", "tol:=1e-12", "-p", "block_tol:=1e-12",
                                   "-p", f"bag_path:={bag}"],
                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=_env())
-        time.sleep(6.0)  # discovery plus a few simulated seconds
+        assert _wait_for_windows(ros_context, 10) >= 10  # discovery done, the sweep is recording
         assert sweep.poll() is None
         sweep.send_signal(signal.SIGINT)
         out, _ = sweep.communicate(timeout=60)
@@ -250,7 +274,7 @@ def test_sigint_on_the_sweep_leaves_a_finalized_bag(tmp_path):
     assert n > 100
 
 
-def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_complete(tmp_path):
+def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_complete(tmp_path, ros_context):
     from saq_plant.protocol import PERIOD_PEAKS_FIELDS, TOPIC_PERIOD_PEAKS
     from saq_sweep.bagio import BagReader
 
@@ -266,7 +290,7 @@ def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_comp
         sweep = subprocess.Popen([_exe("sweep"), "--ros-args", "-p", "omegas:=30", "-p", "max_periods:=100",
                                   "-p", "min_segment_s:=0.0", "-p", "tol:=1e-12", "-p", "block:=1000", "-p", f"bag_path:={bag}"],
                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=_env())
-        time.sleep(4.0)  # discovery and a few simulated seconds in lockstep
+        assert _wait_for_windows(ros_context, 30) >= 30  # in lockstep: 30 of the 100 windows done
         assert sweep.poll() is None and "FAIL-SAFE" not in plant_log.read_text()
         t_kill = time.time()
         ctl.send_signal(signal.SIGKILL)
