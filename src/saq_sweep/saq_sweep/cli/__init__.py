@@ -32,8 +32,9 @@ COMMANDS = {
     "make-rig-bag": "rigbag_cmd",
 }
 
-#: Errors that are the user's: each message starts with the parameter it names.
 def _user_errors() -> tuple[type[BaseException], ...]:
+    """The errors that are the user's: each message starts with the parameter it names.
+    Anything else is a bug and keeps its traceback."""
     from saq_controller.laws import LawError
     from saq_plant.model.params import ParameterError
 
