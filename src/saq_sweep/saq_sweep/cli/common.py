@@ -186,9 +186,8 @@ def graph_options(args: argparse.Namespace, **criteria: Any) -> Any:
     from ..graph import GraphOptions
 
     rate = args.control_rate if args.control_rate is not None else GraphOptions().control_rate_hz
-    return GraphOptions(control_rate_hz=rate, switch_time_s=args.switch_time,
-                        switch_timing=getattr(args, "switch_timing", None),
-                        v1_source=getattr(args, "v1_source", None), **criteria)
+    return GraphOptions(control_rate_hz=rate, switch_time_s=args.switch_time, switch_timing=args.switch_timing,
+                        v1_source=args.v1_source, **criteria)
 
 
 # ----------------------------------------------------------------------------- run.yaml
