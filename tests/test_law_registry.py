@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 from dataclasses import fields
+from pathlib import Path
 
 import pytest
 
@@ -220,3 +221,14 @@ def test_condition_function_units_follow_the_signal_table():
     assert product_unit(LAWS["type1"].factors) == "m²/s²"
     assert product_unit(LAWS["type4"].factors) == "m²/s"
     assert product_unit(("vr",)) == "m/s" and product_unit(()) == "1"
+
+
+def test_validate_takes_the_same_generated_law_options(tmp_path):
+    """``saq validate`` builds its law options from the registry too: a gain the law does
+    not have is one error line, before any bag is read or anything written."""
+    bag = Path(__file__).resolve().parents[1] / "bags" / "rig_synthetic" / "synthetic_passive_firm"
+    r = saq("validate", str(bag), "--law", "type1", "--alpha", "2",
+            "--out", str(tmp_path / "v"))
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert r.returncode == 2 and lines == ["saq validate: error: alpha: not a gain of law type1 (its gains: zeta)"]
+    assert not (tmp_path / "v").exists()
