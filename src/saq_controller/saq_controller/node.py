@@ -241,13 +241,12 @@ class ControllerCore:
             return None
         return round(best / dt * SWITCH_SUBSTEPS) * dt / SWITCH_SUBSTEPS  # 0 or dt at the grid's ends
 
-    @staticmethod
-    def _ahead(sig: dict[str, float], t: float) -> dict[str, float]:
-        """The law signals ``t`` seconds after the sample, to first order: z' = vr,
-        x1'' from the accelerometer, vr' from the backward difference of vr."""
-        vr_rate = sig.get("vr_rate", 0.0)
-        return {"z": sig["z"] + sig["vr"] * t, "vr": sig["vr"] + vr_rate * t,
-                "v1": sig["v1"] + sig["acc"] * t, "v2": sig["v2"] + (sig["acc"] - vr_rate) * t}
+    @classmethod
+    def _ahead(cls, sig: dict[str, float], t: float) -> dict[str, float]:
+        """The law signals ``t`` seconds after the sample, to first order with the rates
+        of :meth:`signal_rates` (a rate not known yet extrapolates nothing)."""
+        rates = cls.signal_rates(sig)
+        return {name: sig[name] + (rates[name] or 0.0) * t for name in rates}
 
     def _force_command(self, spec: Any, sig: dict[str, float], dt: float, seq: float) -> list[float]:
         """Continuous law, predicted timing: F* extrapolated to first order over the coming
