@@ -18,7 +18,7 @@ A law is one frozen dataclass subclass of :class:`Law` whose *class* attributes 
 and whose instance fields hold the SI gains.  ``force_spec(on)`` gives the damper force
 in the "on" (Phi > 0) and "off" (Phi < 0) stage as a linear combination of signals
 plus, optionally, a damper characteristic of vr.  The CLI flags, the controller's ROS
-parameters, ``run.yaml``, figure labels and ``saq laws`` are generated from these
+parameters, ``run.yaml``, the figures' unit of Phi and ``saq laws`` are generated from these
 declarations (``saq_controller.laws.registry``).
 
 Sign convention (Eq. 2.7): F_d > 0 pulls the sprung mass down and the unsprung mass up;
@@ -152,8 +152,9 @@ class Law:
 
     def stage_spec(self, signs: tuple[int, ...]) -> ForceSpec:
         """The force of the stage whose factors have ``signs`` (+1/-1 each; 0 on a
-        surface counts as neither): the "on" or "off" force by Table 2.1's product rule.  A law with more than two stages (each
-        part clipped by its own condition) overrides this."""
+        surface counts as neither): the "on" or "off" force by Table 2.1's product rule.
+        A law with more than two stages (each part clipped by its own condition)
+        overrides this."""
         return self.force_spec(condition_on(self.phi_sign, signs))
 
     def force(self, signals: Mapping[str, float]) -> float:

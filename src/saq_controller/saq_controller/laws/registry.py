@@ -2,7 +2,7 @@
 
 ``LAWS`` maps a law's name to its class (``saq_controller.laws.base.Law``), collected
 from the law modules in listing order.  From it come the CLI's ``--law`` choices and gain
-flags, the controller node's ROS parameters, ``run.yaml``'s gain options, figure labels
+flags, the controller node's ROS parameters, ``run.yaml``'s gain options, the figures' unit of Phi
 and ``saq laws``.  A new law is one class in a law module (listed in that module's
 ``LAWS`` tuple) plus its tests.
 """
@@ -105,16 +105,6 @@ class LawChoice:
     def ros_parameters(self) -> dict[str, Any]:
         """The controller node's law parameters for this choice (``saq_controller.node``)."""
         return {"law": self.name, **self.resolved_gains(), "damper": self.damper, "capacity": self.capacity}
-
-    def label(self) -> str:
-        """A figure label: the law and every gain with its symbol, e.g. 'type2star ζ=0.707 ζ₀=0.16'."""
-        law_cls = law_class(self.name)
-        parts = [self.name]
-        if self.damper:
-            parts.append(f"{self.damper} @{self.capacity:.0%}")
-        else:
-            parts += [f"{law_cls.gain(k).symbol}={v:g}" for k, v in self.resolved_gains().items()]
-        return " ".join(parts)
 
 
 def describe_laws() -> list[dict[str, Any]]:
