@@ -110,3 +110,16 @@ def test_graph_engine_refuses_it_with_one_line(tmp_path):
     assert r.returncode == 2 and len(lines) == 1, r.stderr
     assert lines[0].startswith("saq sweep: error: --engine: law: hybrid runs in the ideal engine only")
     assert not (tmp_path / "o").exists()
+
+
+def test_validate_refuses_it_before_reading_the_bag(tmp_path):
+    """``saq validate`` runs the model on the node graph: the same one line, nothing written."""
+    from pathlib import Path
+
+    bag = Path(__file__).resolve().parents[1] / "bags" / "rig_synthetic" / "synthetic_passive_firm"
+    r = subprocess.run([sys.executable, "-m", "saq_sweep.cli", "validate", str(bag), "--law", "hybrid",
+                        "--out", str(tmp_path / "v")], capture_output=True, text=True, timeout=120)
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert r.returncode == 2 and len(lines) == 1, r.stderr
+    assert lines[0].startswith("saq validate: error: --law: law: hybrid runs in the ideal engine only")
+    assert not (tmp_path / "v").exists()

@@ -14,12 +14,12 @@ import sys
 from pathlib import Path
 from typing import Any, NoReturn
 
-from saq_controller.laws import LAWS, LawChoice, LawError, gain_table
+from saq_controller.laws import LAWS, LawChoice, LawError, gain_table, law_class
 from saq_plant.model.params import PRESETS, SWITCH_TIMINGS, V1_SOURCES
 
 __all__ = [
     "CliError", "Parser", "omega_spec", "nonneg", "positive", "capacity", "check_out",
-    "add_law_options", "law_choice", "add_car_options", "resolve_params", "add_graph_options", "graph_options",
+    "add_law_options", "law_choice", "require_graph_law", "add_car_options", "resolve_params", "add_graph_options", "graph_options",
     "versions", "DAMPER_SETTINGS",
 ]
 
@@ -130,6 +130,14 @@ def law_choice(args: argparse.Namespace) -> LawChoice:
         return LawChoice.of(args.law, gains, args.damper, args.capacity)
     except LawError as exc:
         raise CliError(str(exc)) from None
+
+
+def require_graph_law(choice: LawChoice, flag: str) -> None:
+    """``CliError`` (naming ``flag``) before anything runs if the node graph cannot run the law."""
+    try:
+        law_class(choice.name).require_graph()
+    except LawError as exc:
+        raise CliError(f"{flag}: {exc}") from None
 
 
 def law_options_record(args: argparse.Namespace) -> dict[str, Any]:

@@ -11,10 +11,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from saq_controller.laws import LawError
-
 from .common import (CliError, add_car_options, add_graph_options, add_law_options, check_out, law_choice,
-                     law_options_record, nonneg, omega_spec, positive, resolve_params, versions)
+                     law_options_record, nonneg, omega_spec, positive, require_graph_law, resolve_params, versions)
 
 __all__ = ["register", "run", "history_csv"]
 
@@ -89,10 +87,7 @@ def run(args: argparse.Namespace) -> int:
                        f"(its surface {SIGNALS[clash].symbol} = 0 is the friction surface)")
     omegas = [float(w) for w in log_omegas(start, stop, n)]
     if args.engine == "graph":
-        try:
-            type(law).require_graph()
-        except LawError as exc:
-            raise CliError(f"--engine: {exc}") from None
+        require_graph_law(choice, "--engine")
         from ..graph import graph_sweep_record  # ROS imports only for the graph engine
         from .common import graph_options
 

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from .common import (CliError, add_car_options, add_graph_options, add_law_options, check_out, graph_options,
-                     law_choice, resolve_params)
+                     law_choice, require_graph_law, resolve_params)
 
 __all__ = ["register", "run"]
 
@@ -41,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     check_out(args.out)
     params = resolve_params(args)
     law = law_choice(args)
+    require_graph_law(law, "--law")  # the model runs on the node graph
     try:
         mapping = TopicMapping.from_yaml(args.mapping) if args.mapping is not None else None
     except MappingError as exc:
