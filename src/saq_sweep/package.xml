@@ -19,8 +19,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- mcap, mcap-ros2-support and rosbags have no common rosdep key: pip install them
-       (requirements.txt) in the environment that runs ros2. -->
+  <!-- mcap, mcap-ros2-support, rosbags and Dask distributed (saq design) have no common
+       rosdep key: pip install them (requirements.txt) in the environment that runs ros2. -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -17,13 +17,14 @@ setup(
     ],
     install_requires=[
         'numpy>=1.24',
-        'scipy>=1.10',
+        'scipy>=1.15',  # scipy.stats.qmc.LatinHypercube(rng=)
         'pyyaml>=6',
         'matplotlib>=3.6',
         'mcap>=1.1',
         'mcap-ros2-support>=0.5',
         'rosbags>=0.9.20',
         'tqdm>=4.60',
+        'distributed>=2024.1',
         'saq_plant',
         'saq_controller',
     ],

@@ -32,6 +32,7 @@ COMMANDS = {
     "compare": "compare_cmd",
     "road": "road_cmd",
     "road-study": "road_study_cmd",
+    "design": "design_cmd",
     "validate": "validate_cmd",
     "make-rig-bag": "rigbag_cmd",
 }

@@ -4,4 +4,5 @@ import sys
 
 from saq_sweep.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":  # not when Dask's spawned workers import it as __mp_main__
+    sys.exit(main())

@@ -1,0 +1,128 @@
+"""Where a design search runs: in this process, or on Dask distributed.
+
+* ``none``: serial, in this process (Dask is not imported).
+* ``local``: a ``distributed.LocalCluster`` of one single-threaded worker process per
+  core (``--workers``), every address on 127.0.0.1, no dashboard.
+* ``tcp://HOST:PORT``: a running scheduler (``dask scheduler``, dask-jobqueue,
+  dask-kubernetes; the README says how), whose workers have SAQ installed.
+
+The problem (``DesignProblem``: the car, the law, the metrics) is sent to every worker
+once (``Client.scatter(..., broadcast=True)``); a task then carries only its designs'
+indices and gains, and the code it runs (``evaluate_chunk``) is imported on the worker
+from the installed packages -- pickled by reference, not shipped per task.  Designs are
+chunked so that Dask's per-task cost (about a millisecond; ``benchmarks/bench_design.py``
+measures it) stays small next to the work: :func:`chunk_size`.
+
+Results do not depend on where they ran: each design is computed by the same pure
+function from the same inputs, whatever process holds it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import re
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from .problem import DesignError, DesignProblem, DesignRow, evaluate_chunk
+
+__all__ = ["SchedulerError", "parse_scheduler", "chunk_size", "Executor", "open_executor", "chunks_of",
+           "TARGET_CHUNK_S"]
+
+#: Seconds of work a chunk aims at: Dask's ~1 ms per task is then ~0.5 % overhead.
+TARGET_CHUNK_S = 0.2
+
+
+class SchedulerError(DesignError):
+    """The scheduler cannot be reached or has no workers."""
+
+
+def parse_scheduler(text: str) -> str:
+    """``none``, ``local`` or ``tcp://HOST:PORT``."""
+    if text in ("none", "local"):
+        return text
+    if re.fullmatch(r"tcp://[A-Za-z0-9_.\-\[\]:]+:\d{1,5}", text):
+        return text
+    raise SchedulerError(f"--scheduler: expected none, local or tcp://HOST:PORT, got {text!r}")
+
+
+def chunk_size(n_designs: int, workers: int, seconds_per_design: float) -> int:
+    """Designs per task: enough for ``TARGET_CHUNK_S`` of work, but at least four tasks
+    per worker (so that the last tasks do not leave workers idle) when there are enough
+    designs."""
+    if n_designs <= 0:
+        return 1
+    want = math.ceil(TARGET_CHUNK_S / max(seconds_per_design, 1e-6))
+    spread = math.ceil(n_designs / max(1, 4 * workers))
+    return max(1, min(want, spread))
+
+
+def chunks_of(items: Sequence[Any], size: int) -> list[list[Any]]:
+    return [list(items[k:k + size]) for k in range(0, len(items), size)]
+
+
+@dataclass
+class Executor:
+    """Runs chunks of designs; ``client`` is None for the serial executor."""
+
+    scheduler: str
+    workers: int
+    client: Any = None
+
+    def run(self, problem: DesignProblem, chunks: Sequence[Sequence[tuple[int, tuple[float, ...]]]]
+            ) -> Iterator[list[DesignRow]]:
+        """Each chunk's rows, as chunks finish (any order)."""
+        if self.client is None:
+            for c in chunks:
+                yield evaluate_chunk(problem, c)
+            return
+        from distributed import as_completed
+
+        shared = self.client.scatter(problem, broadcast=True, hash=False)
+        futures = [self.client.submit(evaluate_chunk, shared, list(c), pure=False) for c in chunks]
+        try:
+            for fut in as_completed(futures):
+                yield fut.result()
+        finally:  # interrupted (Ctrl-C, or the caller stopped): nothing left running
+            self.client.cancel(futures)
+
+    def record(self) -> dict[str, Any]:
+        return {"scheduler": self.scheduler, "workers": self.workers}
+
+
+@contextlib.contextmanager
+def open_executor(scheduler: str, workers: int | None, *, connect_timeout_s: float = 10.0,
+                  workers_timeout_s: float = 60.0) -> Iterator[Executor]:
+    """The executor of ``--scheduler`` (``parse_scheduler``); ``SchedulerError`` when a
+    ``tcp://`` scheduler cannot be reached or no worker joins it."""
+    if scheduler == "none":
+        yield Executor("none", 1)
+        return
+    from distributed import Client, LocalCluster
+
+    if scheduler == "local":
+        from ..forkmap import default_jobs
+
+        n = workers or default_jobs()
+        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+                Client(cluster) as client:
+            yield Executor("local", n, client)
+        return
+    try:
+        client = Client(scheduler, timeout=f"{connect_timeout_s}s")
+    except (OSError, TimeoutError) as exc:
+        raise SchedulerError(f"--scheduler: no Dask scheduler answers at {scheduler} ({exc})") from None
+    try:
+        try:
+            client.wait_for_workers(workers or 1, timeout=workers_timeout_s)
+        except TimeoutError:
+            raise SchedulerError(f"--scheduler: {scheduler} has no {workers or 1} worker(s) after "
+                                 f"{workers_timeout_s:g} s") from None
+        n = len(client.scheduler_info().get("workers", {}))
+        yield Executor(scheduler, n, client)
+    finally:
+        client.close()
