@@ -32,8 +32,12 @@ from .problem import DesignError, DesignProblem, DesignRow, evaluate_chunk
 __all__ = ["SchedulerError", "parse_scheduler", "chunk_size", "Executor", "open_executor", "chunks_of",
            "TARGET_CHUNK_S"]
 
-#: Seconds of work a chunk aims at: Dask's ~1 ms per task is then ~0.5 % overhead.
+#: Seconds of work a chunk aims at, at least: Dask's ~1 ms per task is then ~0.5 % overhead.
 TARGET_CHUNK_S = 0.2
+#: Tasks per second the scheduler is asked for, at most: a tenth of the ~1 000 per second
+#: that its ~1 ms per task allows (distributed.dask.org), so that it never limits a large
+#: cluster (with 1 000 workers a chunk holds >= 10 s of work).
+MAX_TASK_RATE_HZ = 100.0
 
 
 class SchedulerError(DesignError):
@@ -50,12 +54,14 @@ def parse_scheduler(text: str) -> str:
 
 
 def chunk_size(n_designs: int, workers: int, seconds_per_design: float) -> int:
-    """Designs per task: enough for ``TARGET_CHUNK_S`` of work, but at least four tasks
-    per worker (so that the last tasks do not leave workers idle) when there are enough
+    """Designs per task: enough for ``TARGET_CHUNK_S`` of work and for at most
+    ``MAX_TASK_RATE_HZ`` tasks per second over all workers, but at least four tasks per
+    worker (so that the last tasks do not leave workers idle) when there are enough
     designs."""
     if n_designs <= 0:
         return 1
-    want = math.ceil(TARGET_CHUNK_S / max(seconds_per_design, 1e-6))
+    target_s = max(TARGET_CHUNK_S, workers / MAX_TASK_RATE_HZ)
+    want = math.ceil(target_s / max(seconds_per_design, 1e-6))
     spread = math.ceil(n_designs / max(1, 4 * workers))
     return max(1, min(want, spread))
 

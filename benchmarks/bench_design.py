@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Speed benchmark of ``saq design``: the same design search serially and on a Dask
+``LocalCluster`` (issue 13, must-show 3), in the same process, and Dask's per-task cost.
+
+Case: type 4 on the chalasani car (Table 3.1), a 20 x 20 grid of zeta_on (0.1-2, log) x
+zeta_off (0.01-0.5, log) = 400 designs, objectives ``acc_peak,tire_peak`` over
+``--omega`` (default 1:150:10, a quarter of the 40-frequency band, to keep the
+benchmark near 3 minutes on 2 cores; ``--omega 1:150:40`` is the full band).
+
+* serial: ``saq_sweep.design.search.run_designs`` with the serial executor (no Dask).
+* local: the same with ``--workers`` (default 2) single-threaded worker processes of a
+  ``distributed.LocalCluster`` on 127.0.0.1, chunks sized by ``execute.chunk_size``;
+  the cluster's start is timed apart and reported (it is paid once per command).
+* The rows of both must be equal (the benchmark checks it).
+* Per-task cost: ``--noop`` (default 2000) no-op tasks through the same cluster
+  (``client.map`` + ``gather``), wall time / tasks: what a task costs the scheduler and
+  workers beyond its work; and the round trip of one no-op task (median of 50).
+* The design search's own overhead: local wall x workers - serial wall, per task.
+
+Prints one table and a scaling estimate to ``--cores`` cores (default 1000) from the
+measured time per design and Dask's per-task cost (README "saq design").
+
+Usage: .venv/bin/python benchmarks/bench_design.py [--workers 2] [--omega 1:150:10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import os
+import statistics
+import time
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+
+def _noop(x: int) -> int:
+    return x
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--omega", default="1:150:10")
+    ap.add_argument("--n", type=int, default=20, help="grid points per gain (n x n designs)")
+    ap.add_argument("--noop", type=int, default=2000)
+    ap.add_argument("--cores", type=int, default=1000)
+    args = ap.parse_args()
+
+    from distributed import Client, LocalCluster
+
+    from saq_plant.model.params import preset
+    from saq_plant.model.steady import log_omegas
+    from saq_sweep.design.execute import Executor, chunk_size
+    from saq_sweep.design.problem import DesignProblem, DesignSpace, parse_grid, parse_metric
+    from saq_sweep.design.search import run_designs
+
+    start, stop, n = args.omega.split(":")
+    space = DesignSpace((parse_grid(f"zeta_on=0.1:2:{args.n}:log"), parse_grid(f"zeta_off=0.01:0.5:{args.n}:log")))
+    problem = DesignProblem(preset("chalasani"), "type4", space.gains, (), "", 1.0,
+                            (parse_metric("acc_peak"), parse_metric("tire_peak")),
+                            omegas_rad_s=tuple(float(w) for w in log_omegas(float(start), float(stop), int(n))))
+    items = list(enumerate(space.designs()))
+    print(f"bench_design: type4 on chalasani, {len(items)} designs, objectives acc_peak,tire_peak, "
+          f"omega {args.omega}; {args.workers} workers")
+
+    serial_rows: list = []
+    t0 = time.perf_counter()
+    run_designs(problem, items, Executor("none", 1), serial_rows.append)
+    serial_s = time.perf_counter() - t0
+    per_design_s = serial_s / len(items)
+
+    t0 = time.perf_counter()
+    cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    client = Client(cluster)
+    start_s = time.perf_counter() - t0
+    try:
+        local_rows: list = []
+        t0 = time.perf_counter()
+        stats = run_designs(problem, items, Executor("local", args.workers, client), local_rows.append)
+        local_s = time.perf_counter() - t0
+        same = sorted(serial_rows, key=lambda r: r.index) == sorted(local_rows, key=lambda r: r.index)
+
+        client.gather(client.map(_noop, range(100), pure=False))  # warm
+        t0 = time.perf_counter()
+        client.gather(client.map(_noop, range(args.noop), pure=False))
+        noop_s = (time.perf_counter() - t0) / args.noop
+        trips = []
+        for k in range(50):
+            t0 = time.perf_counter()
+            client.submit(_noop, k, pure=False).result()
+            trips.append(time.perf_counter() - t0)
+        trip_s = statistics.median(trips)
+    finally:
+        client.close()
+        cluster.close()
+
+    speedup = serial_s / local_s
+    overhead_task_s = max(0.0, local_s * args.workers - serial_s) / max(1, stats["tasks"])
+    print()
+    print("| run | wall s | designs/s | speed-up |")
+    print("|---|---|---|---|")
+    print(f"| serial (no Dask) | {serial_s:.2f} | {len(items) / serial_s:.2f} | 1.00 |")
+    print(f"| LocalCluster, {args.workers} workers (start {start_s:.2f} s not included) | {local_s:.2f} | "
+          f"{len(items) / local_s:.2f} | {speedup:.2f} |")
+    print(f"| LocalCluster, start included | {local_s + start_s:.2f} | {len(items) / (local_s + start_s):.2f} | "
+          f"{serial_s / (local_s + start_s):.2f} |")
+    print()
+    print(f"rows equal (serial vs local): {same}")
+    print(f"chunks: {stats['chunk_designs']} designs per task, {stats['tasks']} tasks; "
+          f"{per_design_s * 1e3:.0f} ms per design (serial)")
+    print(f"Dask per task: {noop_s * 1e3:.2f} ms throughput-bound ({args.noop} no-op tasks), "
+          f"{trip_s * 1e3:.2f} ms one round trip (median of 50); the search's own overhead "
+          f"{overhead_task_s * 1e3:.1f} ms per task (local wall x workers - serial wall)")
+    # Scaling estimate: the scheduler is one process; Dask states about 1 ms per task
+    # (distributed.dask.org), the no-op figure above is this machine's.
+    per_task_s = max(noop_s, 1e-3)
+    chunk = chunk_size(10 ** 9, args.cores, per_design_s)
+    task_s = chunk * per_design_s
+    demand = args.cores / task_s  # tasks per second the cores ask for
+    busy = demand * per_task_s
+    eff = 1.0 / (1.0 + per_task_s / task_s) if busy < 1.0 else 1.0 / busy
+    print(f"scaling to {args.cores} cores: chunk_size gives {chunk} designs per task ({task_s:.1f} s of work); "
+          f"the cores ask for {demand:.0f} tasks/s, the scheduler at {per_task_s * 1e3:.1f} ms per task is "
+          f"{100 * min(busy, 1.0):.0f} % busy; estimated efficiency {100 * eff:.0f} %, "
+          f"{args.cores * eff / per_design_s:.0f} designs/s")
+    n_chunk1 = args.cores / per_design_s * per_task_s
+    print(f"  (with one design per task the scheduler would need {100 * n_chunk1:.0f} % of its capacity: "
+          f"{'the bottleneck' if n_chunk1 > 1 else 'fine'})")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
