@@ -7,13 +7,18 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_transmissibility", "save_figure_atomic"]
+__all__ = ["plot_transmissibility", "save_figure_atomic", "draw_overlay", "plot_overlay"]
 
 PANELS = (
     ("T_acc", r"$|\ddot x_1 / \dot x_3|$  [1/s]", "sprung mass acceleration"),
     ("T_susp", r"$|(x_1 - x_2) / \dot x_3|$  [s]", "suspension deflection"),
     ("T_tire", r"$|(x_2 - x_3) / \dot x_3|$  [s]", "tire deflection"),
 )
+
+
+#: x-axis label of every transmissibility plot.
+OMEGA_LABEL = r"excitation frequency $\omega$  [rad/s]"
+_PANEL_TITLES = {attr: name for attr, _, name in PANELS}
 
 
 def save_figure_atomic(fig: "object", path: Path, dpi: int = 120) -> Path:
@@ -78,7 +83,7 @@ def plot_transmissibility(
         ax.set_ylabel(ylabel)
         ax.set_title(name, fontsize=9, loc="left")
         ax.grid(True, which="both", alpha=0.3)
-    axes[-1, 0].set_xlabel(r"excitation frequency $\omega$  [rad/s]")
+    axes[-1, 0].set_xlabel(OMEGA_LABEL)
     axes[0, 0].legend(fontsize=7)
     if title:
         fig.suptitle(title, fontsize=10)
@@ -86,3 +91,55 @@ def plot_transmissibility(
     out = save_figure_atomic(fig, path)
     plt.close(fig)
     return out
+
+
+def draw_overlay(data: "object") -> "object":
+    """The figure of a ``saq plot`` overlay (``saq_sweep.offline.csvplot.Overlay``): one
+    panel per y column, stacked, sharing x; one line, marker set or bar group per series,
+    in the style of :func:`plot_transmissibility` (gaps where a row did not converge).
+    The caller saves (:func:`save_figure_atomic`) and closes it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels = data.panels  # type: ignore[attr-defined]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7.0, 3.0 * len(panels)), sharex=True, squeeze=False)
+    for ax, panel in zip(axes[:, 0], panels):
+        if data.style == "bar":  # type: ignore[attr-defined]
+            cats = list(dict.fromkeys(c for s in panel.series for c in s.x))
+            width = 0.8 / max(1, len(panel.series))
+            for k, s in enumerate(panel.series):
+                pos = [cats.index(c) + (k - (len(panel.series) - 1) / 2) * width for c in s.x]
+                ax.bar(pos, s.y, width=width, label=s.label)
+            ax.set_xticks(range(len(cats)), cats, rotation=30 if len(cats) > 4 else 0, ha="right" if len(cats) > 4 else "center")
+        else:
+            fmt = "o" if data.style == "scatter" else "-"  # type: ignore[attr-defined]
+            for s in panel.series:
+                (line,) = ax.plot(s.x, s.y, fmt, ms=4, label=s.label)
+                if s.gaps:
+                    bad = np.isnan(s.y)
+                    ax.plot(np.asarray(s.x)[bad], np.full(int(bad.sum()), 0.03), "x", color=line.get_color(),
+                            transform=ax.get_xaxis_transform(), clip_on=False, label=f"{s.label}: no steady state")
+            if data.logx:  # type: ignore[attr-defined]
+                ax.set_xscale("log")
+        if data.logy:  # type: ignore[attr-defined]
+            ax.set_yscale("log")
+        ax.set_ylabel(panel.ylabel)
+        ax.set_title(_PANEL_TITLES.get(panel.column, ""), fontsize=9, loc="left")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[-1, 0].set_xlabel(data.xlabel)  # type: ignore[attr-defined]
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_overlay(data: "object", path: Path) -> Path:
+    """:func:`draw_overlay`, saved atomically to ``path`` (png, pdf or svg by its suffix)."""
+    import matplotlib.pyplot as plt
+
+    fig = draw_overlay(data)
+    try:
+        return save_figure_atomic(fig, path)
+    finally:
+        plt.close(fig)

@@ -34,6 +34,7 @@ COMMANDS = {
     "road-study": "road_study_cmd",
     "validate": "validate_cmd",
     "make-rig-bag": "rigbag_cmd",
+    "plot": "plot_cmd",
 }
 
 def _user_errors() -> tuple[type[BaseException], ...]:
