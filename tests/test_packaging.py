@@ -25,7 +25,8 @@ LIB_EXES = {
     'saq_plant': {'plant': ('saq_plant.node', 'main')},
     'saq_controller': {'controller': ('saq_controller.node', 'main')},
     'saq_sweep': {'sweep': ('saq_sweep.node', 'main'),
-                  'replay': ('saq_sweep.replay_node', 'main')},
+                  'replay': ('saq_sweep.replay_node', 'main'),
+                  'live': ('saq_sweep.live_node', 'main')},
 }
 # package -> {console script: 'module:function'}
 CONSOLE_SCRIPTS = {
@@ -33,6 +34,7 @@ CONSOLE_SCRIPTS = {
     'saq_controller': {'controller': 'saq_controller.node:main'},
     'saq_sweep': {'sweep': 'saq_sweep.node:main',
                   'replay': 'saq_sweep.replay_node:main',
+                  'live': 'saq_sweep.live_node:main',
                   'saq': 'saq_sweep.cli:main'},
 }
 COMMON_EXEC_DEPENDS = {'rclpy', 'std_msgs', 'sensor_msgs', 'rosgraph_msgs',

@@ -13,7 +13,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         # pip ignores setup.cfg's install_scripts: ship `ros2 run` launchers too.
-        ('lib/' + package_name, ['lib_scripts/sweep', 'lib_scripts/replay']),
+        ('lib/' + package_name, ['lib_scripts/sweep', 'lib_scripts/replay', 'lib_scripts/live']),
     ],
     install_requires=[
         'numpy>=1.24',
@@ -24,6 +24,7 @@ setup(
         'mcap-ros2-support>=0.5',
         'rosbags>=0.9.20',
         'tqdm>=4.60',
+        'foxglove-sdk>=0.30',
         'saq_plant',
         'saq_controller',
     ],
@@ -38,6 +39,7 @@ setup(
         'console_scripts': [
             'sweep = saq_sweep.node:main',
             'replay = saq_sweep.replay_node:main',
+            'live = saq_sweep.live_node:main',
             'saq = saq_sweep.cli:main',
         ],
     },

@@ -35,6 +35,7 @@ COMMANDS = {
     "validate": "validate_cmd",
     "make-rig-bag": "rigbag_cmd",
     "plot": "plot_cmd",
+    "live": "live_cmd",
 }
 
 def _user_errors() -> tuple[type[BaseException], ...]:
