@@ -48,7 +48,7 @@ def throughput(a: argparse.Namespace) -> int:
 
     p = preset("chalasani")
     law = _law(a.law)
-    ideal_law = law.build(omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    ideal_law = law.build(p)
     # tol 0, block > windows and no minimum segment time: exactly `windows`
     # periods (not_converged expected)
     kw = dict(options=GraphOptions(max_periods=a.windows, min_segment_s=0.0, tol=0.0, block=a.windows + 1,
@@ -217,7 +217,7 @@ def accuracy_table(a: argparse.Namespace) -> int:
     print("|---|---|---|---|" + "---|" * len(rates))
     for name in a.laws.split(","):
         law = _law(name)
-        ideal_law = law.build(omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+        ideal_law = law.build(p)
         ideal = [steady_state(p, ideal_law, w, 0.01) for w in omegas]
         runs = {}
         for rate in rates:
