@@ -296,3 +296,16 @@ def test_saq_live_command_states_its_url_and_refuses_a_bad_port() -> None:
     proc = subprocess.run([sys.executable, "-m", "saq_sweep.cli", "live", "--port", "70000"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and proc.stderr.strip() == "saq live: error: --port: must be <= 65535 (got 70000)"
+
+
+def test_a_host_name_is_refused_before_any_lookup() -> None:
+    """A name would be resolved through DNS (traffic off the machine): only IP literals."""
+    from saq_sweep.live import LiveBridge, check_host
+
+    assert check_host("127.0.0.1") == "127.0.0.1" and check_host("::1") == "::1"
+    with pytest.raises(ValueError, match="^host: must be an IP address"):
+        LiveBridge("nohost.invalid", 0)
+    proc = subprocess.run([sys.executable, "-m", "saq_sweep.cli", "live", "--host", "nohost.invalid", "--port", "0"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and proc.stderr.startswith("saq live: error: --host: must be an IP address")
+    assert proc.stderr.count("\n") == 1

@@ -47,7 +47,7 @@ from typing import Any
 
 from saq_plant.protocol import DamperMode, decode_damper_cmd
 
-__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "CHANNELS", "LiveBridge", "states_message", "acceleration_message",
+__all__ = ["DEFAULT_HOST", "DEFAULT_PORT", "CHANNELS", "LiveBridge", "check_host", "states_message", "acceleration_message",
            "damper_cmd_message", "excitation_message", "period_peaks_message", "segment_message",
            "foxglove_layout", "layout_json"]
 
@@ -176,6 +176,21 @@ class _Subscriptions:
             self.lock.notify_all()
 
 
+def check_host(host: str) -> str:
+    """``host`` if it is an IP address literal (or ``localhost``): a name would be looked
+    up in DNS, i.e. traffic leaves the machine before anything is served."""
+    import ipaddress
+
+    if host == "localhost":
+        return host
+    try:
+        ipaddress.ip_address(host)
+    except ValueError:
+        raise ValueError(f"host: must be an IP address such as 127.0.0.1 (got {host!r}; names are not resolved)"
+                         ) from None
+    return host
+
+
 class LiveBridge:
     """A Foxglove WebSocket server with the SAQ live channels (its own foxglove Context).
 
@@ -189,6 +204,7 @@ class LiveBridge:
 
         if max_rate_hz < 0 or not math.isfinite(max_rate_hz):
             raise ValueError(f"max_rate_hz: must be a finite number >= 0 (got {max_rate_hz})")
+        check_host(host)
         self._interval = 1.0 / max_rate_hz if max_rate_hz > 0 else 0.0
         self._clock = clock
         self._subs = _Subscriptions()
