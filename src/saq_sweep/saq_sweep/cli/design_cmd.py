@@ -254,7 +254,7 @@ def _run(args: argparse.Namespace) -> int:
         executor_cm.__exit__(None, None, None)
     front = pareto_set(problem, rows)
     result = DesignResult(problem, tuple(rows), tuple(front), tuple(marked(problem, labelled, front)),
-                          ref_problem, tuple(reference))
+                          ref_problem, tuple(reference), tuple(a.log for a in space.axes))
     write_atomic(args.out / PARETO_CSV, rows_csv(problem, front))
     write_atomic(args.out / MARKS_CSV, rows_csv(problem, [m.row for m in result.marks], first="mark",
                                                 labels=[m.label for m in result.marks]))

@@ -139,6 +139,11 @@ def plot_gain_map(result: DesignResult, path: Path) -> Path:
                            s=20, label="no number (status)")
             ax.set_xlabel(g[0])
             ax.set_ylabel(g[1])
+        logs = tuple(result.log_gains) + (False,) * len(g)
+        if logs[0]:
+            ax.set_xscale("log")
+        if len(g) > 1 and logs[1]:
+            ax.set_yscale("log")
         for k, m in enumerate(result.marks):
             x = m.row.gains[0]
             y = m.row.values.get(key, np.nan) if len(g) == 1 else m.row.gains[1]

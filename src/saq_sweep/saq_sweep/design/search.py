@@ -115,3 +115,4 @@ class DesignResult:
     marks: tuple[Mark, ...]
     reference_problem: DesignProblem | None
     reference: tuple[DesignRow, ...]
+    log_gains: tuple[bool, ...] = ()  # per varied gain: spaced in its logarithm (the plots' axes)
