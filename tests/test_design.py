@@ -296,3 +296,20 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, args, needle):
     assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, r.stderr
     assert needle in r.stderr, r.stderr
     assert not out.exists()
+
+
+def test_the_local_cluster_binds_only_loopback():
+    """Scheduler, nannies, workers and their HTTP servers: every socket on 127.0.0.1."""
+    from sockets import process_sockets
+
+    from saq_sweep.design.execute import open_executor
+
+    with open_executor("local", 2) as ex:
+        pids = [os.getpid(), *ex.client.run(os.getpid).values()]
+        held = process_sockets(pids)
+    assert len(pids) == 3 and held
+    listening = [s for s in held if s[0].startswith("tcp") and s[2].endswith(":0")]
+    assert len(listening) >= 5  # scheduler + its HTTP server, a worker (and its HTTP server) each
+    for proto, local, remote in held:
+        assert local.startswith("127.0.0.1:"), (proto, local, remote)
+        assert remote.split(":")[0] in ("127.0.0.1", "0.0.0.0"), (proto, local, remote)

@@ -114,7 +114,7 @@ def open_executor(scheduler: str, workers: int | None, *, connect_timeout_s: flo
 
         n = workers or default_jobs()
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+                          dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, \
                 Client(cluster) as client:
             yield Executor("local", n, client)
         return
