@@ -15,7 +15,7 @@ import pytest
 
 from saq_controller.laws import make_law
 from saq_plant.model.dampers import damper_model
-from saq_plant.model.engine import QuarterCarSystem, Simulator
+from saq_plant.model.engine import C, NSTATE, ONE, QuarterCarSystem, Simulator
 from saq_plant.model.params import preset
 from saq_plant.model.steady import STATUSES, steady_state
 
@@ -296,9 +296,9 @@ def test_type3_alpha_above_one_stays_bounded(alpha):
     for w in (W1, 50.0):
         sysm = QuarterCarSystem(P, lw, w, 0.01)
         sim = Simulator(sysm, "exact")
-        y = np.zeros(8)
-        y[5] = 1.0  # cos(0)
-        y[6] = 1.0  # constant
+        y = np.zeros(NSTATE)
+        y[C] = 1.0  # cos(0)
+        y[ONE] = 1.0  # constant
         signs = sysm.initial_signs(y)
         zmax = []
         for _ in range(300):

@@ -5,13 +5,11 @@ F_d = B F_sky + (1 - B) F_gh, each part clipped by its own condition, on the Tab
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from saq_controller.laws import LAWS, make_law
+from saq_controller.laws import LAWS, LawChoice, make_law
 from saq_plant.model.params import preset
 from saq_plant.model.steady import STATUSES, log_omegas, steady_state
 
@@ -103,23 +101,31 @@ def test_damper_only_dissipates_and_locks_within_both_sides(blend):
     assert locked_somewhere
 
 
-def test_graph_engine_refuses_it_with_one_line(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "saq_sweep.cli", "sweep", "--engine", "graph", "--law", "hybrid",
-                        "--omega", "8:30:2", "--out", str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert r.returncode == 2 and len(lines) == 1, r.stderr
-    assert lines[0].startswith("saq sweep: error: --engine: law: hybrid runs in the ideal engine only")
-    assert not (tmp_path / "o").exists()
+@pytest.mark.timeout(600)
+def test_graph_matches_the_ideal_engine(ros_context):
+    """Both parts can act at once, one on each side of vr = 0: the controller sends the
+    pair (F+, F-) (``Law.side_forces``, mode FORCE_PAIR) and the plant's valve delivers
+    F+ while vr > 0, F- while vr < 0 and locks in between.  The graph at 1 kHz matches
+    the ideal engine within 1 % at 8.16 and 30 rad/s (the issue's bar is 2 %; observed
+    at the time of writing 1.6e-4 and 5.0e-3, T_acc at 30 rad/s: the held forces)."""
+    from saq_sweep.graph import run_graph
+
+    choice = LawChoice.of("hybrid")
+    run = run_graph(P, choice, [8.16, 30.0], 0.01, context=ros_context, timeout_s=500)
+    law = choice.build(P)
+    for g in run.results:
+        ideal = steady_state(P, law, g.omega_rad_s, 0.01)
+        assert ideal.converged and g.converged, (g.omega_rad_s, g.status, g.reason)
+        rel = max(abs(getattr(g, k) - getattr(ideal, k)) / getattr(ideal, k) for k in ("T_acc", "T_susp", "T_tire"))
+        assert rel < 0.01, (g.omega_rad_s, rel)
 
 
-def test_validate_refuses_it_before_reading_the_bag(tmp_path):
-    """``saq validate`` runs the model on the node graph: the same one line, nothing written."""
-    from pathlib import Path
-
-    bag = Path(__file__).resolve().parents[1] / "bags" / "rig_synthetic" / "synthetic_passive_firm"
-    r = subprocess.run([sys.executable, "-m", "saq_sweep.cli", "validate", str(bag), "--law", "hybrid",
-                        "--out", str(tmp_path / "v")], capture_output=True, text=True, timeout=120)
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert r.returncode == 2 and len(lines) == 1, r.stderr
-    assert lines[0].startswith("saq validate: error: --law: law: hybrid runs in the ideal engine only")
-    assert not (tmp_path / "v").exists()
+def test_side_forces_are_the_two_stages_at_the_sample():
+    h = LawChoice.of("hybrid", {"blend": 0.3}).build(P)
+    c, b = h.c_Ns_m, 0.3
+    # x1' > 0 and x2' > 0: the sky part acts while vr > 0, the ground part while vr < 0
+    up, down = h.side_forces({"v1": 0.2, "v2": 0.1, "vr": 0.1})
+    assert up == pytest.approx(b * c * 0.2) and down == pytest.approx(-(1 - b) * c * 0.1)
+    assert h.two_sided()
+    assert not LawChoice.of("type1").build(P).two_sided()  # one part: one side at a time
+    assert not LawChoice.of("groundhook").build(P).two_sided()

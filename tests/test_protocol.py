@@ -55,13 +55,13 @@ def test_readme_topic_table_lists_every_topic(repo_root):
 def test_command_codec_round_trip():
     four = encode_damper_cmd(DamperMode.FIRM, 1500.0, 0.0, 2_000_000)
     assert four == [1.0, 1500.0, 0.0, 2_000_000.0]
-    assert decode_damper_cmd(four) == (1, 1500.0, 0.0, 2_000_000.0, proto.NO_SWITCH, 0, 0.0)
+    assert decode_damper_cmd(four) == (1, 1500.0, 0.0, 2_000_000.0, proto.NO_SWITCH, 0, 0.0, 0.0)
     assert not decode_damper_cmd(four).switches
     seven = encode_damper_cmd(DamperMode.OFF, 100.0, 0.0, 5.0, switch=(2.5e-4, DamperMode.ON, 3000.0))
     assert len(seven) == 7
     cmd = decode_damper_cmd(seven)
     assert cmd.switches and cmd.switch_after_s == 2.5e-4
-    assert cmd.after_switch() == (1, 3000.0, 0.0, 5.0, proto.NO_SWITCH, 0, 0.0)
+    assert cmd.after_switch() == (1, 3000.0, 0.0, 5.0, proto.NO_SWITCH, 0, 0.0, 0.0)
     force = decode_damper_cmd(
         encode_damper_cmd(DamperMode.FORCE, 0.0, 12.0, 5.0, switch=(1e-4, DamperMode.FORCE, -7.0)))
     assert force.after_switch().force_N == -7.0 and force.after_switch().mode == DamperMode.FORCE
@@ -70,6 +70,43 @@ def test_command_codec_round_trip():
     assert not none.switches and none.next_mode == 0
     with pytest.raises(ValueError, match="at least 4"):
         decode_damper_cmd([1.0, 2.0, 3.0])
+    # the force pair: 5 values, the force while vr < 0 last
+    pair = encode_damper_cmd(DamperMode.FORCE_PAIR, 0.0, 30.0, 6.0, force_below=-20.0)
+    assert pair == [5.0, 0.0, 30.0, 6.0, -20.0] and proto.DAMPER_CMD_LABELS[5].endswith(",force_below_N")
+    got = decode_damper_cmd(pair)
+    assert (got.mode, got.force_N, got.force_below_N, got.switches) == (DamperMode.FORCE_PAIR, 30.0, -20.0, False)
+    with pytest.raises(ValueError, match="no switch"):
+        encode_damper_cmd(DamperMode.FORCE_PAIR, 0.0, 1.0, 0.0, switch=(1e-4, 3, 1.0), force_below=-1.0)
+
+
+def test_the_plant_decodes_a_force_pair_into_a_dissipating_valve():
+    """Each side is clipped to dissipate (F+ >= 0 >= F-), and the valve gives F+ while
+    vr > 0, F- while vr < 0, and holds vr = 0 in between (a lock-up of the engine)."""
+    import numpy as np
+
+    from saq_plant.core import CommandDecoder
+    from saq_plant.model.engine import U, U2, V1, V2
+    from saq_plant.model.params import preset
+    from saq_plant.model.stepper import DamperCommand, PlantStepper
+
+    dec = CommandDecoder("viscous", DamperCommand("viscous", 100.0))
+    cmd, switch = dec([5.0, 0.0, -3.0, 1.0, 4.0])  # wrong signs: nothing can be delivered
+    assert switch is None and (cmd.kind, cmd.force_N, cmd.force_below_N) == ("force-pair", 0.0, 0.0)
+    with pytest.raises(ValueError, match="only dissipates"):
+        DamperCommand("force-pair", force_N=-1.0)
+    st = PlantStepper(preset("chalasani"), 1e-3)
+    st.set_excitation(10.0, 0.01)
+    for vr, want in ((0.2, 40.0), (-0.2, -25.0)):
+        y = PlantStepper.initial_state()
+        y[V1] = vr  # x1' - x2' = vr
+        key, system, _, y_in, signs = st.start(y, DamperCommand("force-pair", force_N=40.0, force_below_N=-25.0))
+        assert (y_in[U], y_in[U2]) == (40.0, -25.0)
+        assert float(system.mode(signs).forces[0] @ y_in) == want
+    y = PlantStepper.initial_state()  # vr = 0 with the base at rest at t = 0: locked while F holds it
+    st.forget_signs()
+    out = st.step(y, DamperCommand("force-pair", force_N=40.0, force_below_N=-25.0))
+    assert out.locked and -25.0 <= out.damper_force_N <= 40.0
+    assert abs(out.y[V1] - out.y[V2]) < 1e-12
 
 
 def test_controller_commands_decode_to_the_plant_settings():

@@ -81,6 +81,7 @@ from .laws import LAWS, Law, LawChoice, law_class
 
 _FORCE = float(DamperMode.FORCE)  # a plain float in the 1 kHz command lists
 _ACTIVE = float(DamperMode.ACTIVE)
+_PAIR = float(DamperMode.FORCE_PAIR)
 
 
 @dataclass(frozen=True)
@@ -201,6 +202,8 @@ class ControllerCore:
         self._correct_steps = self._predict and not self._v1_from_state and config.m1_kg > 0.0
         # continuous laws: hold the force demanded at the middle of the coming period
         self._lead = config.switch_timing == "predicted" and config.law.kind in ("continuous", "variable", "active")
+        # the hybrid: both parts can act at once, one on each side of vr = 0 (force pairs)
+        self._two_sided = config.law.two_sided()
         self._dv1_pending = 0.0  # correction of the coming trapezoidal step (force steps commanded)
         self._spec_end: Any = None  # force spec in effect at the end of the last period
 
@@ -332,6 +335,14 @@ class ControllerCore:
             if not self._lead or dt is None:
                 return [_FORCE, 0.0, float(spec.evaluate(sig)), seq]
             return self._force_command(spec, sig, dt, seq)
+        if law.kind == "continuous" and self._two_sided:
+            # (F+, F-) at the middle of the coming period (predicted timing) or at the sample
+            dt = self._dt_prev
+            at = sig if not self._lead or dt is None else self._ahead(sig, 0.5 * dt)
+            f_up, f_down = law.side_forces(at)
+            if f_up != 0.0 and f_down != 0.0:
+                return [_PAIR, 0.0, f_up, seq, f_down]
+            return [_FORCE, 0.0, f_up or f_down, seq]  # one side only: the plain force command
         if law.kind == "continuous":
             spec = law.force_spec(True)  # F*, unclipped: the device clips
             dt = self._dt_prev
@@ -387,7 +398,7 @@ class ControllerNode(Node):
         self._send = raw_sender(self.create_publisher(Float64MultiArray, TOPIC_DAMPER_CMD, q), tap)
         self.create_subscription(JointState, TOPIC_MEASUREMENTS, self._on_meas, q, raw=True)
         self._answered_t = -1
-        self._layouts = {n: _command_layout(n) for n in (4, 7)}  # packed CDR (saq_plant.cdr)
+        self._layouts = {n: _command_layout(n) for n in (4, 5, 7)}  # packed CDR (saq_plant.cdr)
         self._cmd_raw = self._layouts[4].pack((0.0, 0.0, 0.0, -1.0))  # seq -1: answers no measurement
         self.commands_sent = 0
         self._warned_no_v1 = False

@@ -116,7 +116,8 @@ class CommandDecoder:
     """The plant's side of the command codec: ``/saq/damper_cmd`` data -> DamperCommand.
 
     Fields by :func:`saq_plant.protocol.decode_damper_cmd`; mode codes
-    (:class:`~saq_plant.protocol.DamperMode`): FORCE is a force command (ACTIVE: at any sign), SOFT/FIRM/NORMAL
+    (:class:`~saq_plant.protocol.DamperMode`): FORCE is a force command (ACTIVE: at any sign; FORCE_PAIR:
+    one force per side of vr = 0, each clipped to dissipate), SOFT/FIRM/NORMAL
     (0/1/2) the coefficient (``viscous`` plant) or the Table A.4 setting of
     ``SETTING_OF_MODE`` (``table_a4`` plant; an unknown code is normal), FAILSAFE the
     fail-safe damper.  On-off laws repeat a few commands: they are built once each.
@@ -129,6 +130,7 @@ class CommandDecoder:
         # plain ints: an enum member look-up costs ~0.15 us on the 1 kHz path
         self._force_code, self._failsafe_code = int(DamperMode.FORCE), int(DamperMode.FAIL_SAFE)
         self._active_code = int(DamperMode.ACTIVE)
+        self._pair_code = int(DamperMode.FORCE_PAIR)
 
     def __call__(self, data: tuple[float, ...] | list[float]
                  ) -> tuple[DamperCommand, tuple[float, DamperCommand] | None]:
@@ -147,6 +149,9 @@ class CommandDecoder:
             return DamperCommand("force", force_N=fields.force_N)
         if mode == self._active_code:
             return DamperCommand("active", force_N=fields.force_N)
+        if mode == self._pair_code:  # a semi-active valve: each side only dissipates
+            return DamperCommand("force-pair", force_N=max(0.0, fields.force_N),
+                                 force_below_N=min(0.0, fields.force_below_N))
         if mode == self._failsafe_code:
             return self.failsafe
         key = (mode, fields.coefficient_Ns_m)
@@ -192,7 +197,7 @@ class Actuator:
         self.switches = 0
 
     def serve(self, cmd: DamperCommand) -> DamperCommand:
-        if cmd.kind in ("force", "active") or self.switch_steps == 0 or self.current is None:
+        if cmd.kind in ("force", "force-pair", "active") or self.switch_steps == 0 or self.current is None:
             if self.current is not None and _setting_key(self.current) != _setting_key(cmd):
                 self.switches += 1
             self.current = cmd

@@ -37,7 +37,9 @@ Topics
     ``DAMPER_CMD_LABELS[7]``: + [switch_after_s, next_mode, next_coefficient]: the
     damper changes to ``next_mode``/``next_coefficient`` ``switch_after_s`` seconds
     into the period (:data:`NO_SWITCH` = -1: none); with ``next_mode`` FORCE or ACTIVE
-    the last value is the next force (N).  Readers take ``data[0..3]`` and may ignore the
+    the last value is the next force (N).  Mode FORCE_PAIR has 5 values, label
+    ``DAMPER_CMD_LABELS[5]``: + [force_below_N]: the force while x1' - x2' < 0 (``force``
+    is the force while it is > 0).  Readers take ``data[0..3]`` and may ignore the
     rest.  :func:`encode_damper_cmd` and :func:`decode_damper_cmd` are the codec.
 ``/saq/excitation`` (``std_msgs/msg/Float64MultiArray``)
     Label :data:`EXCITATION_LABEL`, ``data`` = [omega (rad/s), amplitude (m),
@@ -69,7 +71,9 @@ Mode codes (:class:`DamperMode`)
 
 -1 fail-safe damper, 0 off / soft, 1 on / firm, 2 normal / passive, 3 force command
 (delivered where it dissipates), 4 active force (delivered at any sign: an actuator,
-the ``active-lqr`` bound).
+the ``active-lqr`` bound), 5 force pair: F+ >= 0 while x1' - x2' > 0 and F- <= 0 while
+it is < 0, locked at x1' - x2' = 0 while the holding force lies in [F-, F+] (a law whose
+parts act on both sides at once: the hybrid sky-hook/groundhook).
 On a ``viscous`` plant the codes 0-2 carry the coefficient; on a ``table_a4`` plant
 they are the Table A.4 settings of :data:`SETTING_OF_MODE` (soft, firm, normal; the
 synthetic rig bags of ``saq_sweep.offline.rigbag`` use the same codes).
@@ -135,9 +139,11 @@ MEASUREMENT_CHANNELS = ("suspension_deflection", "tire_deflection", "relative_ve
 #: The three-channel form offline tools may write (``saq_sweep.encoding.encode_measurements``).
 MEASUREMENT_NAMES = MEASUREMENT_CHANNELS[:3]
 
-#: ``/saq/damper_cmd`` fields by message length (4 values, or 7 with a predicted switch).
+#: ``/saq/damper_cmd`` fields by message length (4 values, 5 for a force pair, or 7 with a
+#: predicted switch).
 DAMPER_CMD_FIELDS: Mapping[int, tuple[str, ...]] = types.MappingProxyType({
     4: ("mode", "coefficient_Ns_m", "force_N", "seq"),
+    5: ("mode", "coefficient_Ns_m", "force_N", "seq", "force_below_N"),
     7: ("mode", "coefficient_Ns_m", "force_N", "seq", "switch_after_s", "next_mode", "next_coefficient_Ns_m"),
 })
 #: ``layout.dim[0].label`` of ``/saq/damper_cmd`` by message length.
@@ -168,6 +174,7 @@ class DamperMode(enum.IntEnum):
     PASSIVE = 2  # alias of NORMAL: a passive law's single stage
     FORCE = 3
     ACTIVE = 4  # an actuator's force, delivered at any sign (the active-lqr bound; not a damper)
+    FORCE_PAIR = 5  # a force for each side of vr = 0 (5-value command: + force_below_N)
 
 
 #: Table A.4 setting (``saq_plant.model.dampers``) of the mode codes 0, 1, 2 (plain ints).
@@ -199,6 +206,7 @@ class DamperCmd(NamedTuple):
     switch_after_s: float = NO_SWITCH
     next_mode: int = int(DamperMode.OFF)
     next_value: float = 0.0
+    force_below_N: float = 0.0  # FORCE_PAIR: the force while x1' - x2' < 0
 
     @property
     def switches(self) -> bool:
@@ -213,10 +221,16 @@ class DamperCmd(NamedTuple):
 
 
 def encode_damper_cmd(mode: int, coefficient: float = 0.0, force: float = 0.0, seq: float = 0.0,
-                      switch: tuple[float, int, float] | None = None) -> list[float]:
+                      switch: tuple[float, int, float] | None = None,
+                      force_below: float | None = None) -> list[float]:
     """``/saq/damper_cmd`` data: [mode, coefficient, force, seq], plus
-    [switch_after_s, next_mode, next_value] where ``switch`` is given (7 values)."""
+    [switch_after_s, next_mode, next_value] where ``switch`` is given (7 values), or
+    [force_below_N] where ``force_below`` is (5 values, mode FORCE_PAIR)."""
     data = [float(mode), float(coefficient), float(force), float(seq)]
+    if switch is not None and force_below is not None:
+        raise ValueError("a force pair has no switch inside the period")
+    if force_below is not None:
+        data.append(float(force_below))
     if switch is not None:
         after_s, next_mode, next_value = switch
         data += [float(after_s), float(next_mode), float(next_value)]
@@ -226,13 +240,15 @@ def encode_damper_cmd(mode: int, coefficient: float = 0.0, force: float = 0.0, s
 def decode_damper_cmd(data: Sequence[float]) -> DamperCmd:
     """The fields of ``/saq/damper_cmd`` data (4 or more values; a 7th field set needs 7).
 
-    Raises ValueError on fewer than 4 values.  Mode codes are truncated to int
+    Raises ValueError on fewer than 4 values.  5 values: a force pair (``force_below_N``).  Mode codes are truncated to int
     (``int(data[0])``); values are not range-checked.  Without a switch inside the
     period (``switch_after_s`` not > 0) the result has ``switch_after_s`` =
     :data:`NO_SWITCH` and the ``next_*`` fields are not read.
     """
     if len(data) < 4:
         raise ValueError(f"/saq/damper_cmd needs at least 4 values (got {len(data)})")
+    if len(data) == 5:
+        return DamperCmd(int(data[0]), float(data[1]), float(data[2]), float(data[3]), force_below_N=float(data[4]))
     if len(data) < 7 or not data[4] > 0.0:  # no switch (the next_* fields are not read)
         return DamperCmd(int(data[0]), float(data[1]), float(data[2]), float(data[3]))
     return DamperCmd(int(data[0]), float(data[1]), float(data[2]), float(data[3]),

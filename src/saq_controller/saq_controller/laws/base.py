@@ -31,6 +31,8 @@ a semi-active law only dissipates, F_d * vr >= 0.
 
 from __future__ import annotations
 
+import itertools
+
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -178,6 +180,37 @@ class Law:
         values = [self.factor_value(f, signals) for f in self.factors]
         signs = tuple((v > 0.0) - (v < 0.0) for v in values)  # 0 on a surface
         return self.stage_spec(signs).evaluate(signals)
+
+    def side_forces(self, signals: Mapping[str, float]) -> tuple[float, float]:
+        """(F+, F-): the force on each side of vr = 0 at ``signals`` -- the stage with vr's
+        sign set to +1 and to -1, every other factor's sign from the signals.  What a
+        two-sided law's force-pair command carries (``saq_plant.protocol``, mode
+        FORCE_PAIR); ``LawError`` for a law without vr among its factors."""
+        if "vr" not in self.factors:
+            raise LawError(f"law: {self.name} has no factor vr: it has no sides of vr = 0")
+        values = [self.factor_value(f, signals) for f in self.factors]
+        signs = [(v > 0.0) - (v < 0.0) for v in values]
+        k = self.factors.index("vr")
+        out = []
+        for side in (1, -1):
+            signs[k] = side
+            out.append(float(self.stage_spec(tuple(signs)).evaluate(signals)))
+        return out[0], out[1]
+
+    def two_sided(self) -> bool:
+        """True when some stage acts on both sides of vr = 0 at once (a continuous law
+        whose parts are clipped by their own conditions: the hybrid), so that one held
+        force cannot carry it to the damper (``side_forces``)."""
+        if self.kind != "continuous" or "vr" not in self.factors:
+            return False
+        k = self.factors.index("vr")
+        others = [(1, -1)] * (len(self.factors) - 1)
+        for rest in itertools.product(*others):
+            up = self.stage_spec(tuple([*rest[:k], 1, *rest[k:]]))
+            down = self.stage_spec(tuple([*rest[:k], -1, *rest[k:]]))
+            if up.linear and down.linear:
+                return True
+        return False
 
     def derived(self) -> dict[str, Any]:
         """What the law derived from the car (``finish``), for ``run.yaml``; {} if nothing."""

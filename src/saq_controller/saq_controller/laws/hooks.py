@@ -51,7 +51,9 @@ class Hybrid(Law):
 
     Three factors (x1', x2', vr), four stages (``stage_spec``).  Continuous: at vr = 0 the
     damper locks up while the holding force lies between the forces on the two sides of
-    vr = 0, here [-(1 - B) c v, B c v] for the common velocity v > 0 (both signs).
+    vr = 0, here [-(1 - B) c v, B c v] for the common velocity v > 0 (both signs).  In the
+    node graph the controller sends both sides' forces (``Law.side_forces``; the
+    FORCE_PAIR command of ``saq_plant.protocol``) whenever both act.
     """
 
     c_Ns_m: float = 0.0
@@ -67,8 +69,6 @@ class Hybrid(Law):
         Gain("blend", "B", 0.5, 0.0, 1.0, "share of the sky-hook part (1: type 1, 0: groundhook)", "blend",
              scale="as_is"),
     )
-    graph_ready = False
-
     def stage_spec(self, signs: tuple[int, ...]) -> ForceSpec:
         s1, s2, sr = signs
         linear: dict[str, float] = {}

@@ -4,10 +4,11 @@ Between two discontinuities every force in SAQ (linear or bilinear dampers, the 
 laws of Table 2.1, Coulomb guide friction of Eqs. 5.2-5.4) is affine in the state,
 and the base input x3 = A sin(wt) is harmonic.  With the augmented state
 
-    y = [x1, x1', x2, x2', sin wt, cos wt, 1, u]
+    y = [x1, x1', x2, x2', sin wt, cos wt, 1, u, u2]
 
-(``u`` is a held command value -- the demanded force of a force-commanded damper in
-the plant node, constant over a control period; zero in the ideal engine)
+(``u`` and ``u2`` are held command values -- the demanded force of a force-commanded
+damper in the plant node, and for a two-sided force command the force while
+x1' - x2' < 0; constant over a control period; zero in the ideal engine)
 
 each *mode* (one branch of every discontinuous force) is the autonomous linear ODE
 y' = M y, solved exactly by y(t + h) = expm(M h) y(t).  (For a road, ``base_input="ramp"``,
@@ -49,7 +50,7 @@ from .params import QuarterCarParams
 from .signals import SIGNALS, condition_on, friction_conflict
 
 __all__ = [
-    "X1", "V1", "X2", "V2", "S", "C", "ONE", "U", "NSTATE",
+    "X1", "V1", "X2", "V2", "S", "C", "ONE", "U", "U2", "NSTATE",
     "ZERO_FINDERS",
     "BASE_INPUTS",
     "LawLike",
@@ -61,8 +62,8 @@ __all__ = [
     "swings_through_zero",
 ]
 
-X1, V1, X2, V2, S, C, ONE, U = range(8)
-NSTATE = 8
+X1, V1, X2, V2, S, C, ONE, U, U2 = range(9)
+NSTATE = 9
 ZERO_FINDERS = ("exact", "secant", "none")
 
 #: How the base moves: ``harmonic`` (x3 = A sin wt) or ``ramp`` (linear over each step).
@@ -310,6 +311,7 @@ class QuarterCarSystem:
             "v1": _unit(V1),
             "v2": _unit(V2),
             "u": _unit(U),
+            "u2": _unit(U2),
         }
         self.base_at_rest = bool(base_at_rest)
         if base_input == "ramp":
@@ -352,7 +354,7 @@ class QuarterCarSystem:
             off += len(ch.surfaces)
 
         # Grid: aligned to the period; fine enough for the Taylor series (scaled norm).
-        self._scale = np.array([1.0, max(w, params.omega2_rad_s), 1.0, max(w, params.omega2_rad_s), 1.0, 1.0, 1.0, 1.0])
+        self._scale = np.array([1.0, max(w, params.omega2_rad_s), 1.0, max(w, params.omega2_rad_s)] + [1.0] * (NSTATE - 4))
         rate = self._scaled_norm(self._probe_matrix())
         if step_s is not None:
             # Fixed external step (plant node): split it until the Taylor series is accurate.

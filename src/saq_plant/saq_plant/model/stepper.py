@@ -10,6 +10,11 @@ period and realises it with the physical device model:
   nothing otherwise; at x1' - x2' = 0 it holds the masses together with whatever force
   between 0 and F* that takes -- the lock-up of §2.5 with the breakaway of Eq. 2.16,
   handled by the engine as a sliding mode.
+* ``force-pair``: the same valve asked for one force on each side of x1' - x2' = 0,
+  F+ >= 0 while x1' - x2' > 0 and F- <= 0 while it is < 0 (a law whose parts are clipped
+  by their own conditions, e.g. the hybrid sky-hook/groundhook: both can act at once);
+  at x1' - x2' = 0 it locks while the holding force lies in [F-, F+].  F+ and F- are the
+  state components ``u`` and ``u2``.
 
 The command is held over the control period (zero-order hold; F* is the state
 component ``u``), and the engine's event handling resolves every discontinuity inside
@@ -25,13 +30,13 @@ from typing import Any
 import numpy as np
 
 from .dampers import damper_model
-from .engine import C, NSTATE, ONE, S, U, V1, QuarterCarSystem, Simulator
+from .engine import C, NSTATE, ONE, S, U, U2, V1, QuarterCarSystem, Simulator
 from .params import QuarterCarParams
 from .signals import condition_on
 
 __all__ = ["DamperCommand", "PlantStepper", "StepOutput", "FAILSAFE_KINDS", "SWITCH_SUBSTEPS"]
 
-COMMAND_KINDS = ("viscous", "setting", "force", "active")
+COMMAND_KINDS = ("viscous", "setting", "force", "force-pair", "active")
 
 #: A damper switch inside a control period (the controller's predicted switch timing)
 #: happens on this sub-grid of the period: at q dt / SWITCH_SUBSTEPS, 0 < q < 64.  The
@@ -48,6 +53,7 @@ class DamperCommand:
     coefficient_Ns_m: float = 0.0
     setting: str = ""
     force_N: float = 0.0
+    force_below_N: float = 0.0  # force-pair: the force while x1' - x2' < 0 (force_N: while > 0)
 
     def __post_init__(self) -> None:
         if self.kind not in COMMAND_KINDS:
@@ -56,6 +62,11 @@ class DamperCommand:
             raise ValueError(f"coefficient_Ns_m must be >= 0 (got {self.coefficient_Ns_m!r})")
         if not math.isfinite(self.force_N):
             raise ValueError(f"force_N must be finite (got {self.force_N!r})")
+        if not math.isfinite(self.force_below_N):
+            raise ValueError(f"force_below_N must be finite (got {self.force_below_N!r})")
+        if self.kind == "force-pair" and (self.force_N < 0.0 or self.force_below_N > 0.0):
+            raise ValueError(f"force-pair: a damper only dissipates, force_N >= 0 >= force_below_N "
+                             f"(got {self.force_N!r}, {self.force_below_N!r})")
 
 
 @dataclass(frozen=True)
@@ -102,6 +113,25 @@ class _ForceDevice:
 
     def stage_spec(self, signs: tuple[int, ...]) -> _Spec:
         return self.force_spec(condition_on(self.phi_sign, signs))
+
+
+@dataclass(frozen=True)
+class _ForcePairDevice:
+    """F = u while vr > 0, u2 while vr < 0 (u >= 0 >= u2): Phi = vr, on at both signs."""
+
+    phi_sign: float = 1.0
+    name: str = "force-pair-device"
+    kind: str = "continuous"
+    factors: tuple[str, ...] = ("vr",)
+
+    def force_spec(self, on: bool) -> _Spec:
+        return _Spec({"u": 1.0}) if on else _Spec({"u2": 1.0})
+
+    def reference_force_spec(self) -> _Spec:
+        return _Spec({"u": 1.0})
+
+    def stage_spec(self, signs: tuple[int, ...]) -> _Spec:
+        return self.force_spec(signs[0] > 0)
 
 
 @dataclass(frozen=True)
@@ -179,6 +209,8 @@ class PlantStepper:
             return ("setting", cmd.setting)
         if cmd.kind == "active":
             return ("active", 0.0)
+        if cmd.kind == "force-pair":
+            return ("force-pair", 0.0)
         return ("force", 1.0 if cmd.force_N >= 0.0 else -1.0)
 
     def _device(self, key: tuple[str, Any]) -> Any:
@@ -189,6 +221,8 @@ class PlantStepper:
             return _ViscousDevice(damper=damper_model(value, self.capacity))
         if kind == "active":
             return _ActiveDevice()
+        if kind == "force-pair":
+            return _ForcePairDevice()
         return _ForceDevice(phi_sign=value)
 
     def system_for(self, cmd: DamperCommand) -> tuple[tuple[str, Any], QuarterCarSystem, Simulator]:
@@ -218,7 +252,8 @@ class PlantStepper:
         """
         key, system, sim = self.system_for(cmd)
         y_in = np.array(y, dtype=float)
-        y_in[U] = cmd.force_N if cmd.kind in ("force", "active") else 0.0
+        y_in[U] = cmd.force_N if cmd.kind in ("force", "force-pair", "active") else 0.0
+        y_in[U2] = cmd.force_below_N if cmd.kind == "force-pair" else 0.0
         if key != self._device_key or self._signs is None:
             signs = system.initial_signs(y_in)
         else:
