@@ -25,6 +25,7 @@ LIB_EXES = {
     'saq_plant': {'plant': ('saq_plant.node', 'main')},
     'saq_controller': {'controller': ('saq_controller.node', 'main')},
     'saq_sweep': {'sweep': ('saq_sweep.node', 'main'),
+                  'road': ('saq_sweep.road_node', 'main'),
                   'replay': ('saq_sweep.replay_node', 'main')},
 }
 # package -> {console script: 'module:function'}
@@ -32,6 +33,7 @@ CONSOLE_SCRIPTS = {
     'saq_plant': {'plant': 'saq_plant.node:main'},
     'saq_controller': {'controller': 'saq_controller.node:main'},
     'saq_sweep': {'sweep': 'saq_sweep.node:main',
+                  'road': 'saq_sweep.road_node:main',
                   'replay': 'saq_sweep.replay_node:main',
                   'saq': 'saq_sweep.cli:main'},
 }

@@ -13,7 +13,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         # pip ignores setup.cfg's install_scripts: ship `ros2 run` launchers too.
-        ('lib/' + package_name, ['lib_scripts/sweep', 'lib_scripts/replay']),
+        ('lib/' + package_name, ['lib_scripts/sweep', 'lib_scripts/road', 'lib_scripts/replay']),
     ],
     install_requires=[
         'numpy>=1.24',
@@ -37,6 +37,7 @@ setup(
     entry_points={
         'console_scripts': [
             'sweep = saq_sweep.node:main',
+            'road = saq_sweep.road_node:main',
             'replay = saq_sweep.replay_node:main',
             'saq = saq_sweep.cli:main',
         ],

@@ -61,12 +61,22 @@ def read_float64_array(raw: bytes) -> tuple[float, ...]:
 
 def read_joint_state_position(raw: bytes) -> tuple[int, tuple[float, ...]]:
     """(stamp ns, ``position``) of a serialized sensor_msgs/JointState."""
+    stamp, position, _, _ = read_joint_state(raw, arrays=1)
+    return stamp, position
+
+
+def read_joint_state(raw: bytes, arrays: int = 3) -> tuple[int, tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+    """(stamp ns, ``position``, ``velocity``, ``effort``) of a serialized
+    sensor_msgs/JointState (only the first ``arrays`` of the three are read; the rest
+    are empty)."""
     if raw[:2] != _CDR_LE:
         from rclpy.serialization import deserialize_message
         from sensor_msgs.msg import JointState
 
         m = deserialize_message(raw, JointState)
-        return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, tuple(m.position)
+        full = (tuple(m.position), tuple(m.velocity), tuple(m.effort))
+        return (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
+                *(full[i] if i < arrays else () for i in range(3)))  # type: ignore[return-value]
     sec, nsec = _STAMP.unpack_from(raw, 4)
     off = _skip_string(raw, 12)  # frame_id
     off = _align(off, 4)
@@ -74,10 +84,15 @@ def read_joint_state_position(raw: bytes) -> tuple[int, tuple[float, ...]]:
     off += 4
     for _ in range(nn):
         off = _skip_string(raw, off)
-    off = _align(off, 4)
-    (n,) = _U32.unpack_from(raw, off)
-    off = _align(off + 4, 8)
-    return sec * 1_000_000_000 + nsec, struct.unpack_from(f"<{n}d", raw, off)
+    out: list[tuple[float, ...]] = []
+    for _ in range(arrays):
+        off = _align(off, 4)
+        (n,) = _U32.unpack_from(raw, off)
+        off = _align(off + 4, 8)
+        out.append(struct.unpack_from(f"<{n}d", raw, off))
+        off += 8 * n
+    out += [()] * (3 - arrays)
+    return sec * 1_000_000_000 + nsec, out[0], out[1], out[2]
 
 
 def _resolve(msg: Any, path: str) -> tuple[Any, str]:

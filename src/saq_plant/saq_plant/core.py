@@ -14,11 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from .model.engine import C, ONE, S, V1
+from .model.engine import C, ONE, S, V1, X1, X2
 from .model.params import PRESETS, ParameterError, QuarterCarParams, hardware_profile, preset
 from .model.peaks import hermite_peaks, peak_forms
 from .model.stepper import FAILSAFE_KINDS, SWITCH_SUBSTEPS, DamperCommand, PlantStepper
-from .protocol import SETTING_OF_MODE, DamperCmd, DamperMode, decode_damper_cmd
+from .protocol import SETTING_OF_MODE, DamperCmd, DamperMode, RoadExcitation, decode_damper_cmd
 
 __all__ = [
     "DAMPER_MODELS", "PlantConfig", "PlantCore", "Actuator", "WindowReport", "StepSample",
@@ -265,8 +265,8 @@ class _PeakStepper(PlantStepper):
         # mode -> (forms^T, d/dt forms^T) of x1'', z, tire deflection (3 columns each)
         self._forms_cache: dict[int, tuple[Any, np.ndarray, np.ndarray]] = {}
 
-    def set_excitation(self, omega_rad_s: float, amplitude_m: float) -> None:
-        super().set_excitation(omega_rad_s, amplitude_m)
+    def set_base(self, base_input: str, omega_rad_s: float, amplitude_m: float) -> None:
+        super().set_base(base_input, omega_rad_s, amplitude_m)
         if not self.has_cached_systems:
             self._forms_cache.clear()
 
@@ -334,6 +334,9 @@ class PlantCore:
         self.failsafe_steps_total = 0
         self.split_periods = 0  # periods with a switch inside (predicted switch timing)
         self._sub_steppers: dict[int, _PeakStepper] = {}  # q -> stepper over q dt / SWITCH_SUBSTEPS
+        #: The road window being ridden (``start_road``), None on the shaker.
+        self.road: RoadExcitation | None = None
+        self._road_step = 0  # control periods into the road window
 
     @property
     def stamp_ns(self) -> int:
@@ -341,11 +344,23 @@ class PlantCore:
 
     def sample(self) -> StepSample:
         y = self.y
-        A, w = self.stepper.amplitude, self.stepper.omega
-        return StepSample(self.stamp_ns, y.copy(), self.last_acc, self.last_force, A * y[S], A * w * y[C])
+        return StepSample(self.stamp_ns, y.copy(), self.last_acc, self.last_force, self.stepper.x3(y),
+                          self.stepper.v3(y))
+
+    def _rebase(self, x3_new: float) -> None:
+        """Translate the car rigidly (x1, x2 together; velocities kept) so that the base,
+        about to become ``x3_new``, does not jump: every force of Eqs. 2.7-2.8 depends
+        on differences of positions only."""
+        shift = x3_new - self.stepper.x3(self.y)
+        self.y[X1] += shift
+        self.y[X2] += shift
 
     def start_segment(self, index: int, omega_rad_s: float, amplitude_m: float, phase_rad: float) -> None:
-        """New excitation from the next control period on (state kept, phase set)."""
+        """New excitation from the next control period on (state kept, phase set; coming
+        from a road, the car is translated so that the base does not jump)."""
+        if self.road is not None:
+            self._rebase(amplitude_m * math.sin(phase_rad))
+            self.road = None
         self.stepper.set_excitation(omega_rad_s, amplitude_m)
         for sub in self._sub_steppers.values():
             sub.set_excitation(omega_rad_s, amplitude_m)
@@ -354,8 +369,52 @@ class PlantCore:
         self.window_index = 0
         self.window_len = max(1, int(math.ceil(2 * math.pi / omega_rad_s / self.config.control_period_s))) if omega_rad_s > 0 else 0
         self._reset_window()
-        # acceleration at the segment start with the new base position
-        self.last_acc = self.last_acc
+
+    def start_road(self, window: RoadExcitation) -> None:
+        """A road from the next control period on (``saq_plant.protocol``, road form of
+        ``/saq/excitation``): the base is linear in time between the window's samples,
+        ``periods_per_sample`` control periods apart; the car is translated so that the
+        base starts at the first sample without a jump (at rest at 0: at rest on it)."""
+        self._rebase(window.samples_m[0])
+        self.stepper.set_road()
+        for sub in self._sub_steppers.values():
+            sub.set_road()
+        self.y[S], self.y[ONE] = window.samples_m[0], 1.0
+        self.segment_index = int(window.segment_index)
+        self.window_index = 0
+        self._take_road_window(window)
+
+    def extend_road(self, window: RoadExcitation) -> bool:
+        """The next window of the road being ridden; False (ignored) unless it is that
+        segment's and starts at the sample the last window ended on, after that window."""
+        road = self.road
+        if (road is None or window.segment_index != self.segment_index or self._road_step < self.window_len
+                or window.periods_per_sample != road.periods_per_sample
+                or window.first_sample != road.first_sample + road.n_intervals):
+            return False
+        self._take_road_window(window)
+        return True
+
+    def _take_road_window(self, window: RoadExcitation) -> None:
+        self.road = window
+        self._road_step = 0
+        self.window_len = window.n_intervals * window.periods_per_sample
+        self._reset_window()
+
+    def _set_road_base(self) -> None:
+        """x3 and its slope over the coming control period: at each sample interval's
+        start x3 is re-set to the sample (as ``saq_plant.model.road.ride`` re-anchors it:
+        no round-off drift) and the slope is the interval's; past the window's last
+        sample (the road node did not answer) the base stands still."""
+        road = self.road
+        j, r = divmod(self._road_step, road.periods_per_sample)  # type: ignore[union-attr]
+        z = road.samples_m  # type: ignore[union-attr]
+        if j >= len(z) - 1:
+            self.y[C] = 0.0
+            return
+        if r == 0:
+            self.y[S] = z[j]
+        self.y[C] = (z[j + 1] - z[j]) / (road.periods_per_sample * self.config.control_period_s)  # type: ignore[union-attr]
 
     def _reset_window(self) -> None:
         self._win_steps = 0
@@ -368,7 +427,7 @@ class PlantCore:
         if sub is None:
             dt = self.config.control_period_s
             sub = _PeakStepper(self.config.params, q * dt / SWITCH_SUBSTEPS, capacity=self.config.capacity)
-            sub.set_excitation(self.stepper.omega, self.stepper.amplitude)
+            sub.set_base(self.stepper.base_input, self.stepper.omega, self.stepper.amplitude)
             self._sub_steppers[q] = sub
         sub.forget_signs()  # start from the state's own signs (another stepper ran before)
         return sub
@@ -389,6 +448,9 @@ class PlantCore:
         inside the period, at ``after_s`` rounded to dt / SWITCH_SUBSTEPS -- only with an
         instant actuator (a shutter that needs ``switch_time_s`` ignores it).
         """
+        if self.road is not None:
+            self._set_road_base()
+            self._road_step += 1
         realised = self.actuator.serve(cmd)
         q = 0
         if switch is not None and self.actuator.switch_steps == 0 and realised is cmd:

@@ -30,6 +30,13 @@ Lockstep protocol (deterministic, independent of DDS timing)
   waits for the sweep's answer on ``/saq/excitation`` (same segment: go on; new
   segment: switch).  So the sweep's decisions fall on window boundaries exactly.  If the
   sweep does not answer within ``failsafe_timeout_s`` the plant goes on (logged once).
+* Road (the road form of ``/saq/excitation``, ``saq_plant.protocol``; sent by
+  ``saq_sweep.road_node``): each message is one window of profile samples; the base is
+  linear in time between them (``PlantCore.start_road``: the exact ``ramp`` base of the
+  ideal engine's ``saq_plant.model.road.ride``), the plant reports the window on
+  ``/saq/period_peaks`` and waits for the next one -- without the fail-safe time-out of
+  the sweep's answer (the base beyond the window is unknown).  Starting a road (and
+  leaving it) translates the car rigidly so that the base does not jump.
 * Maxima are those of the continuous response inside each control period (one-sided
   limits at switching instants, where x1'' jumps), like the ideal engine's.
 
@@ -61,11 +68,12 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from .cdr import FixedLayout, read_float64_array
 from .core import CommandDecoder, PlantConfig, PlantCore
-from .model.engine import C, S, V1, V2, X1, X2
+from .model.engine import V1, V2, X1, X2
 from .model.stepper import DamperCommand
 from .protocol import (
     JOINT_NAMES, MEASUREMENT_CHANNELS, PERIOD_PEAKS_FIELDS, PERIOD_PEAKS_LABEL, TOPIC_CLOCK, TOPIC_DAMPER_CMD,
-    TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS)
+    TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS, RoadExcitation,
+    decode_road_excitation)
 from .ros_support import RecorderTap, declare_and_read, excitation_qos, lockstep_qos, raw_sender, run_node
 
 __all__ = ["PLANT_PARAMETERS", "PlantNode", "main"]
@@ -122,7 +130,7 @@ class PlantNode(Node):
         self._waiting_sweep = False
         self._held_cmd: tuple[float, ...] | None = None  # command that arrived while the sweep decided
         self._sweep_timeout_logged = False
-        self._pending_segment: tuple[int, float, float, float] | None = None
+        self._pending_segment: tuple[int, float, float, float] | RoadExcitation | None = None
         self._last_progress = time.monotonic()
         self._last_publish = 0.0
         # Message templates: every period's messages are packed into the CDR bytes of a
@@ -161,7 +169,7 @@ class PlantNode(Node):
         y = core.y
         stamp_ns = core.stamp_ns
         acc = float(core.last_acc)
-        x3 = core.stepper.amplitude * y[S]
+        x3 = core.stepper.x3(y)
         self._send_meas(self._lay_meas.pack(
             stamp_ns, (float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), acc, float(y[V1]))))
         if full is None:
@@ -172,7 +180,7 @@ class PlantNode(Node):
             st = core.stepper
             self._send_js(self._lay_js.pack(
                 stamp_ns, (float(y[X1]), float(y[X2]), float(x3)),
-                (float(y[V1]), float(y[V2]), float(st.amplitude * st.omega * y[C])),
+                (float(y[V1]), float(y[V2]), st.v3(y)),
                 (float(core.last_force), 0.0, 0.0)))
         self._last_publish = time.monotonic()
 
@@ -216,8 +224,12 @@ class PlantNode(Node):
             # the context was shut down (SIGINT/SIGTERM) under this callback
 
     def _apply_segment(self) -> None:
-        idx, w, a, ph = self._pending_segment  # type: ignore[misc]
+        pending = self._pending_segment
         self._pending_segment = None
+        if isinstance(pending, RoadExcitation):
+            self.core.start_road(pending)
+            return
+        idx, w, a, ph = pending  # type: ignore[misc]
         if idx < 0 or a <= 0.0 or w <= 0.0:
             self.core.start_segment(-1, max(w, 1.0), 0.0, ph)
             self.core.segment_index = -1
@@ -228,13 +240,24 @@ class PlantNode(Node):
         data = msg.data
         if len(data) < 4:
             return
-        w, a, idx, ph = float(data[0]), float(data[1]), int(data[2]), float(data[3])
-        if idx != self.core.segment_index or idx < 0:
-            self._pending_segment = (idx, w, a, ph)
+        road = decode_road_excitation(data)
+        if road is not None:
+            if road.segment_index == self.core.segment_index and self.core.road is not None:
+                if not self.core.extend_road(road):
+                    return  # a duplicate or stale window: keep waiting for the next one
+            else:
+                self._pending_segment = road
+        else:
+            w, a, idx, ph = float(data[0]), float(data[1]), int(data[2]), float(data[3])
+            if idx != self.core.segment_index or idx < 0:
+                self._pending_segment = (idx, w, a, ph)
         self._waiting_sweep = False
         self._last_progress = time.monotonic()
         if self._pending_segment is not None and not self._controlled:
+            starts_road = isinstance(self._pending_segment, RoadExcitation)
             self._apply_segment()
+            if starts_road:
+                self._publish(full=True)  # the t = 0 state on the road (the start translated the car)
         self._serve_held()
 
     def _serve_held(self) -> None:
@@ -247,6 +270,12 @@ class PlantNode(Node):
         now = time.monotonic()
         idle = now - self._last_progress
         if self._waiting_sweep:
+            if self.core.road is not None:
+                # A road's base beyond the window is not known: wait for the next one.
+                if idle > self.config.failsafe_timeout_s and not self._sweep_timeout_logged:
+                    self.get_logger().warning("the road node has not sent the next road window: waiting")
+                    self._sweep_timeout_logged = True
+                return
             if idle > self.config.failsafe_timeout_s:
                 if not self._sweep_timeout_logged:
                     self.get_logger().warning("sweep did not answer a window report: going on without it")

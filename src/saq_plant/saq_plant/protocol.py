@@ -43,6 +43,26 @@ Topics
     Label :data:`EXCITATION_LABEL`, ``data`` = [omega (rad/s), amplitude (m),
     segment_index, phase (rad)]; reliable, transient-local, depth 1 (the newest
     schedule decision reaches a plant whose reader matched late).
+
+    *Road form* (``saq road --engine graph``; the road node ``saq_sweep.road_node``):
+    label :data:`ROAD_EXCITATION_LABEL`, ``data`` = [0, 0, segment_index, 0,
+    periods_per_sample, first_sample, z_j0, z_j0+1, ..., z_j0+n]: n + 1 >= 2 samples
+    (m) of a road profile z(x) -- ISO 8608 or an event (``saq_plant.model.road``) --
+    at the sample instants spaced ``periods_per_sample`` control periods (dx / V at the
+    vehicle speed V), starting at sample index ``first_sample`` = j0.  The base
+    displacement x3(t) is linear between successive samples (x3 = z(V t) interpolated
+    linearly, the ``base_input="ramp"`` of the ideal engine): over the control periods
+    of sample interval j the base slope is (z_j+1 - z_j) / (m dt) and x3 is re-set to
+    z_j at the interval's start.  One message is one *window* of n m control periods:
+    the plant reports it on ``/saq/period_peaks`` and waits for the next message of the
+    same segment, whose ``first_sample`` must be j0 + n (its first sample repeats the
+    last one; anything else is a duplicate and ignored).  A message with a new
+    segment_index starts the road at the next step boundary; there the car is
+    translated rigidly (x1, x2 shifted together, velocities kept) so that the base
+    does not jump: a plant at rest at 0 starts at rest on the first sample, as the ideal
+    engine's ride does.  The first two fields are 0, so a reader of the harmonic form
+    (``data[0..3]``) sees "no harmonic".  :func:`encode_road_excitation` and
+    :func:`decode_road_excitation` are the codec.
 ``/saq/segment`` (``std_msgs/msg/String``)
     Compact JSON with sorted keys ``{"amplitude_m": A, "event": "start"|"end",
     "index": i, "omega_rad_s": w, "status": s}``; ``status`` is ``"running"`` on start
@@ -89,7 +109,8 @@ __all__ = [
     "MEASUREMENT_CHANNELS", "MEASUREMENT_NAMES", "DAMPER_CMD_FIELDS", "DAMPER_CMD_LABELS",
     "DAMPER_CMD_LABEL", "EXCITATION_FIELDS", "EXCITATION_LABEL", "PERIOD_PEAKS_FIELDS",
     "PERIOD_PEAKS_LABEL", "DamperMode", "SETTING_OF_MODE", "MODE_OF_SETTING", "NO_SWITCH",
-    "DamperCmd", "encode_damper_cmd", "decode_damper_cmd",
+    "DamperCmd", "encode_damper_cmd", "decode_damper_cmd", "ROAD_EXCITATION_FIELDS", "ROAD_EXCITATION_LABEL",
+    "RoadExcitation", "encode_road_excitation", "decode_road_excitation",
 ]
 
 # -- topics and their ROS 2 types ------------------------------------------------------
@@ -147,6 +168,10 @@ DAMPER_CMD_LABEL = DAMPER_CMD_LABELS[4]
 
 EXCITATION_FIELDS = ("omega_rad_s", "amplitude_m", "segment_index", "phase_rad")
 EXCITATION_LABEL = ",".join(EXCITATION_FIELDS)
+#: The road form of ``/saq/excitation``: the harmonic fields (omega = A = phase = 0),
+#: then these two, then the profile samples (m).
+ROAD_EXCITATION_FIELDS = (*EXCITATION_FIELDS, "periods_per_sample", "first_sample")
+ROAD_EXCITATION_LABEL = ",".join(ROAD_EXCITATION_FIELDS) + ",x3_m..."
 
 PERIOD_PEAKS_FIELDS = ("segment_index", "window_index", "acc_max_m_s2", "z_max_m", "tire_max_m", "switches",
                        "steps", "failsafe_steps", "end_stamp_ns", "omega_rad_s", "amplitude_m")
@@ -237,3 +262,40 @@ def decode_damper_cmd(data: Sequence[float]) -> DamperCmd:
         return DamperCmd(int(data[0]), float(data[1]), float(data[2]), float(data[3]))
     return DamperCmd(int(data[0]), float(data[1]), float(data[2]), float(data[3]),
                      float(data[4]), int(data[5]), float(data[6]))
+
+
+# -- the road form of /saq/excitation --------------------------------------------------
+class RoadExcitation(NamedTuple):
+    """One window of a road (:func:`decode_road_excitation`; module docstring)."""
+
+    segment_index: int
+    periods_per_sample: int
+    first_sample: int
+    samples_m: tuple[float, ...]
+
+    @property
+    def n_intervals(self) -> int:
+        """Sample intervals in the window (``len(samples_m) - 1``)."""
+        return len(self.samples_m) - 1
+
+
+def encode_road_excitation(segment_index: int, periods_per_sample: int, first_sample: int,
+                           samples_m: Sequence[float]) -> list[float]:
+    """``/saq/excitation`` data of one road window (the road form)."""
+    if int(periods_per_sample) < 1:
+        raise ValueError(f"periods_per_sample: must be >= 1 (got {periods_per_sample!r})")
+    if len(samples_m) < 2:
+        raise ValueError(f"samples_m: a road window needs at least 2 samples (got {len(samples_m)})")
+    return [0.0, 0.0, float(segment_index), 0.0, float(int(periods_per_sample)), float(int(first_sample)),
+            *(float(z) for z in samples_m)]
+
+
+def decode_road_excitation(data: Sequence[float]) -> RoadExcitation | None:
+    """The road window of ``/saq/excitation`` data, or None for the harmonic form (4 values)."""
+    n_head = len(ROAD_EXCITATION_FIELDS)
+    if len(data) < n_head + 2:
+        return None
+    m = int(data[4])
+    if m < 1:
+        return None
+    return RoadExcitation(int(data[2]), m, int(data[5]), tuple(float(z) for z in data[n_head:]))

@@ -34,7 +34,7 @@ from saq_plant.model.steady import SteadyState, Transmissibility
 from .windows import WindowCriteria
 
 __all__ = ["GraphRun", "GraphOptions", "IN_PROCESS_TOPICS", "graph_parameters", "build_graph", "run_graph", "graph_sweep",
-           "graph_sweep_record", "ensure_loopback_dds"]
+           "graph_sweep_record", "ensure_loopback_dds", "road_graph_parameters", "run_road_graph"]
 
 #: Recorded from the publishers in one process (``saq_plant.ros_support.raw_sender``).
 IN_PROCESS_TOPICS = frozenset({TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS})
@@ -127,12 +127,14 @@ def _overrides(values: dict[str, Any]) -> list[Any]:
     return [Parameter(name, value=value) for name, value in values.items()]
 
 
-def build_graph(context: Any, values: dict[str, dict[str, Any]]) -> tuple[Any, Any, Any]:
+def build_graph(context: Any, values: dict[str, dict[str, Any]], schedule: Any = None) -> tuple[Any, Any, Any]:
     """The sweep, plant and controller nodes of one graph run in ``context``, each with
     its parameter overrides (``graph_parameters``).  The recorder takes the plant's and
     the controller's messages from their publishers (in-process recording: the same
     bytes, one DDS delivery less each); the window reports still reach the sweep through
-    its subscription.  The caller destroys the nodes."""
+    its subscription.  ``schedule``: the node class in the sweep's place (default
+    ``saq_sweep.node.SweepNode``; ``saq_sweep.road_node.RoadNode`` for a road), built
+    from ``values["sweep"]``.  The caller destroys the nodes."""
     from saq_controller.node import ControllerNode
     from saq_plant.node import PlantNode
 
@@ -140,8 +142,8 @@ def build_graph(context: Any, values: dict[str, dict[str, Any]]) -> tuple[Any, A
 
     nodes: list[Any] = []
     try:  # a node that fails to start (bad parameter) takes the ones before it down with it
-        sweep = SweepNode(context=context, parameter_overrides=_overrides(values["sweep"]),
-                          in_process_topics=IN_PROCESS_TOPICS)
+        sweep = (schedule or SweepNode)(context=context, parameter_overrides=_overrides(values["sweep"]),
+                                        in_process_topics=IN_PROCESS_TOPICS)
         nodes.append(sweep)
         nodes.append(PlantNode(context=context, parameter_overrides=_overrides(values["plant"]), tap=sweep.tap))
         nodes.append(ControllerNode(context=context, parameter_overrides=_overrides(values["controller"]),
@@ -171,11 +173,18 @@ def run_graph(
     steady-state criteria (``GraphOptions``; default: 1 kHz and the preset's hardware).
     Each node gets its configuration as parameter overrides (``graph_parameters``).
     ``on_result``: called with each frequency's result as soon as the sweep judged it."""
+    values = graph_parameters(params, law, omegas, amplitude_m, options or GraphOptions(), bag_dir)
+    return _spin_graph(values, None, context=context, timeout_s=timeout_s, on_result=on_result)
+
+
+def _spin_graph(values: dict[str, dict[str, Any]], schedule: Any, *, context: Any, timeout_s: float,
+                on_result: Callable[[Any], None] | None = None) -> GraphRun:
+    """Build the graph (``build_graph``), spin it until the schedule node's ``done``, and
+    count; a fresh Context (loopback DDS) unless ``context`` is given."""
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
 
-    values = graph_parameters(params, law, omegas, amplitude_m, options or GraphOptions(), bag_dir)
     own = context is None
     ctx = Context() if own else context
     if own:
@@ -183,9 +192,10 @@ def run_graph(
         rclpy.init(context=ctx)
     nodes: tuple[Any, ...] = ()
     try:
-        nodes = build_graph(ctx, values)
+        nodes = build_graph(ctx, values, schedule)
         sweep, plant, _ = nodes
-        sweep.on_result = on_result
+        if on_result is not None:
+            sweep.on_result = on_result
         ex = EventsExecutor(context=ctx)
         for n in nodes:
             ex.add_node(n)
@@ -197,7 +207,7 @@ def run_graph(
         sweep.close_bag()
         ex.shutdown(timeout_sec=1.0)
         if not sweep.done.done():
-            raise TimeoutError(f"graph sweep did not finish within {timeout_s:g} s")
+            raise TimeoutError(f"graph run did not finish within {timeout_s:g} s")
         t_first = plant.first_step_perf if plant.first_step_perf is not None else t0
         return GraphRun(list(sweep.results), t_end - t_first, plant.core.stamp_ns * 1e-9, plant.core.k,
                         sweep.recorded, plant.failsafe_entries, startup_s=t_first - t0)
@@ -262,6 +272,33 @@ def graph_sweep_record(params: QuarterCarParams, law: LawChoice, omegas: Sequenc
         }
     }
     return result, extra
+
+
+def road_graph_parameters(params: QuarterCarParams, law: LawChoice, drive: Any, options: GraphOptions,
+                          bag_dir: Path | str | None = None) -> dict[str, dict[str, Any]]:
+    """The ROS parameters of a road ride: the plant at the control period that makes
+    ``drive.periods_per_sample`` periods one profile sample interval (dx / (V m)), its
+    state topics at every sample (``publish_every`` = m: the ride's history in the bag),
+    the controller as for a sweep, the road node in the sweep's place
+    (``saq_sweep.road_drive.RoadDriveConfig``)."""
+    period = drive.plant_period_s
+    o = replace(options, control_rate_hz=1.0 / period, publish_every=int(drive.periods_per_sample))
+    values = graph_parameters(params, law, (1.0,), 0.01, o)
+    values["plant"]["control_period_s"] = period  # exactly dx / (V m), not 1 / (1 / it)
+    drive = replace(drive, control_period_s=period, bag_path=str(bag_dir) if bag_dir is not None else "")
+    values["sweep"] = drive.ros_parameters()
+    return values
+
+
+def run_road_graph(params: QuarterCarParams, law: LawChoice, drive: Any, *, options: GraphOptions | None = None,
+                   bag_dir: Path | str | None = None, timeout_s: float = 3600.0, context: Any = None) -> GraphRun:
+    """Ride ``law`` over the road of ``drive`` (``saq_sweep.road_drive.RoadDriveConfig``)
+    in the node graph; ``results`` is the road node's end record (``saq_sweep.road_node``)
+    and the ride is in the bag (``saq_sweep.offline.road_bag``)."""
+    from .road_node import RoadNode
+
+    values = road_graph_parameters(params, law, drive, options or GraphOptions(), bag_dir)
+    return _spin_graph(values, RoadNode, context=context, timeout_s=timeout_s)
 
 
 def ensure_loopback_dds() -> None:

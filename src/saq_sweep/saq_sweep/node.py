@@ -47,7 +47,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 
 from saq_plant.cdr import read_float64_array
 from saq_plant.protocol import (
-    CLOCK, EXCITATION_FIELDS, EXCITATION_LABEL, FLOAT64_ARRAY, GRAPH_TOPICS, IMU, JOINT_STATE, STAMPED_TOPICS, STRING,
+    CLOCK, EXCITATION_LABEL, FLOAT64_ARRAY, GRAPH_TOPICS, IMU, JOINT_STATE, STAMPED_TOPICS, STRING,
     TOPIC_DAMPER_CMD, TOPIC_EXCITATION, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT)
 from saq_plant.ros_support import declare_and_read, excitation_qos, run_node, spin_events
 
@@ -55,7 +55,7 @@ from .encoding import encode_segment
 from .windows import WindowCriteria, judge_windows
 from saq_plant.model.steady import SteadyState
 
-__all__ = ["SweepConfig", "SweepNode", "SWEEP_PARAMETERS", "main"]
+__all__ = ["SweepConfig", "RecordingNode", "SweepNode", "SWEEP_PARAMETERS", "main"]
 
 _RULE = WindowCriteria()  # the steady-state rule's defaults (one home: saq_sweep.windows)
 
@@ -152,32 +152,34 @@ class _Segment:
 _OWN_TOPICS = frozenset({TOPIC_SEGMENT, TOPIC_EXCITATION})
 
 
-class SweepNode(Node):
-    """Schedule + recorder; ``done`` (a Future) completes with the list of SteadyState."""
+class RecordingNode(Node):
+    """What the sweep and the road node share: the bag recorder of every topic of
+    ``GRAPH_TOPICS``, the ``/saq/excitation`` and ``/saq/segment`` publishers, the
+    window reports' subscription, and the start once the plant is matched.  A subclass
+    reads its parameters, calls :meth:`open_graph_io` and implements :meth:`begin`
+    (the plant is there) and :meth:`on_report` (a window report); ``done`` is a Future."""
 
-    def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
-                 node_name: str = "saq_sweep", in_process_topics: frozenset[str] = frozenset()) -> None:
-        """``in_process_topics``: topics whose publishers hand their bytes to :meth:`tap`
-        (the one-process graph); they are recorded from there, not subscribed to."""
+    def __init__(self, node_name: str, *, context: Any = None, parameter_overrides: list | None = None) -> None:
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
-        values = declare_and_read(self, SWEEP_PARAMETERS)
-        self.config = SweepConfig.from_values(values)
-        self.results: list[SteadyState] = []
-        #: Called with each frequency's result as soon as it is judged (``saq sweep``
-        #: appends its CSV row there, so a killed run keeps every finished frequency).
-        self.on_result: Callable[[SteadyState], None] | None = None
         self.done = Future()
         self._bag = None
         self._handles: dict[str, Any] = {}
         self.recorded = 0
         self._last_clock_ns = 0
+        self._started = False
+
+    def open_graph_io(self, bag_path: str, in_process_topics: frozenset[str]) -> None:
+        """The bag (``bag_path``; '' = none), the recording and report subscriptions, the
+        two publishers, and the timer that calls :meth:`begin` once the plant is matched.
+        ``in_process_topics``: topics whose publishers hand their bytes to :meth:`tap`
+        (the one-process graph); they are recorded from there, not subscribed to."""
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
         q = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-        if self.config.bag_path:
+        if bag_path:
             from .bagio import BagWriter
 
-            self._bag = BagWriter(self.config.bag_path)
+            self._bag = BagWriter(bag_path)
             for topic, msgtype in GRAPH_TOPICS.items():
                 self._handles[topic] = self._bag.add_topic(topic, msgtype)
         types = {CLOCK: "rosgraph_msgs.msg", JOINT_STATE: "sensor_msgs.msg", IMU: "sensor_msgs.msg",
@@ -198,16 +200,7 @@ class SweepNode(Node):
         self._pub_exc = self.create_publisher(Float64MultiArray, TOPIC_EXCITATION, excitation_qos())
         self._pub_seg = self.create_publisher(String, TOPIC_SEGMENT, q)
         self._exc = Float64MultiArray()
-        n_exc = len(EXCITATION_FIELDS)
-        self._exc.layout.dim = [MultiArrayDimension(label=EXCITATION_LABEL, size=n_exc, stride=n_exc)]
-        self._seg: _Segment | None = None
-        self._first_report: tuple[float, int] | None = None  # (perf_counter, end stamp ns)
-        self._last_report: tuple[float, int] | None = None
-        self._next = 0
-        self._started = False
         self._start_timer = self.create_timer(0.05, self._try_start)
-        self.get_logger().info(f"sweep: {len(self.config.omegas)} frequencies, A={self.config.amplitude_m:g} m, "
-                               f"bag {self.config.bag_path or '(none)'}")
 
     # -- recording ---------------------------------------------------------------------
     def tap(self, topic: str) -> Any:
@@ -246,11 +239,10 @@ class SweepNode(Node):
                 bag.write_raw(self._handles[topic], t, raw)
                 self.recorded += 1
             if is_peaks:
-                self._on_report(deserialize_message(raw, Float64MultiArray))
+                self.on_report(deserialize_message(raw, Float64MultiArray))
 
         return cb
 
-    # -- schedule ----------------------------------------------------------------------
     def _try_start(self) -> None:
         if self._started:
             return
@@ -258,12 +250,33 @@ class SweepNode(Node):
             return  # wait for the plant (both directions matched on this side)
         self._started = True
         self._start_timer.cancel()
-        self._start_segment()
+        self.begin()
 
-    def _publish_exc(self, w: float, a: float, idx: int) -> None:
-        self._exc.data = [float(w), float(a), float(idx), 0.0]
+    def begin(self) -> None:
+        """The plant is matched: start the schedule (subclass)."""
+        raise NotImplementedError
+
+    def on_report(self, msg: Float64MultiArray) -> None:
+        """A window report of the plant (``/saq/period_peaks``; subclass)."""
+        raise NotImplementedError
+
+    def publish_excitation(self, data: list[float], label: str = EXCITATION_LABEL) -> None:
+        """One ``/saq/excitation`` message (recorded at the current sim time); ``label``:
+        that of the harmonic form, or ``ROAD_EXCITATION_LABEL`` (``saq_plant.protocol``)."""
+        n = len(data)
+        dim = self._exc.layout.dim
+        if not dim or dim[0].size != n or dim[0].label != label:
+            self._exc.layout.dim = [MultiArrayDimension(label=label, size=n, stride=n)]
+        self._exc.data = data
         self._pub_exc.publish(self._exc)
         self._record_own(TOPIC_EXCITATION, self._exc)
+
+    def publish_segment(self, text: str) -> None:
+        """One ``/saq/segment`` marker (recorded at the current sim time)."""
+        msg = String()
+        msg.data = text
+        self._pub_seg.publish(msg)
+        self._record_own(TOPIC_SEGMENT, msg)
 
     def _record_own(self, topic: str, msg: Any) -> None:
         """Write a message this node publishes straight into the bag, at the current sim time."""
@@ -272,10 +285,52 @@ class SweepNode(Node):
             bag.write_raw(self._handles[topic], self._last_clock_ns, serialize_message(msg))
             self.recorded += 1
 
+    def flush_bag(self) -> None:
+        """Close the bag's current chunk (what is recorded so far is on disk)."""
+        if self._bag is not None and not self._bag.closed:
+            self._bag.flush()
+
+    def close_bag(self) -> None:
+        if self._bag is not None and not self._bag.closed:
+            self._bag.close()
+
+    def destroy_node(self) -> None:
+        self.close_bag()
+        super().destroy_node()
+
+
+class SweepNode(RecordingNode):
+    """Schedule + recorder; ``done`` (a Future) completes with the list of SteadyState."""
+
+    def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
+                 node_name: str = "saq_sweep", in_process_topics: frozenset[str] = frozenset()) -> None:
+        """``in_process_topics``: topics whose publishers hand their bytes to :meth:`tap`
+        (the one-process graph); they are recorded from there, not subscribed to."""
+        super().__init__(node_name, context=context, parameter_overrides=parameter_overrides)
+        values = declare_and_read(self, SWEEP_PARAMETERS)
+        self.config = SweepConfig.from_values(values)
+        self.results: list[SteadyState] = []
+        #: Called with each frequency's result as soon as it is judged (``saq sweep``
+        #: appends its CSV row there, so a killed run keeps every finished frequency).
+        self.on_result: Callable[[SteadyState], None] | None = None
+        self.open_graph_io(self.config.bag_path, in_process_topics)
+        self._seg: _Segment | None = None
+        self._first_report: tuple[float, int] | None = None  # (perf_counter, end stamp ns)
+        self._last_report: tuple[float, int] | None = None
+        self._next = 0
+        self.get_logger().info(f"sweep: {len(self.config.omegas)} frequencies, A={self.config.amplitude_m:g} m, "
+                               f"bag {self.config.bag_path or '(none)'}")
+
+    # -- schedule ----------------------------------------------------------------------
+    def begin(self) -> None:
+        self._start_segment()
+
+    def _publish_exc(self, w: float, a: float, idx: int) -> None:
+        self.publish_excitation([float(w), float(a), float(idx), 0.0])
+
     def _publish_marker(self, event: str, idx: int, w: float, status: str | None = None,
                         result: SteadyState | None = None) -> None:
         """Segment start (with the steady-state criteria) and end (with the result)."""
-        msg = String()
         extra: dict[str, Any] | None = None
         if event == "start":
             extra = {"criteria": self.config.criteria.as_dict()}
@@ -285,9 +340,7 @@ class SweepNode(Node):
 
             extra = {"T_acc": num(result.T_acc), "T_susp": num(result.T_susp), "T_tire": num(result.T_tire),
                      "periods": int(result.periods), "result": result.status}
-        msg.data = encode_segment(event, idx, w, self.config.amplitude_m, status, extra=extra).data
-        self._pub_seg.publish(msg)
-        self._record_own(TOPIC_SEGMENT, msg)
+        self.publish_segment(encode_segment(event, idx, w, self.config.amplitude_m, status, extra=extra).data)
 
     def _start_segment(self) -> None:
         i = self._next
@@ -296,7 +349,7 @@ class SweepNode(Node):
         self._publish_marker("start", i, w)
         self._publish_exc(w, self.config.amplitude_m, i)
 
-    def _on_report(self, msg: Float64MultiArray) -> None:
+    def on_report(self, msg: Float64MultiArray) -> None:
         d = msg.data
         seg = self._seg
         if seg is None or int(d[0]) != seg.index or self.done.done():
@@ -314,8 +367,7 @@ class SweepNode(Node):
             return
         self.results.append(result)
         self._publish_marker("end", seg.index, seg.omega, "ok" if result.converged else result.status, result)
-        if self._bag is not None and not self._bag.closed:
-            self._bag.flush()  # the segment, end marker included, is on disk before its CSV row
+        self.flush_bag()  # the segment, end marker included, is on disk before its CSV row
         if self.on_result is not None:
             self.on_result(result)
         self._next += 1
@@ -337,13 +389,6 @@ class SweepNode(Node):
         return ((self._last_report[1] - self._first_report[1]) * 1e-9,
                 self._last_report[0] - self._first_report[0])
 
-    def close_bag(self) -> None:
-        if self._bag is not None and not self._bag.closed:
-            self._bag.close()
-
-    def destroy_node(self) -> None:
-        self.close_bag()
-        super().destroy_node()
 
 
 def _run_schedule(node: SweepNode) -> int:

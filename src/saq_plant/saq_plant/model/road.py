@@ -40,7 +40,7 @@ from .engine import C, NSTATE, ONE, S, V1, V2, X1, X2, QuarterCarSystem, Simulat
 from .params import QuarterCarParams
 
 __all__ = ["ROAD_CLASSES", "N0_CYCLES_M", "WAVINESS", "DEFAULT_N_BAND", "DEFAULT_DX_M", "RoadSpec", "RoadProfile",
-           "parse_road", "iso8608_profile", "event_profile", "make_profile", "RideHistory", "ride"]
+           "parse_road", "iso8608_profile", "event_profile", "make_profile", "RideHistory", "ride", "graph_grid"]
 
 #: ISO 8608 geometric-mean G_d(n0) per class (m^3), n0 = 0.1 cycles/m.
 ROAD_CLASSES = {c: 16e-6 * 4.0**i for i, c in enumerate("ABCDEFGH")}
@@ -213,6 +213,31 @@ def make_profile(spec: RoadSpec, length_m: float, seed: int = 0, *, dx_m: float 
     if spec.kind == "iso8608":
         return iso8608_profile(spec.road_class, length_m, seed, n_band=n_band, dx_m=dx_m)
     return event_profile(spec, length_m, dx_m=dx_m)
+
+
+def graph_grid(speed_m_s: float, control_period_s: float, dx_m: float | None = None) -> tuple[float, int]:
+    """(dx, m): the profile spacing and the control periods per profile sample of a ride
+    in the node graph, whose plant steps a fixed control period dt: the base is linear
+    between samples (as in :func:`ride`), so a sample interval dx / V must be a whole
+    number m >= 1 of control periods.  ``dx_m`` None: the largest m V dt not over
+    :data:`DEFAULT_DX_M` (at least V dt); a given ``dx_m`` must be such a multiple."""
+    if not (math.isfinite(speed_m_s) and speed_m_s > 0):
+        raise RoadError(f"speed: must be > 0 m/s (got {speed_m_s!r})")
+    if not (math.isfinite(control_period_s) and control_period_s > 0):
+        raise RoadError(f"control_period_s: must be > 0 s (got {control_period_s!r})")
+    step_m = speed_m_s * control_period_s  # distance per control period
+    if dx_m is None:
+        m = max(1, int(math.floor(DEFAULT_DX_M / step_m + 1e-9)))
+        return m * step_m, m
+    if not (math.isfinite(dx_m) and dx_m > 0):
+        raise RoadError(f"dx: must be > 0 m (got {dx_m!r})")
+    ratio = dx_m / step_m
+    m = int(round(ratio))
+    if m < 1 or abs(ratio - m) > 1e-9 * ratio:
+        lo = max(1, int(math.floor(ratio)))
+        raise RoadError(f"dx: {dx_m:g} m at {speed_m_s:g} m/s is {ratio:.6g} control periods of {control_period_s:g} s; "
+                        f"the node graph needs a whole number (e.g. --dx {lo * step_m:.6g}, or leave --dx out)")
+    return dx_m, m
 
 
 @dataclass(frozen=True)

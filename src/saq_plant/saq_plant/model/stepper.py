@@ -136,17 +136,40 @@ class PlantStepper:
         self.capacity = capacity
         self.omega = 0.0
         self.amplitude = 0.0
+        #: ``harmonic`` (x3 = A sin wt, the shaker) or ``ramp`` (a road: the slots S, C
+        #: hold x3 and its slope, set by the caller; ``set_road``).
+        self.base_input = "harmonic"
         self._systems: dict[Any, tuple[QuarterCarSystem, Simulator]] = {}
         self._device_key: Any = None
         self._signs: tuple[int, ...] | None = None
 
     def set_excitation(self, omega_rad_s: float, amplitude_m: float) -> None:
         """New base harmonic (drops cached propagators); phase restarts at 0 in the state."""
-        if (omega_rad_s, amplitude_m) != (self.omega, self.amplitude):
+        self.set_base("harmonic", omega_rad_s, amplitude_m)
+
+    def set_road(self) -> None:
+        """A road base from now on: x3 piecewise linear in time (``base_input="ramp"`` of
+        the engine, as ``saq_plant.model.road.ride``): the state's S holds x3 (m), C its
+        slope (m/s), which the caller sets at every sample interval (``PlantCore``)."""
+        self.set_base("ramp", self.params.omega2_rad_s, 1.0)
+
+    def set_base(self, base_input: str, omega_rad_s: float, amplitude_m: float) -> None:
+        """The base input (``harmonic`` or ``ramp``) and its (omega, A); drops cached
+        propagators when it changes."""
+        if (base_input, omega_rad_s, amplitude_m) != (self.base_input, self.omega, self.amplitude):
             self._systems.clear()
             self.forget_signs()
+        self.base_input = base_input
         self.omega = float(omega_rad_s)
         self.amplitude = float(amplitude_m)
+
+    def x3(self, y: np.ndarray) -> float:
+        """The base displacement x3 (m) of state ``y``."""
+        return float(y[S]) if self.base_input == "ramp" else self.amplitude * float(y[S])
+
+    def v3(self, y: np.ndarray) -> float:
+        """The base velocity x3' (m/s) of state ``y``."""
+        return float(y[C]) if self.base_input == "ramp" else self.amplitude * self.omega * float(y[C])
 
     @property
     def has_cached_systems(self) -> bool:
@@ -200,7 +223,8 @@ class PlantStepper:
             omega = self.omega if self.omega > 0 else 1.0
             system = QuarterCarSystem(self.params, self._device(key), omega,
                                       self.amplitude if self.amplitude > 0 else 1e-3,
-                                      step_s=self.step_s, base_at_rest=self.amplitude <= 0)
+                                      step_s=self.step_s, base_at_rest=self.amplitude <= 0,
+                                      base_input=self.base_input)
             pair = (system, Simulator(system, "exact", max_events_per_period=200))
             self._systems[key] = pair
         return (key, *pair)
@@ -227,9 +251,12 @@ class PlantStepper:
 
     def finish(self, key: Any, signs_end: tuple[int, ...], y_out: np.ndarray) -> None:
         """Remember the device and the signs the period ended in; keep the harmonic clock
-        of ``y_out`` on the unit circle (round-off over many steps; in place)."""
+        of ``y_out`` on the unit circle (round-off over many steps; in place; a road's
+        x3 and slope are left as they are)."""
         self._device_key = key
         self._signs = signs_end
+        if self.base_input == "ramp":
+            return
         r = math.hypot(y_out[S], y_out[C])
         if r > 0:
             y_out[S] /= r
