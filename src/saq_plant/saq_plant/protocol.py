@@ -67,8 +67,11 @@ Topics
     Compact JSON with sorted keys ``{"amplitude_m": A, "event": "start"|"end",
     "index": i, "omega_rad_s": w, "status": s}``; ``status`` is ``"running"`` on start
     and ``"ok"``, ``"aborted"``, ``"failed"`` ... on end (the sweep adds its steady-state
-    ``criteria`` on start and its result on end); built by
-    ``saq_sweep.encoding.encode_segment``.
+    ``criteria`` on start and its result on end; the road node adds ``road`` on start --
+    spec, speed_m_s, length_m, dx_m, samples, periods_per_sample, control_period_s,
+    seed and n_band of an ISO 8608 road -- and ``road_run`` on end -- start_stamp_ns
+    (the stamp of the first profile sample), period_ns, periods_per_sample, samples,
+    windows, switches, failsafe_steps); built by ``saq_sweep.encoding.encode_segment``.
 ``/saq/period_peaks`` (``std_msgs/msg/Float64MultiArray``)
     SAQ extension, one message per window (``ceil(T / dt)`` control periods, at least
     one excitation period), label :data:`PERIOD_PEAKS_LABEL`, size 11: segment_index,
