@@ -379,10 +379,11 @@ class PlantCore:
         self.stepper.set_road()
         for sub in self._sub_steppers.values():
             sub.set_road()
-        self.y[S], self.y[ONE] = window.samples_m[0], 1.0
+        self.y[ONE] = 1.0
         self.segment_index = int(window.segment_index)
         self.window_index = 0
         self._take_road_window(window)
+        self._set_road_base()  # x3 on the first sample, its first slope (published before the first step)
 
     def extend_road(self, window: RoadExcitation) -> bool:
         """The next window of the road being ridden; False (ignored) unless it is that
