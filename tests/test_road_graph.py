@@ -135,3 +135,36 @@ def test_road_node_refuses_a_bad_parameter_in_one_line():
     with pytest.raises(ValueError, match=r"^road: "):
         RoadDriveConfig.from_values({"road": "wave:1"})
     assert parse_road("iso8608:c").road_class == "C"
+
+
+def test_road_node_in_three_processes_rides_the_same_road(tmp_path):
+    """``plant``, ``controller`` and ``road`` as three processes: the plant steps at rest
+    in lockstep until the road node is there, so the road starts on a running plant
+    (the start translates the car, the state at the first sample is re-sent); the passive
+    ride read from the bag is the ideal engine's."""
+    import os
+    import signal
+
+    from saq_sweep.offline.road_bag import read_road_bag
+
+    bindir = os.path.dirname(sys.executable)
+    others = [subprocess.Popen([os.path.join(bindir, "plant"), "--ros-args", "-p", "publish_every:=1"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
+              subprocess.Popen([os.path.join(bindir, "controller"), "--ros-args", "-p", "law:=passive"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        road = subprocess.run([os.path.join(bindir, "road"), "--ros-args", "-p", "road:=iso8608:C", "-p",
+                               "speed_m_s:=20", "-p", "length_m:=40", "-p", "seed:=2", "-p",
+                               f"bag_path:={tmp_path / 'road'}"], capture_output=True, text=True, timeout=120)
+    finally:
+        for p in others:
+            p.send_signal(signal.SIGINT)
+        for p in others:
+            p.wait(timeout=30)
+    assert road.returncode == 0, road.stderr
+    rb = read_road_bag(tmp_path / "road")  # checks the recorded x3 against the profile
+    drive = RoadDriveConfig.from_values({"road": "iso8608:C", "speed_m_s": 20.0, "length_m": 40.0, "seed": 2})
+    ideal = ride(P, LawChoice.of("passive").build(P), drive.profile(), 20.0)
+    for name in ("x1_m", "x2_m", "x1dot_m_s", "x1ddot_m_s2", "fd_N"):
+        ours, theirs = getattr(rb.history, name), getattr(ideal, name)
+        assert np.max(np.abs(ours - theirs)) <= 1e-12 * np.max(np.abs(theirs)), name

@@ -162,16 +162,18 @@ class PlantNode(Node):
             f"after {self.config.failsafe_timeout_s:g} s")
 
     # -- publishing -------------------------------------------------------------
-    def _publish(self, *, full: bool | None = None) -> None:
+    def _publish(self, *, full: bool | None = None, lockstep: bool = True) -> None:
         """One lockstep message (``/saq/measurements``) every period; the state topics
-        ``/clock``, ``/saq/imu``, ``/saq/joint_states`` every ``publish_every`` periods."""
+        ``/clock``, ``/saq/imu``, ``/saq/joint_states`` every ``publish_every`` periods
+        (``lockstep`` False: the state topics only)."""
         core = self.core
         y = core.y
         stamp_ns = core.stamp_ns
         acc = float(core.last_acc)
         x3 = core.stepper.x3(y)
-        self._send_meas(self._lay_meas.pack(
-            stamp_ns, (float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), acc, float(y[V1]))))
+        if lockstep:
+            self._send_meas(self._lay_meas.pack(
+                stamp_ns, (float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), acc, float(y[V1]))))
         if full is None:
             full = core.k % self.config.publish_every == 0
         if full:
@@ -208,7 +210,13 @@ class PlantNode(Node):
 
     def _step(self, cmd: DamperCommand, *, failsafe: bool, switch: tuple[float, DamperCommand] | None = None) -> None:
         if self._pending_segment is not None:
+            starts_road = isinstance(self._pending_segment, RoadExcitation)
             self._apply_segment()
+            if starts_road:
+                # The road's first sample is this stamp, and its start translated the car:
+                # the state topics again (the last at a stamp is the state there; the
+                # controller's answer does not change, every measurement is a difference).
+                self._publish(full=True, lockstep=False)
         rep = self.core.advance(cmd, failsafe=failsafe, switch=switch)
         self._last_progress = time.monotonic()
         if rep is not None:
