@@ -19,7 +19,7 @@ ROS_MODULES = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "rosgraph_m
 #: Packages (and their submodules) that are ROS-free by the design card: the model core,
 #: the law registry, the wire protocol and the steady-state rule are plain Python.
 ROS_FREE_PACKAGES = ("saq_plant.model", "saq_plant.core", "saq_controller.laws", "saq_plant.protocol",
-                     "saq_sweep.windows", "saq_sweep.cli.common")
+                     "saq_sweep.windows", "saq_sweep.cli.common", "saq_sweep.road_drive")
 
 
 def _modules() -> dict[str, Path]:
