@@ -86,6 +86,17 @@ def test_type4_graph_agrees_with_the_ideal_engine_on_a_road(ros_context, tmp_pat
         assert mg[key] == pytest.approx(mi[key], rel=2e-3), key
 
 
+def test_hybrid_graph_agrees_with_the_ideal_engine_on_a_road(ros_context, tmp_path):
+    """The hybrid's force pairs (both parts at once, one per side of vr = 0) on class C at
+    20 m/s, 100 m: bar 1 % on the RMS metrics (the held forces; type 1 is 0.3 % off on
+    x1'' for the same reason)."""
+    h, profile = _graph_ride(ros_context, tmp_path, "hybrid", "iso8608:C", 20.0, 100.0, seed=2)
+    ideal = ride(P, LawChoice.of("hybrid").build(P), profile, 20.0)
+    mg, mi = ride_metrics(h, P).as_dict(), ride_metrics(ideal, P).as_dict()
+    for key in ("rms_acc_m_s2", "rms_acc_wk_m_s2", "rms_susp_m", "max_susp_m", "rms_tire_force_N"):
+        assert mg[key] == pytest.approx(mi[key], rel=1e-2), (key, mg[key], mi[key])
+
+
 def _saq(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "saq_sweep.cli", "road", *args], capture_output=True, text=True,
                           timeout=240)
@@ -113,9 +124,8 @@ def test_saq_road_graph_writes_the_ideal_engines_files_and_the_bag(tmp_path):
 @pytest.mark.parametrize("args, needle", [
     (["--law", "passive", "--road", "iso8608:C", "--speed", "20", "--length", "50", "--dx", "0.025"],
      "saq road: error: --dx: 0.025 m at 20 m/s is 1.25 control periods"),
-    (["--law", "hybrid", "--road", "iso8608:C", "--speed", "20", "--length", "50"], "saq road: error: --engine:"),
-    (["--law", "passive", "--also", "hybrid", "--road", "iso8608:C", "--speed", "20", "--length", "50"],
-     "saq road: error: --also:"),
+    (["--law", "passive", "--also", "nosuchlaw", "--road", "iso8608:C", "--speed", "20", "--length", "50"],
+     "saq road: error: --also: unknown law 'nosuchlaw'"),
     (["--law", "passive", "--road", "bump:0.05:80", "--speed", "20", "--length", "50"], "longer than the road"),
     (["--law", "passive", "--road", "iso8608:C", "--speed", "20", "--length", "50", "--control-rate", "0"],
      "--control-rate"),
