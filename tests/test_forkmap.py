@@ -1,4 +1,4 @@
-"""saq_sweep.forkmap: the forked map equals the serial map, in order, and fails loudly."""
+"""saq_sweep.forkmap: the pooled map equals the serial map, in order, and fails loudly."""
 
 from __future__ import annotations
 
@@ -10,15 +10,19 @@ from saq_sweep.forkmap import fork_map
 
 
 def _square_with_pid(x: int) -> tuple[int, int]:
+    import time
+
+    time.sleep(0.02)  # work that takes a while, so that the tasks spread over the workers
     return x * x, os.getpid()
 
 
 def test_results_in_order_and_computed_by_several_processes():
     items = list(range(23))
-    out = fork_map(_square_with_pid, items, jobs=3)
-    assert [v for v, _ in out] == [x * x for x in items]
+    offset = 7
+    out = fork_map(lambda x: _square_with_pid(x + offset), items, jobs=3)  # a closure: cloudpickle
+    assert [v for v, _ in out] == [(x + offset) ** 2 for x in items]
     pids = {pid for _, pid in out}
-    assert os.getpid() in pids and len(pids) == 3  # the parent computes a share too
+    assert os.getpid() not in pids and 2 <= len(pids) <= 3
 
 
 def test_serial_fallback_and_more_jobs_than_items():
@@ -54,7 +58,7 @@ def test_fork_imap_yields_in_order_as_results_come():
     for value in fork_imap(slow_first, list(range(9)), jobs=3):
         got.append((value, time.monotonic() - t0))
     assert [v[0] for v, _ in got] == [x * x for x in range(9)]
-    assert len({pid for (_, pid), _ in got}) == 3  # three workers, none of them this process
+    assert 2 <= len({pid for (_, pid), _ in got}) <= 3  # the workers, none of them this process
     assert all(pid != os.getpid() for (_, pid), _ in got)
     assert list(fork_imap(lambda x: -x, [1, 2], jobs=1)) == [-1, -2]
     assert list(fork_imap(lambda x: -x, [], jobs=4)) == []
