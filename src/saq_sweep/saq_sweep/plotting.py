@@ -21,6 +21,23 @@ OMEGA_LABEL = r"excitation frequency $\omega$  [rad/s]"
 _PANEL_TITLES = {attr: name for attr, _, name in PANELS}
 
 
+def pyplot() -> "object":
+    """``matplotlib.pyplot`` on the Agg backend (no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_and_close(fig: "object", path: Path, dpi: int = 120) -> Path:
+    """``save_figure_atomic``, then the figure is closed (its memory freed)."""
+    out = save_figure_atomic(fig, path, dpi=dpi)
+    pyplot().close(fig)  # type: ignore[attr-defined]
+    return out
+
+
 def save_figure_atomic(fig: "object", path: Path, dpi: int = 120) -> Path:
     """Save a matplotlib figure through a temporary file and a rename."""
     from saq_plant.atomic import atomic_path

@@ -27,7 +27,7 @@ from saq_plant.atomic import fsync_dir, write_atomic
 from saq_plant.model.steady import SteadyState, Transmissibility
 
 __all__ = ["CSV_NAME", "RUN_YAML", "JOURNAL_NAME", "RowSink", "read_journal", "result_record", "result_from_record",
-           "first_difference"]
+           "first_difference", "durable_append", "ResumeError", "recorded_run"]
 
 CSV_NAME = "transmissibility.csv"
 RUN_YAML = "run.yaml"
@@ -82,10 +82,47 @@ def read_journal(out_dir: Path) -> list[SteadyState]:
     return results
 
 
-def _durable_append(fh: IO[str], text: str) -> None:
+def durable_append(fh: IO[str], text: str) -> None:
+    """Append ``text`` and make it durable (flushed and fsynced) before returning."""
     fh.write(text)
     fh.flush()
     os.fsync(fh.fileno())
+
+
+class ResumeError(ValueError):
+    """``--resume`` cannot continue this folder; the message starts with ``--resume``."""
+
+
+def recorded_run(out_dir: Path, command: str, now: dict[str, Any]) -> dict[str, Any]:
+    """The ``run.yaml`` of an interrupted ``command`` (e.g. ``saq sweep``) in ``out_dir``,
+    checked against the options of the resuming command ``now`` (its keys only, compared
+    as ``run.yaml`` would hold them).  ``ResumeError`` when there is none, it is not
+    readable or not that command's (the message starts with ``--resume``), or an option
+    differs (``args`` = the message without a flag, and the first differing dotted
+    ``run.yaml`` key: the caller names its flag).  A completed run is returned as it is
+    (``completed: true``): the caller says there is nothing to resume."""
+    import yaml
+
+    from .runyaml import dump_yaml
+
+    path = Path(out_dir) / RUN_YAML
+    if not path.is_file():
+        raise ResumeError(f"--resume: {out_dir} holds no run.yaml of an interrupted {command}")
+    try:
+        recorded = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ResumeError(f"--resume: {path} is not readable ({exc})") from None
+    if not isinstance(recorded, dict) or recorded.get("command") != command:
+        raise ResumeError(f"--resume: {path} is not the run.yaml of a {command}")
+    if recorded.get("completed", False):
+        return recorded
+    here = yaml.safe_load(dump_yaml(now))  # compare what the file would hold
+    diff = first_difference({k: recorded.get(k) for k in here}, here)
+    if diff is not None:
+        key, was, new = diff
+        raise ResumeError(f"differs from the interrupted run in {out_dir} ({key}: {was!r} in its run.yaml, "
+                          f"{new!r} now); resume with the same options", key)
+    return recorded
 
 
 class RowSink:
@@ -114,8 +151,8 @@ class RowSink:
         fsynced (a row in the CSV always has its journal line)."""
         if self._csv is None or self._journal is None:
             raise ValueError(f"{self.csv_path}: rows appended after the sweep was closed")
-        _durable_append(self._journal, json.dumps(result_record(r)) + "\n")
-        _durable_append(self._csv, Transmissibility.result_row(r) + "\n")
+        durable_append(self._journal, json.dumps(result_record(r)) + "\n")
+        durable_append(self._csv, Transmissibility.result_row(r) + "\n")
         self.results.append(r)
 
     def close(self) -> None:

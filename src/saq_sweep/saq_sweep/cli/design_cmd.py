@@ -163,28 +163,15 @@ def _reference_space(text: str) -> Any:
 
 
 def _resume_check(out: Path, now: dict[str, Any]) -> None:
-    import yaml
+    from ..progress import ResumeError, recorded_run
 
-    from ..progress import first_difference
-    from ..runyaml import dump_yaml
-
-    path = out / RUN_YAML
-    if not path.is_file():
-        raise CliError(f"--resume: {out} holds no run.yaml of an interrupted saq design")
     try:
-        recorded = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise CliError(f"--resume: {path} is not readable ({exc})") from None
-    if not isinstance(recorded, dict) or recorded.get("command") != "saq design":
-        raise CliError(f"--resume: {path} is not the run.yaml of a saq design")
+        recorded = recorded_run(out, "saq design", now)
+    except ResumeError as exc:
+        where = f"--resume: {exc.args[1]} " if len(exc.args) > 1 else ""
+        raise CliError(where + str(exc.args[0])) from None
     if recorded.get("completed", False):
         raise _Complete()
-    here = yaml.safe_load(dump_yaml(now))
-    diff = first_difference({k: recorded.get(k) for k in here}, here)
-    if diff is not None:
-        key, was, new = diff
-        raise CliError(f"--resume: {key} differs from the interrupted search in {out} ({was!r} in its run.yaml, "
-                       f"{new!r} now); resume with the same options")
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -106,28 +106,17 @@ def _flag(path: str) -> str:
 def _resume_state(out: Path, now: dict[str, Any]) -> tuple[list[Any], list[Any]]:
     """The finished results and the earlier ``resumed`` entries of the interrupted run in
     ``out``; a CliError naming the first option that differs from ``now``."""
-    import yaml
+    from ..progress import ResumeError, read_journal, recorded_run
 
-    from ..progress import RUN_YAML, first_difference, read_journal
-    from ..runyaml import dump_yaml
-
-    path = out / RUN_YAML
-    if not path.is_file():
-        raise CliError(f"--resume: {out} holds no run.yaml of an interrupted saq sweep")
     try:
-        recorded = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise CliError(f"--resume: {path} is not readable ({exc})") from None
-    if not isinstance(recorded, dict) or recorded.get("command") != "saq sweep":
-        raise CliError(f"--resume: {path} is not the run.yaml of a saq sweep")
+        recorded = recorded_run(out, "saq sweep", now)
+    except ResumeError as exc:
+        if len(exc.args) > 1:  # an option differs: name its flag
+            key = exc.args[1]
+            raise CliError(f"{_flag(key)}: {exc.args[0]}") from None
+        raise CliError(str(exc.args[0])) from None
     if recorded.get("completed", False):
         raise _Complete()
-    here = yaml.safe_load(dump_yaml(now))  # compare what the file would hold
-    diff = first_difference({k: recorded.get(k) for k in here}, here)
-    if diff is not None:
-        key, was, new = diff
-        raise CliError(f"{_flag(key)}: differs from the interrupted run in {out} "
-                       f"({key}: {was!r} in its run.yaml, {new!r} now); resume with the same options")
     return read_journal(out), list(recorded.get("resumed") or [])
 
 

@@ -27,20 +27,15 @@ MAX_LABELS = 12
 
 
 def _plt() -> Any:
-    import matplotlib
+    from ..plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return pyplot()
 
 
 def _save(fig: Any, path: Path) -> Path:
-    from ..plotting import save_figure_atomic
+    from ..plotting import save_and_close
 
-    out = save_figure_atomic(fig, path, dpi=120)
-    _plt().close(fig)
-    return out
+    return save_and_close(fig, path, dpi=120)
 
 
 def gains_label(problem: DesignProblem, row: DesignRow) -> str:

@@ -18,13 +18,13 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import IO, Any
 
 from saq_plant.atomic import fsync_dir, write_atomic
 
+from ..progress import durable_append
 from .problem import DesignError, DesignProblem, DesignRow
 
 __all__ = ["DESIGNS_CSV", "PARETO_CSV", "header", "rows_csv", "read_rows", "DesignSink"]
@@ -80,12 +80,6 @@ def read_rows(path: Path, problem: DesignProblem) -> list[DesignRow]:
     return rows
 
 
-def _durable_append(fh: IO[str], text: str) -> None:
-    fh.write(text)
-    fh.flush()
-    os.fsync(fh.fileno())
-
-
 class DesignSink:
     """``OUT/designs.csv``, appended design by design.  ``done``: rows kept from an
     interrupted run; the file is first rewritten from them (atomically, fsynced)."""
@@ -102,7 +96,7 @@ class DesignSink:
             raise ValueError(f"{self.path}: rows appended after the search was closed")
         buf = io.StringIO()
         csv.writer(buf, lineterminator="\n").writerow(_cells(self.problem, row))
-        _durable_append(self._fh, buf.getvalue())
+        durable_append(self._fh, buf.getvalue())
         self.rows.append(row)
 
     def close(self) -> None:

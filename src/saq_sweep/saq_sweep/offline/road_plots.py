@@ -17,20 +17,15 @@ __all__ = ["plot_time_history", "plot_psd", "plot_metrics_bars"]
 
 
 def _plt() -> Any:
-    import matplotlib
+    from ..plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    return pyplot()
 
 
 def _save(fig: Any, path: Path) -> Path:
-    from ..plotting import save_figure_atomic
+    from ..plotting import save_and_close
 
-    out = save_figure_atomic(fig, path, dpi=110)
-    _plt().close(fig)
-    return out
+    return save_and_close(fig, path, dpi=110)
 
 
 def plot_time_history(h: Any, path: Path, *, title: str = "") -> Path:
