@@ -137,6 +137,48 @@ def test_metadata_yaml(tmp_path):
     assert info['files'][0]['path'] == 'b_0.mcap'
 
 
+@pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none'])
+def test_chunk_compression_round_trip(tmp_path, compression):
+    """MCAP chunk compression as rosbag2's MCAP storage writes it: each chunk names its
+    compression, metadata.yaml's rosbag2 compression fields stay empty, rosbags and
+    the mcap reader (mcap-ros2-support) decode every message."""
+    from mcap.reader import make_reader
+    from rosbags.rosbag2 import Reader
+
+    bag = tmp_path / compression
+    expected = write_bag(bag, n=300, chunk_size=8192, compression=compression)
+    mcap_file = bag / f'{compression}_0.mcap'
+    with mcap_file.open('rb') as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert len(chunks) > 1
+    want = '' if compression == 'none' else compression
+    assert {c.compression for c in chunks} == {want}
+    if compression != 'none':
+        assert sum(c.compressed_size for c in chunks) < 0.5 * sum(c.uncompressed_size for c in chunks)
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['compression_format'] == '' and info['compression_mode'] == ''
+    assert info['custom_data'] == {'mcap_chunk_compression': compression}
+
+    with Reader(bag) as r:  # rosbags' own rosbag2 reader, no SAQ code
+        raw = [(c.topic, t, bytes(d)) for c, t, d in r.messages()]
+        assert r.message_count == len(expected)
+    assert [(t, ts) for t, ts, _ in raw] == [(t, ts) for t, ts, _ in expected]
+    with BagReader(bag) as r:
+        got = list(r.messages())
+    for (_, _, m), (_, _, m2) in zip(expected, got, strict=True):
+        assert norm(m) == norm(m2)
+    independent = read_with_mcap(mcap_file)
+    assert [(t, ts) for t, ts, _ in independent] == [(t, ts) for t, ts, _ in expected]
+    for (_, _, m), (_, _, m2) in zip(expected, independent, strict=True):
+        assert norm(m) == norm(m2)
+
+
+def test_bad_compression_is_one_error_and_writes_nothing(tmp_path):
+    with pytest.raises(ValueError, match=r"^compression: must be one of zstd, lz4, none \(got 'gzip'\)$"):
+        BagWriter(tmp_path / 'b', compression='gzip')
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_existing_path_raises_and_is_untouched(tmp_path):
     target = tmp_path / 'bag'
     target.mkdir()
@@ -229,9 +271,10 @@ def test_truncated_mcap_yields_complete_messages(tmp_path):
         BagReader(cut_bag, strict=True)
 
 
-def test_unfinalized_partial_dir_is_recoverable(tmp_path):
+@pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none'])
+def test_unfinalized_partial_dir_is_recoverable(tmp_path, compression):
     """What SIGKILL leaves behind: mcap without summary and no metadata.yaml."""
-    w = BagWriter(tmp_path / 'k', chunk_size=1024)
+    w = BagWriter(tmp_path / 'k', chunk_size=1024, compression=compression)
     h = w.add_topic(enc.TOPIC_CLOCK, enc.CLOCK)
     for i in range(300):
         w.write(h, i, enc.make_clock(i))

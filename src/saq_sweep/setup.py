@@ -21,6 +21,8 @@ setup(
         'pyyaml>=6',
         'matplotlib>=3.6',
         'mcap>=1.1',
+        'zstandard>=0.19',
+        'lz4>=4',
         'mcap-ros2-support>=0.5',
         'rosbags>=0.9.20',
         'tqdm>=4.60',

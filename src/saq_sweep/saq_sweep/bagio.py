@@ -26,6 +26,18 @@ Writing (:class:`BagWriter`)
     MCAP chunks are flushed to disk every ``chunk_size`` bytes (default
     256 KiB, rosbags itself buffers 1 MiB) to bound what a crash loses.
 
+    Compression (``compression``: :data:`BAG_COMPRESSIONS`, default ``zstd``) is the
+    MCAP storage's own chunk compression, as rosbag2's MCAP plugin does it
+    (``ros2 bag record -s mcap --storage-preset-profile zstd_fast``): every Chunk
+    record names its compression (``zstd``, ``lz4`` or ``''``) and any MCAP reader
+    decompresses it transparently, a killed recording's complete chunks included.
+    rosbag2's own compression layer (``--compression-mode file|message``) is not used,
+    so ``metadata.yaml`` says ``compression_format: ''`` and ``compression_mode: ''``
+    exactly as a ``ros2 bag record -s mcap`` bag with storage compression does; the
+    chunk compression is also named in its ``custom_data``
+    (``mcap_chunk_compression``).  zstd runs at level 1 (``bagcompression.ZSTD_LEVEL``),
+    lz4 at its frame default.
+
 Reading (:class:`BagReader`)
     Wraps ``rosbags.highlevel.AnyReader`` (rosbag2 MCAP and SQLite3 bags).
     If rosbags cannot open an MCAP bag (file cut mid-way: no footer/summary,
@@ -47,7 +59,7 @@ import shutil
 import signal
 import threading
 import warnings
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -57,10 +69,14 @@ from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 from rosbags.typesys.store import Typestore
 
+from .bagcompression import (
+    BAG_COMPRESSIONS, COMPRESSION_KEY, DEFAULT_BAG_COMPRESSION, ZSTD_LEVEL, check_compression, chunk_compressor)
+
 __all__ = [
     'BagError', 'BagExistsError', 'NotABagError', 'TruncatedBagError',
     'BagTruncatedWarning', 'BagWriter', 'BagReader', 'deserialize_cdr', 'jazzy_typestore',
     'partial_path_of', 'free_bag_name', 'find_bags', 'final_path_of', 'reindex_bag',
+    'BAG_COMPRESSIONS', 'DEFAULT_BAG_COMPRESSION', 'ZSTD_LEVEL', 'check_compression', 'chunk_compressor',
 ]
 
 
@@ -222,9 +238,14 @@ class BagWriter:
     """
 
     def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = 256 * 1024,
-                 typestore: Typestore | None = None, staging: str | os.PathLike[str] | None = None) -> None:
+                 typestore: Typestore | None = None, staging: str | os.PathLike[str] | None = None,
+                 compression: str = DEFAULT_BAG_COMPRESSION) -> None:
         """``staging``: the temporary folder to record in (default ``.<name>.partial``
-        beside ``path``; ``reindex_bag`` uses another, the partial one being its source)."""
+        beside ``path``; ``reindex_bag`` uses another, the partial one being its source).
+        ``compression``: the MCAP chunk compression (:data:`BAG_COMPRESSIONS`; ValueError
+        naming ``compression`` for any other, before anything is created)."""
+        compressor = chunk_compressor(compression)
+        self.compression = compression
         self.path = Path(path).absolute()
         name = self.path.name
         if not name or name in {'.', '..'}:
@@ -248,7 +269,10 @@ class BagWriter:
         self._writer: Writer | None = Writer(
             self._inner, version=9, storage_plugin=StoragePlugin.MCAP)
         try:
+            self._writer.set_custom_data(COMPRESSION_KEY, compression)
             self._writer.open()
+            if compressor is not None:
+                _set_chunk_compression(self._writer.storage, compression, compressor)
         except BaseException:
             shutil.rmtree(self.partial_path, ignore_errors=True)
             raise
@@ -345,6 +369,20 @@ class BagWriter:
     def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> bool:
         self.close()
         return False
+
+
+def _set_chunk_compression(storage: Any, name: str, compressor: Callable[[bytes], bytes]) -> None:
+    """Make rosbags' MCAP storage writer compress its chunks with ``compressor``.
+
+    rosbags' public ``Writer.set_compression(CompressionMode.STORAGE, ...)`` offers zstd
+    at its default level only; the storage writer keeps the chunk compression's name
+    and function in two attributes (rosbags 0.10-0.11), set here -- guarded, so that a
+    rosbags without them fails loudly instead of writing uncompressed chunks."""
+    if not (isinstance(getattr(storage, 'compression', None), str) and callable(getattr(storage, 'compressor', None))):
+        raise BagError(f'this rosbags ({type(storage).__module__}) does not expose MCAP chunk compression; '
+                       'record with compression none')
+    storage.compression = name
+    storage.compressor = compressor
 
 
 # ---------------------------------------------------------------------------
