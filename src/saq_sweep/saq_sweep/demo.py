@@ -9,6 +9,7 @@ from saq_controller.laws import LawChoice
 from saq_plant.atomic import write_atomic
 from saq_plant.model.params import preset
 
+from .bagcompression import DEFAULT_BAG_COMPRESSION
 from .plotting import plot_transmissibility
 from saq_plant.model.steady import Transmissibility, log_omegas, steady_state, sweep
 
@@ -41,17 +42,19 @@ def _max_rel_diff(a: "object", b: "object") -> float:
     return out
 
 
-def run_demo(out: Path, *, engine: str = "graph", omega: tuple[float, float, int] = (1.0, 150.0, 12)) -> int:
+def run_demo(out: Path, *, engine: str = "graph", omega: tuple[float, float, int] = (1.0, 150.0, 12),
+             bag_compression: str = DEFAULT_BAG_COMPRESSION) -> int:
     """The node graph (default) or the ideal engine on the Fig. 3.25 comparison.
 
     With the graph engine every law is also solved by the ideal engine, and the largest
     difference between the two is printed (the graph samples its controller at 1 kHz).
+    ``bag_compression``: the bags' MCAP chunk compression (``saq_sweep.bagcompression``).
     """
     params = preset("chalasani")
     omegas = log_omegas(*omega)
     runs = []
     if engine == "graph":
-        from .graph import graph_sweep
+        from .graph import GraphOptions, graph_sweep
 
     for choice, label in DEMO_CASES:
         stem = choice.name
@@ -59,7 +62,8 @@ def run_demo(out: Path, *, engine: str = "graph", omega: tuple[float, float, int
         ideal = sweep(params, law, omegas, 0.01, label=f"{label} (ideal)")
         if engine == "graph":
             bag = out / "bags" / stem
-            result = graph_sweep(params, choice, omegas, 0.01, label=label, bag_dir=bag)
+            result = graph_sweep(params, choice, omegas, 0.01, label=label, bag_dir=bag,
+                                 options=GraphOptions(bag_compression=bag_compression))
             write_atomic(out / f"{stem}_ideal_transmissibility.csv", ideal.to_csv())
         else:
             result = ideal

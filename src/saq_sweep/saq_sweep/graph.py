@@ -29,6 +29,7 @@ from typing import Any, Callable, Sequence
 from saq_controller.laws import LawChoice
 from saq_plant.model.params import QuarterCarParams, hardware_profile, switch_timing_for
 
+from .bagcompression import DEFAULT_BAG_COMPRESSION
 from .encoding import TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS
 from saq_plant.model.steady import SteadyState, Transmissibility
 from .windows import WindowCriteria
@@ -82,6 +83,7 @@ class GraphOptions:
     block: int = _RULE.block
     block_tol: float = _RULE.block_tol
     block_spread: float | None = None
+    bag_compression: str = DEFAULT_BAG_COMPRESSION  # MCAP chunk compression (saq_sweep.bagcompression)
 
     def resolved(self, params: QuarterCarParams) -> "GraphOptions":
         """Every ``None`` replaced by its default for ``params``' hardware.  With a
@@ -113,7 +115,8 @@ def graph_parameters(params: QuarterCarParams, law: LawChoice, omegas: Sequence[
                         switch_time_s=float(o.switch_time_s or 0.0), publish_every=o.publish_every)
     sweep = SweepConfig(tuple(float(w) for w in omegas), float(amplitude_m), max_periods=o.max_periods, tol=o.tol,
                         block=o.block, block_tol=o.block_tol, block_spread=float(o.block_spread or 0.0),
-                        min_segment_s=o.min_segment_s, bag_path=str(bag_dir) if bag_dir is not None else "")
+                        min_segment_s=o.min_segment_s, bag_path=str(bag_dir) if bag_dir is not None else "",
+                        bag_compression=o.bag_compression)
     plant_values = plant.ros_parameters()
     controller = {**law.ros_parameters(), "preset": plant_values["preset"], "m1_kg": params.m1_kg,
                   "k1_N_m": params.k1_N_m, "m2_kg": params.m2_kg, "k2_N_m": params.k2_N_m, "switch_timing": o.switch_timing,
@@ -251,6 +254,7 @@ def graph_sweep_record(params: QuarterCarParams, law: LawChoice, omegas: Sequenc
             "v1_source": o.v1_source,
             "min_segment_s": float(o.min_segment_s),
             "bag": bag_name,
+            "bag_compression": o.bag_compression,
             "messages_recorded": int(run.recorded),
             "control_periods": int(run.steps),
             "sim_time_s": float(run.sim_s),

@@ -51,6 +51,7 @@ from saq_plant.protocol import (
     TOPIC_DAMPER_CMD, TOPIC_EXCITATION, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT)
 from saq_plant.ros_support import declare_and_read, excitation_qos, run_node, spin_events
 
+from .bagcompression import BAG_COMPRESSIONS, DEFAULT_BAG_COMPRESSION, check_compression
 from .encoding import encode_segment
 from .windows import WindowCriteria, judge_windows
 from saq_plant.model.steady import SteadyState
@@ -77,6 +78,8 @@ SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
     "block_spread": (float, _RULE.block_spread, "largest relative spread (max - min) / max of the peaks inside the "
                      "last block the quasi-periodic test accepts", (0.0, 1.0)),
     "bag_path": (str, "", "bag directory to write ('' = no bag)", None),
+    "bag_compression": (str, DEFAULT_BAG_COMPRESSION, "MCAP chunk compression of the bag: "
+                        + ", ".join(BAG_COMPRESSIONS), None),
     "csv_path": (str, "", "transmissibility.csv to write when done ('' = print only)", None),
 }
 
@@ -94,10 +97,12 @@ class SweepConfig:
     block_spread: float = _RULE.block_spread
     min_segment_s: float = _RULE.min_segment_s
     csv_path: str = ""
+    bag_compression: str = DEFAULT_BAG_COMPRESSION
 
     def __post_init__(self) -> None:
         if not self.omegas or any(not (math.isfinite(w) and w > 0) for w in self.omegas):
             raise ValueError(f"omegas: every frequency must be > 0 rad/s (got {self.omegas!r})")
+        check_compression(self.bag_compression, "bag_compression")
 
     @property
     def criteria(self) -> WindowCriteria:
@@ -112,7 +117,8 @@ class SweepConfig:
                 "settle_periods": int(self.settle_periods), "max_periods": int(self.max_periods),
                 "tol": float(self.tol), "block": int(self.block), "bag_path": self.bag_path,
                 "block_tol": float(self.block_tol), "block_spread": float(self.block_spread),
-                "min_segment_s": float(self.min_segment_s), "csv_path": self.csv_path}
+                "min_segment_s": float(self.min_segment_s), "csv_path": self.csv_path,
+                "bag_compression": self.bag_compression}
 
     @classmethod
     def from_values(cls, v: dict[str, Any]) -> "SweepConfig":
@@ -136,7 +142,7 @@ class SweepConfig:
                    int(v.get("max_periods", d.max_periods)), float(v.get("tol", d.tol)),
                    int(v.get("block", d.block)), str(v.get("bag_path", "")), float(v.get("block_tol", d.block_tol)),
                    float(v.get("block_spread", d.block_spread)), float(v.get("min_segment_s", d.min_segment_s)),
-                   str(v.get("csv_path", "")))
+                   str(v.get("csv_path", "")), str(v.get("bag_compression", d.bag_compression)))
 
 
 @dataclass
@@ -168,8 +174,9 @@ class RecordingNode(Node):
         self._last_clock_ns = 0
         self._started = False
 
-    def open_graph_io(self, bag_path: str, in_process_topics: frozenset[str]) -> None:
-        """The bag (``bag_path``; '' = none), the recording and report subscriptions, the
+    def open_graph_io(self, bag_path: str, in_process_topics: frozenset[str],
+                      compression: str = DEFAULT_BAG_COMPRESSION) -> None:
+        """The bag (``bag_path``; '' = none; MCAP chunks compressed with ``compression``), the recording and report subscriptions, the
         two publishers, and the timer that calls :meth:`begin` once the plant is matched.
         ``in_process_topics``: topics whose publishers hand their bytes to :meth:`tap`
         (the one-process graph); they are recorded from there, not subscribed to."""
@@ -179,7 +186,7 @@ class RecordingNode(Node):
         if bag_path:
             from .bagio import BagWriter
 
-            self._bag = BagWriter(bag_path)
+            self._bag = BagWriter(bag_path, compression=compression)
             for topic, msgtype in GRAPH_TOPICS.items():
                 self._handles[topic] = self._bag.add_topic(topic, msgtype)
         types = {CLOCK: "rosgraph_msgs.msg", JOINT_STATE: "sensor_msgs.msg", IMU: "sensor_msgs.msg",
@@ -313,13 +320,14 @@ class SweepNode(RecordingNode):
         #: Called with each frequency's result as soon as it is judged (``saq sweep``
         #: appends its CSV row there, so a killed run keeps every finished frequency).
         self.on_result: Callable[[SteadyState], None] | None = None
-        self.open_graph_io(self.config.bag_path, in_process_topics)
+        self.open_graph_io(self.config.bag_path, in_process_topics, self.config.bag_compression)
         self._seg: _Segment | None = None
         self._first_report: tuple[float, int] | None = None  # (perf_counter, end stamp ns)
         self._last_report: tuple[float, int] | None = None
         self._next = 0
+        bag = f"{self.config.bag_path} ({self.config.bag_compression})" if self.config.bag_path else "(none)"
         self.get_logger().info(f"sweep: {len(self.config.omegas)} frequencies, A={self.config.amplitude_m:g} m, "
-                               f"bag {self.config.bag_path or '(none)'}")
+                               f"bag {bag}")
 
     # -- schedule ----------------------------------------------------------------------
     def begin(self) -> None:

@@ -20,6 +20,7 @@ from saq_plant.model.params import PRESETS, SWITCH_TIMINGS, V1_SOURCES
 __all__ = [
     "CliError", "Parser", "omega_spec", "nonneg", "positive", "capacity", "check_out",
     "add_law_options", "law_choice", "require_graph_law", "add_car_options", "resolve_params", "add_graph_options", "graph_options",
+    "add_bag_compression_option",
     "versions", "DAMPER_SETTINGS",
 ]
 
@@ -199,9 +200,20 @@ def add_graph_options(p: argparse.ArgumentParser, *, control_rate_default: float
                    help="graph engine, on-off laws: switch inside the control period at the predicted zero of Φ "
                         "(default with an instant actuator) or at samples only (zero-order hold; default with "
                         "a switching time)")
+    add_bag_compression_option(p)
     p.add_argument("--v1-source", dest="v1_source", choices=V1_SOURCES, default=None,
                    help="graph engine: the controller's x1' from the plant's state (default) or integrated from "
                         "the accelerometer (default with the rig preset, whose rig had no velocity sensor)")
+
+
+def add_bag_compression_option(p: argparse.ArgumentParser) -> None:
+    """``--bag-compression zstd|lz4|none``: the MCAP chunk compression of recorded bags."""
+    from ..bagcompression import BAG_COMPRESSIONS, DEFAULT_BAG_COMPRESSION
+
+    p.add_argument("--bag-compression", dest="bag_compression", choices=BAG_COMPRESSIONS,
+                   default=DEFAULT_BAG_COMPRESSION,
+                   help=f"graph engine: MCAP chunk compression of the bag (default {DEFAULT_BAG_COMPRESSION}; "
+                        "rosbags and the mcap reader open every one)")
 
 
 def graph_options(args: argparse.Namespace, **criteria: Any) -> Any:
@@ -210,7 +222,7 @@ def graph_options(args: argparse.Namespace, **criteria: Any) -> Any:
 
     rate = args.control_rate if args.control_rate is not None else GraphOptions().control_rate_hz
     return GraphOptions(control_rate_hz=rate, switch_time_s=args.switch_time, switch_timing=args.switch_timing,
-                        v1_source=args.v1_source, **criteria)
+                        v1_source=args.v1_source, bag_compression=args.bag_compression, **criteria)
 
 
 # ----------------------------------------------------------------------------- run.yaml

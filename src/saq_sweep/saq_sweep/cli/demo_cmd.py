@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from .common import check_out, omega_spec
+from .common import add_bag_compression_option, check_out, omega_spec
 
 __all__ = ["register", "run"]
 
@@ -18,6 +18,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help="graph (default): plant/controller/sweep nodes, bags recorded; ideal: core engine")
     p.add_argument("--omega", type=omega_spec, default=(1.0, 150.0, 12), metavar="START:STOP:N",
                    help="frequencies, rad/s, log-spaced (default 1:150:12)")
+    add_bag_compression_option(p)
     p.set_defaults(func=run)
     return p
 
@@ -26,4 +27,4 @@ def run(args: argparse.Namespace) -> int:
     from ..demo import run_demo
 
     check_out(args.out)
-    return run_demo(args.out, engine=args.engine, omega=args.omega)
+    return run_demo(args.out, engine=args.engine, omega=args.omega, bag_compression=args.bag_compression)
