@@ -11,8 +11,13 @@ Two uses (issue "Bags in, transmissibility out"):
     plant and the model's response is compared with the measured one.
 
 Messages are published as the serialized CDR bytes found in the bag (no decode), so any
-stock message type works.  ``/clock`` carries the bag's log time (or is not published).
-Parameters: ``bag``, ``rate`` (playback factor; 0 = as fast as answers allow),
+stock message type works.  With ``mapping`` (a topic-mapping YAML, as ``saq report
+--mapping`` reads) the bag is a rig-layout recording instead: its mapped channels are
+published as ``/saq/measurements`` (``saq_sweep.offline.replaycheck.read_measurements``:
+suspension and tire deflection, relative velocity, sprung acceleration at the bag's
+sample times, sprung velocity NaN -- not measured), stamped with the sample time, so
+an unchanged controller node runs on measured data (``saq replay-check``).  ``/clock`` carries the bag's log time (or is not published).
+Parameters: ``bag``, ``mapping``, ``rate`` (playback factor; 0 = as fast as answers allow),
 ``remap`` ("FROM:=TO,..."), ``exclude`` (topics not replayed), ``clock``,
 ``step_topic``, ``answer_topic``, ``answer_timeout_s``.
 """
@@ -27,13 +32,15 @@ from typing import Any
 
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from saq_plant.protocol import TOPIC_CLOCK
+from saq_plant.protocol import JOINT_STATE, TOPIC_CLOCK, TOPIC_MEASUREMENTS
 from saq_plant.ros_support import declare_and_read, run_node
 
 __all__ = ["ReplayConfig", "ReplayNode", "REPLAY_PARAMETERS", "message_class", "main"]
 
 REPLAY_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
     "bag": (str, "", "rosbag2 bag directory or .mcap file to replay", None),
+    "mapping": (str, "", "topic-mapping YAML of a rig-layout bag: replay its channels as /saq/measurements "
+                "('' = replay the bag's own topics)", None),
     "rate": (float, 1.0, "playback rate factor (1 = recorded timing; 0 = as fast as possible)", (0.0, 1000.0)),
     "remap": (str, "", "comma-separated topic remappings FROM:=TO", None),
     "exclude": (str, TOPIC_CLOCK, "comma-separated topics that are not replayed", None),
@@ -64,6 +71,7 @@ def _csv(text: str) -> tuple[str, ...]:
 @dataclass(frozen=True)
 class ReplayConfig:
     bag: str
+    mapping: str = ""
     rate: float = 1.0
     remap: tuple[tuple[str, str], ...] = ()
     exclude: tuple[str, ...] = (TOPIC_CLOCK,)
@@ -90,7 +98,7 @@ class ReplayConfig:
                 raise ValueError(f"remap: expected FROM:=TO, got {item!r}")
             remap.append((src, dst))
         return cls(
-            bag=v["bag"], rate=v["rate"], remap=tuple(remap), exclude=_csv(v["exclude"]), only=_csv(v["only"]),
+            bag=v["bag"], mapping=v["mapping"], rate=v["rate"], remap=tuple(remap), exclude=_csv(v["exclude"]), only=_csv(v["only"]),
             clock=v["clock"],
             step_topic=v["step_topic"], answer_topic=v["answer_topic"], answer_timeout_s=v["answer_timeout_s"],
         )
@@ -109,16 +117,27 @@ class ReplayNode(Node):
     """Publishes a bag; ``run(executor)`` drives it to the end."""
 
     def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
-                 config: ReplayConfig | None = None, node_name: str = "saq_replay") -> None:
+                 config: ReplayConfig | None = None, node_name: str = "saq_replay",
+                 measurements: Any = None, keep_answers: bool = False) -> None:
+        """``measurements``: a ``replaycheck.Measurements`` already read (with ``mapping``);
+        ``keep_answers``: keep each answer's bytes in ``answer_log``."""
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
         from .bagio import BagReader
 
         values = declare_and_read(self, REPLAY_PARAMETERS)
         self.config = config if config is not None else ReplayConfig.from_values(values)
-        self._reader = BagReader(self.config.bag)  # NotABagError names the path
+        self.answer_log: list[bytes] | None = [] if keep_answers else None
         qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
         self._pubs: dict[str, Any] = {}
-        for topic, msgtype in self._reader.topics().items():
+        self._reader: Any = None
+        if self.config.mapping or measurements is not None:
+            self._topics = {TOPIC_MEASUREMENTS: JOINT_STATE}
+            stream = _measurement_stream(self.config, measurements)
+        else:
+            self._reader = BagReader(self.config.bag)  # NotABagError names the path
+            self._topics = self._reader.topics()
+            stream = None
+        for topic, msgtype in self._topics.items():
             if not self.config.replays(topic):
                 continue
             self._pubs[topic] = self.create_publisher(message_class(msgtype), self.config.target(topic), qos)
@@ -135,23 +154,25 @@ class ReplayNode(Node):
         self.published = 0
         self.lockstep_lost = False
         self._stream: Iterator[tuple[str, int, bytes, str]] = (
-            m for m in self._reader.raw_messages() if m[0] in self._pubs
+            m for m in (stream if stream is not None else self._reader.raw_messages()) if m[0] in self._pubs
         )
 
     def _answer_type(self) -> Any:
-        for topic, msgtype in self._reader.topics().items():
+        for topic, msgtype in self._topics.items():
             if topic == self.config.answer_topic:
                 return message_class(msgtype)
         from std_msgs.msg import Float64MultiArray
 
         return Float64MultiArray
 
-    def _on_answer(self, _msg: Any) -> None:
+    def _on_answer(self, raw: Any) -> None:
         self.answers += 1
+        if self.answer_log is not None:
+            self.answer_log.append(raw)
 
     @property
     def truncated(self) -> bool:
-        return bool(self._reader.truncated)
+        return self._reader is not None and bool(self._reader.truncated)
 
     def subscribers_ready(self, topics: tuple[str, ...]) -> bool:
         """Whether every publisher of ``topics`` (bag names) has a matched subscriber."""
@@ -192,8 +213,34 @@ class ReplayNode(Node):
         return self.published
 
     def destroy_node(self) -> None:
-        self._reader.close()
+        if self._reader is not None:
+            self._reader.close()
         super().destroy_node()
+
+
+def _measurement_stream(config: ReplayConfig, meas: Any) -> Iterator[tuple[str, int, bytes, str]]:
+    """``/saq/measurements`` CDR bytes of a rig-layout bag (``mapping``), one per sample."""
+    from sensor_msgs.msg import JointState
+
+    from saq_plant.cdr import FixedLayout
+    from saq_plant.protocol import MEASUREMENT_CHANNELS
+
+    if meas is None:
+        from .offline.mapping import TopicMapping
+        from .offline.replaycheck import read_measurements
+
+        meas = read_measurements(config.bag, TopicMapping.from_yaml(config.mapping))
+    proto = JointState(name=list(MEASUREMENT_CHANNELS))
+    n = len(MEASUREMENT_CHANNELS)
+    proto.position, proto.velocity, proto.effort = [0.0] * n, [0.0] * n, [0.0] * n
+    layout = FixedLayout(proto, ("header.stamp", "position"))
+    rows = meas.values.tolist()
+
+    def gen() -> Iterator[tuple[str, int, bytes, str]]:
+        for t_ns, row in zip(meas.t_ns.tolist(), rows):
+            yield TOPIC_MEASUREMENTS, int(t_ns), layout.pack(int(t_ns), tuple(row)), JOINT_STATE
+
+    return gen()
 
 
 def _parse_cli(argv: list[str]) -> Any:
@@ -202,6 +249,8 @@ def _parse_cli(argv: list[str]) -> Any:
 
     p = argparse.ArgumentParser(prog="replay", description="Publish a bag's messages with its timing as /clock.")
     p.add_argument("bag", nargs="?", default=None, help="rosbag2 bag directory or .mcap file")
+    p.add_argument("--mapping", default=None, metavar="FILE",
+                   help="topic mapping of a rig-layout bag: publish its channels as /saq/measurements")
     p.add_argument("--rate", type=float, default=None, help="playback rate factor (0: as fast as possible)")
     p.add_argument("--remap", action="append", default=[], metavar="FROM:=TO", help="topic remapping (repeatable)")
     p.add_argument("--exclude", action="append", default=[], metavar="TOPIC", help="topic not replayed (repeatable)")
@@ -218,6 +267,8 @@ def _overrides(ns: Any) -> list[Any]:
     out = []
     if ns.bag is not None:
         out.append(Parameter("bag", value=str(ns.bag)))
+    if ns.mapping is not None:
+        out.append(Parameter("mapping", value=str(ns.mapping)))
     if ns.rate is not None:
         out.append(Parameter("rate", value=float(ns.rate)))
     if ns.remap:
@@ -252,8 +303,9 @@ def main(args: list[str] | None = None) -> int:
     from rclpy.utilities import remove_ros_args
 
     from .bagio import BagError
+    from .offline.mapping import MappingError, ReportError
 
     argv = list(sys.argv if args is None else ["replay", *args])
     ns = _parse_cli(remove_ros_args(argv)[1:])
     return run_node(lambda: ReplayNode(parameter_overrides=_overrides(ns)), argv, "replay",
-                    work=_replay, errors=(BagError,))
+                    work=_replay, errors=(BagError, MappingError, ReportError))

@@ -34,6 +34,7 @@ COMMANDS = {
     "road-study": "road_study_cmd",
     "design": "design_cmd",
     "validate": "validate_cmd",
+    "replay-check": "replay_check_cmd",
     "make-rig-bag": "rigbag_cmd",
     "plot": "plot_cmd",
     "live": "live_cmd",

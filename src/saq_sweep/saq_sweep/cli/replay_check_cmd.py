@@ -1,0 +1,115 @@
+"""``saq replay-check``: the controller node's commands on a recording's measurements,
+against the damper state the recording holds.
+
+Module top level: the standard library and ``.common`` only.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from .common import (CliError, add_car_options, add_law_options, check_out, law_choice, nonneg, require_graph_law,
+                     resolve_params, versions)
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "replay-check", help="run the controller node on a recording's measurements and compare with its damper",
+        description="Replays BAG's mapped channels as /saq/measurements to the controller node (lockstep) and "
+                    "compares its commands with the damper setting BAG recorded: agreement, switch-time "
+                    "differences and switches per period per frequency; writes replay_check.csv, "
+                    "commands.csv, replay_check.yaml and replay_check.png.")
+    p.add_argument("bag", type=Path, metavar="BAG")
+    p.add_argument("--mapping", type=Path, required=True, help="topic mapping YAML (e.g. bags/rig_mapping.yaml)")
+    add_law_options(p)
+    add_car_options(p, default_preset="rig")
+    p.add_argument("--input-filter", dest="input_filter", type=nonneg("input-filter"), action="append",
+                   metavar="HZ", help="cut-off of the controller's first-order input low-pass filter in Hz "
+                   "(0: off; repeat to compare several in one run; default 0)")
+    p.add_argument("--switch-time", dest="switch_time", type=nonneg("switch-time"), default=None,
+                   help="the valve's switching time in s for the modelled valve (default: the preset's "
+                        "hardware, rig 0.18)")
+    p.add_argument("--out", type=Path, required=True)
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    import math
+
+    from saq_plant.atomic import write_atomic
+    from saq_plant.model.params import hardware_profile
+
+    from ..bagio import BagError
+    from ..offline.mapping import MappingError, ReportError, TopicMapping
+    from ..offline.replaycheck import check_csv, compare, controller_values, plot_check, read_measurements
+    from ..runyaml import dump_yaml
+
+    check_out(args.out)
+    params = resolve_params(args)
+    law = law_choice(args)
+    require_graph_law(law, "--law")  # the controller node runs it
+    filters = args.input_filter or [0.0]
+    if len(set(filters)) != len(filters):
+        raise CliError("--input-filter: each cut-off once")
+    switch = hardware_profile(params.name).switch_time_s if args.switch_time is None else args.switch_time
+    try:
+        mapping = TopicMapping.from_yaml(args.mapping)
+    except MappingError as exc:
+        raise CliError(f"--mapping: {exc}") from None
+    try:
+        meas = read_measurements(args.bag, mapping)
+    except (BagError, ReportError, MappingError) as exc:
+        raise CliError(str(exc)) from None
+    if not meas.segments:
+        raise CliError(f"bag: {args.bag}: no frequency segment found in its base displacement")
+    from ..replay_check import run_controller_on
+
+    runs: dict[str, Any] = {}
+    summary: list[dict[str, Any]] = []
+    for hz in filters:
+        label = "no filter" if hz == 0 else f"low-pass {hz:g} Hz"
+        command = run_controller_on(meas, controller_values(law, params, hz))
+        rows, valve = compare(meas, command, switch)
+        runs[label] = (rows, command, valve)
+        n = sum(r.samples for r in rows)
+        summary.append({
+            "input_filter_hz": float(hz), "label": label,
+            "agreement_command": sum(r.agreement_command * r.samples for r in rows) / n,
+            "agreement_valve": sum(r.agreement_valve * r.samples for r in rows) / n,
+            "switches_per_period_command": {f"{r.omega_rad_s / (2 * math.pi):.3g} Hz": r.switches_command
+                                            for r in rows},
+            "switches_per_period_valve": {f"{r.omega_rad_s / (2 * math.pi):.3g} Hz": r.switches_valve
+                                          for r in rows},
+        })
+    args.out.mkdir(parents=True, exist_ok=True)
+    for (label, (rows, _c, _v)), hz in zip(runs.items(), filters):
+        name = "replay_check.csv" if len(filters) == 1 else f"replay_check_filter_{hz:g}hz.csv"
+        write_atomic(args.out / name, check_csv(rows))
+    t = meas.t_ns * 1e-9
+    head = ["t_s", "recorded"] + [f"{k}_{lab.replace(' ', '_')}" for lab in runs for k in ("command", "valve")]
+    lines = [",".join(head)]
+    rec = meas.recorded_at(t)
+    cols = [rec] + [a for (_r, c, v) in runs.values() for a in (c, v)]
+    for i in range(len(t)):
+        lines.append(",".join([repr(float(t[i]))] + ["" if math.isnan(c[i]) else str(int(c[i])) for c in cols]))
+    write_atomic(args.out / "commands.csv", "\n".join(lines) + "\n")
+    plot_check(runs, meas, args.out / "replay_check.png",
+               title=f"{args.bag.name}: {law.name} controller node on the recorded measurements vs the "
+                     f"recorded damper (valve {switch:g} s)")
+    write_atomic(args.out / "replay_check.yaml", dump_yaml({
+        "command": "saq replay-check", "bag": str(args.bag), "mapping": str(args.mapping), "law": law.name,
+        "law_gains": {k: float(v) for k, v in law.build(params).gains().items()}, "preset": params.name,
+        "switch_time_s": float(switch), "samples": int(len(t)), "segments": len(meas.segments),
+        "controller": {"switch_timing": "sampled", "v1_source": "accelerometer",
+                       "rate": "the bag's sample times (its DAQ rate per frequency)"},
+        "runs": summary, "versions": versions()}))
+    for s in summary:
+        print(f"saq replay-check: {s['label']}: command agrees with the recorded setting "
+              f"{s['agreement_command']:.1%} of samples, modelled valve {s['agreement_valve']:.1%}")
+    print(f"saq replay-check: outputs in {args.out.resolve()}")
+    return 0
