@@ -20,7 +20,7 @@ from saq_plant.model.params import PRESETS, SWITCH_TIMINGS, V1_SOURCES
 __all__ = [
     "CliError", "Parser", "omega_spec", "nonneg", "positive", "capacity", "check_out",
     "add_law_options", "law_choice", "require_graph_law", "add_car_options", "resolve_params", "add_graph_options", "graph_options",
-    "add_bag_compression_option",
+    "add_bag_compression_option", "add_recording_options", "recording_setup",
     "versions", "DAMPER_SETTINGS",
 ]
 
@@ -204,6 +204,33 @@ def add_graph_options(p: argparse.ArgumentParser, *, control_rate_default: float
     p.add_argument("--v1-source", dest="v1_source", choices=V1_SOURCES, default=None,
                    help="graph engine: the controller's x1' from the plant's state (default) or integrated from "
                         "the accelerometer (default with the rig preset, whose rig had no velocity sensor)")
+
+
+def add_recording_options(p: argparse.ArgumentParser, *, mapping_required: bool) -> None:
+    """``BAG``, ``--mapping FILE``, the law and the car (``rig`` by default): what the
+    commands that run a law against a recording (``saq validate``, ``saq replay-check``) take."""
+    p.add_argument("bag", type=Path, metavar="BAG")
+    p.add_argument("--mapping", type=Path, required=mapping_required, default=None,
+                   help="topic mapping YAML (e.g. bags/rig_mapping.yaml)"
+                        + ("" if mapping_required else "; default: SAQ topics"))
+    add_law_options(p)
+    add_car_options(p, default_preset="rig")
+
+
+def recording_setup(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """(car, law choice, topic mapping or None) of :func:`add_recording_options`, after
+    refusing an existing ``--out``; one :class:`CliError` line for each bad input."""
+    from saq_sweep.offline.mapping import MappingError, TopicMapping
+
+    check_out(args.out)
+    params = resolve_params(args)
+    law = law_choice(args)
+    require_graph_law(law, "--law")  # the controller node runs it
+    try:
+        mapping = TopicMapping.from_yaml(args.mapping) if args.mapping is not None else None
+    except MappingError as exc:
+        raise CliError(f"--mapping: {exc}") from None
+    return params, law, mapping
 
 
 def add_bag_compression_option(p: argparse.ArgumentParser) -> None:

@@ -10,8 +10,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from .common import (CliError, add_car_options, add_law_options, check_out, law_choice, nonneg, require_graph_law,
-                     resolve_params, versions)
+from .common import CliError, add_recording_options, nonneg, recording_setup, versions
 
 __all__ = ["register", "run"]
 
@@ -23,10 +22,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                     "compares its commands with the damper setting BAG recorded: agreement, switch-time "
                     "differences and switches per period per frequency; writes replay_check.csv, "
                     "commands.csv, replay_check.yaml and replay_check.png.")
-    p.add_argument("bag", type=Path, metavar="BAG")
-    p.add_argument("--mapping", type=Path, required=True, help="topic mapping YAML (e.g. bags/rig_mapping.yaml)")
-    add_law_options(p)
-    add_car_options(p, default_preset="rig")
+    add_recording_options(p, mapping_required=True)
     p.add_argument("--input-filter", dest="input_filter", type=nonneg("input-filter"), action="append",
                    metavar="HZ", help="cut-off of the controller's first-order input low-pass filter in Hz "
                    "(0: off; repeat to compare several in one run; default 0)")
@@ -45,22 +41,15 @@ def run(args: argparse.Namespace) -> int:
     from saq_plant.model.params import hardware_profile
 
     from ..bagio import BagError
-    from ..offline.mapping import MappingError, ReportError, TopicMapping
+    from ..offline.mapping import MappingError, ReportError
     from ..offline.replaycheck import check_csv, compare, controller_values, plot_check, read_measurements
     from ..runyaml import dump_yaml
 
-    check_out(args.out)
-    params = resolve_params(args)
-    law = law_choice(args)
-    require_graph_law(law, "--law")  # the controller node runs it
+    params, law, mapping = recording_setup(args)
     filters = args.input_filter or [0.0]
     if len(set(filters)) != len(filters):
         raise CliError("--input-filter: each cut-off once")
     switch = hardware_profile(params.name).switch_time_s if args.switch_time is None else args.switch_time
-    try:
-        mapping = TopicMapping.from_yaml(args.mapping)
-    except MappingError as exc:
-        raise CliError(f"--mapping: {exc}") from None
     try:
         meas = read_measurements(args.bag, mapping)
     except (BagError, ReportError, MappingError) as exc:

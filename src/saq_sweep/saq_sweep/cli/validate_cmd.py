@@ -9,8 +9,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from .common import (CliError, add_car_options, add_graph_options, add_law_options, check_out, graph_options,
-                     law_choice, require_graph_law, resolve_params)
+from .common import CliError, add_graph_options, add_recording_options, graph_options, recording_setup
 
 __all__ = ["register", "run"]
 
@@ -21,10 +20,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         description="Model validation: the steady segments of BAG (omega, amplitude fitted to the recorded base "
                     "displacement) drive the plant/controller/sweep graph; writes measured and model "
                     "transmissibility CSVs, their relative difference, and overlaid plots.")
-    p.add_argument("bag", type=Path, metavar="BAG")
-    p.add_argument("--mapping", type=Path, default=None, help="topic mapping YAML (default: SAQ topics)")
-    add_law_options(p)
-    add_car_options(p, default_preset="rig")
+    add_recording_options(p, mapping_required=False)
     add_graph_options(p, control_rate_default=1000.0)
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=run)
@@ -35,17 +31,10 @@ def run(args: argparse.Namespace) -> int:
     from saq_plant.atomic import write_atomic
 
     from ..bagio import BagError
-    from saq_sweep.offline.mapping import MappingError, ReportError, TopicMapping
+    from saq_sweep.offline.mapping import MappingError, ReportError
     from saq_sweep.offline.validate import validate_model
 
-    check_out(args.out)
-    params = resolve_params(args)
-    law = law_choice(args)
-    require_graph_law(law, "--law")  # the model runs on the node graph
-    try:
-        mapping = TopicMapping.from_yaml(args.mapping) if args.mapping is not None else None
-    except MappingError as exc:
-        raise CliError(f"--mapping: {exc}") from None
+    params, law, mapping = recording_setup(args)  # the model runs on the node graph
     try:
         v = validate_model(args.bag, params, law, args.out, mapping=mapping, options=graph_options(args))
     except (BagError, ReportError, MappingError) as exc:
