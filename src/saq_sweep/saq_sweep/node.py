@@ -176,8 +176,8 @@ class RecordingNode(Node):
 
     def open_graph_io(self, bag_path: str, in_process_topics: frozenset[str],
                       compression: str = DEFAULT_BAG_COMPRESSION) -> None:
-        """The bag (``bag_path``; '' = none; MCAP chunks compressed with ``compression``), the recording and report subscriptions, the
-        two publishers, and the timer that calls :meth:`begin` once the plant is matched.
+        """The bag (``bag_path``; '' = none; MCAP chunks compressed with ``compression``),
+        the recording and report subscriptions, the two publishers, and the timer that calls :meth:`begin` once the plant is matched.
         ``in_process_topics``: topics whose publishers hand their bytes to :meth:`tap`
         (the one-process graph); they are recorded from there, not subscribed to."""
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
