@@ -20,6 +20,7 @@ from saq_plant.model.params import PRESETS, SWITCH_TIMINGS, V1_SOURCES
 __all__ = [
     "CliError", "Parser", "omega_spec", "nonneg", "positive", "capacity", "check_out",
     "add_law_options", "law_choice", "require_graph_law", "add_car_options", "resolve_params", "add_graph_options", "graph_options",
+    "add_bag_compression_option", "add_recording_options", "recording_setup",
     "versions", "DAMPER_SETTINGS",
 ]
 
@@ -199,9 +200,47 @@ def add_graph_options(p: argparse.ArgumentParser, *, control_rate_default: float
                    help="graph engine, on-off laws: switch inside the control period at the predicted zero of Φ "
                         "(default with an instant actuator) or at samples only (zero-order hold; default with "
                         "a switching time)")
+    add_bag_compression_option(p)
     p.add_argument("--v1-source", dest="v1_source", choices=V1_SOURCES, default=None,
                    help="graph engine: the controller's x1' from the plant's state (default) or integrated from "
                         "the accelerometer (default with the rig preset, whose rig had no velocity sensor)")
+
+
+def add_recording_options(p: argparse.ArgumentParser, *, mapping_required: bool) -> None:
+    """``BAG``, ``--mapping FILE``, the law and the car (``rig`` by default): what the
+    commands that run a law against a recording (``saq validate``, ``saq replay-check``) take."""
+    p.add_argument("bag", type=Path, metavar="BAG")
+    p.add_argument("--mapping", type=Path, required=mapping_required, default=None,
+                   help="topic mapping YAML (e.g. bags/rig_mapping.yaml)"
+                        + ("" if mapping_required else "; default: SAQ topics"))
+    add_law_options(p)
+    add_car_options(p, default_preset="rig")
+
+
+def recording_setup(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """(car, law choice, topic mapping or None) of :func:`add_recording_options`, after
+    refusing an existing ``--out``; one :class:`CliError` line for each bad input."""
+    from saq_sweep.offline.mapping import MappingError, TopicMapping
+
+    check_out(args.out)
+    params = resolve_params(args)
+    law = law_choice(args)
+    require_graph_law(law, "--law")  # the controller node runs it
+    try:
+        mapping = TopicMapping.from_yaml(args.mapping) if args.mapping is not None else None
+    except MappingError as exc:
+        raise CliError(f"--mapping: {exc}") from None
+    return params, law, mapping
+
+
+def add_bag_compression_option(p: argparse.ArgumentParser) -> None:
+    """``--bag-compression zstd|lz4|none``: the MCAP chunk compression of recorded bags."""
+    from ..bagcompression import BAG_COMPRESSIONS, DEFAULT_BAG_COMPRESSION
+
+    p.add_argument("--bag-compression", dest="bag_compression", choices=BAG_COMPRESSIONS,
+                   default=DEFAULT_BAG_COMPRESSION,
+                   help=f"graph engine: MCAP chunk compression of the bag (default {DEFAULT_BAG_COMPRESSION}; "
+                        "rosbags and the mcap reader open every one)")
 
 
 def graph_options(args: argparse.Namespace, **criteria: Any) -> Any:
@@ -210,7 +249,7 @@ def graph_options(args: argparse.Namespace, **criteria: Any) -> Any:
 
     rate = args.control_rate if args.control_rate is not None else GraphOptions().control_rate_hz
     return GraphOptions(control_rate_hz=rate, switch_time_s=args.switch_time, switch_timing=args.switch_timing,
-                        v1_source=args.v1_source, **criteria)
+                        v1_source=args.v1_source, bag_compression=args.bag_compression, **criteria)
 
 
 # ----------------------------------------------------------------------------- run.yaml
