@@ -26,6 +26,10 @@ def test_demo_graph_writes_csvs_bags_and_plot(tmp_path) -> None:
     assert png.stat().st_size > 10_000
     assert str(out.resolve()) in proc.stdout
     assert proc.stdout.count("max |graph/ideal - 1|") == 4
+    # not a terminal: plain progress lines (the demo runs > 2 s), the last one complete
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("saq demo (graph): ")]
+    assert lines and lines[-1].startswith("saq demo (graph): 8/8 (100 %)"), proc.stderr[-2000:]
+    assert "saq demo: dense ideal curves: 600/600 (100 %)" in proc.stderr
 
 
 def test_demo_plot_draws_dense_ideal_curves_with_markers(tmp_path) -> None:

@@ -50,23 +50,34 @@ def run_demo(out: Path, *, engine: str = "graph", omega: tuple[float, float, int
     difference between the two is printed (the graph samples its controller at 1 kHz).
     ``bag_compression``: the bags' MCAP chunk compression (``saq_sweep.bagcompression``).
     """
+    from .progress_bar import Progress
+
     params = preset("chalasani")
     omegas = log_omegas(*omega)
     runs = []
     if engine == "graph":
         from .graph import GraphOptions, graph_sweep
 
+    bar = Progress(len(DEMO_CASES) * len(omegas), f"saq demo ({engine})", unit="ω")
     for choice, label in DEMO_CASES:
         stem = choice.name
         law = choice.build(params)
-        ideal = sweep(params, law, omegas, 0.01, label=f"{label} (ideal)")
+
+        def step(r: "object", name: str = choice.name) -> None:
+            bar.step(f"{name} ω = {r.omega_rad_s:.4g} rad/s {r.status}")  # type: ignore[attr-defined]
+
         if engine == "graph":
+            ideal = sweep(params, law, omegas, 0.01, label=f"{label} (ideal)")
             bag = out / "bags" / stem
             result = graph_sweep(params, choice, omegas, 0.01, label=label, bag_dir=bag,
-                                 options=GraphOptions(bag_compression=bag_compression))
+                                 options=GraphOptions(bag_compression=bag_compression), on_result=step)
             write_atomic(out / f"{stem}_ideal_transmissibility.csv", ideal.to_csv())
         else:
-            result = ideal
+            results = []
+            for w in omegas:
+                results.append(steady_state(params, law, float(w), 0.01))
+                step(results[-1])
+            result = Transmissibility.from_results(results, label=f"{label} (ideal)")
         write_atomic(out / f"{stem}_transmissibility.csv", result.to_csv())
         runs.append(result)
         ok = sum(1 for s in result.status if s == "converged")
@@ -75,16 +86,21 @@ def run_demo(out: Path, *, engine: str = "graph", omega: tuple[float, float, int
             line += (f"; bag {bag}; max |graph/ideal - 1| = {_max_rel_diff(result, ideal):.2%} "
                      f"where both converged")
         print(line, flush=True)
+    bar.close()
     # Each law's ideal-engine curve on a dense grid (the resonance peaks; the ideal engine
     # needs seconds for it), the demo's own frequencies as markers on it.
-    from .forkmap import default_jobs, fork_map
+    from .forkmap import default_jobs, fork_imap
 
     dense_w = [float(w) for w in log_omegas(*DENSE_OMEGA)]
     dense = []
-    for choice, label in DEMO_CASES:
-        law = choice.build(params)
-        results = fork_map(lambda w, law=law: steady_state(params, law, w, 0.01), dense_w, default_jobs())
-        dense.append(Transmissibility.from_results(results, label=f"{label}: ideal engine"))
+    with Progress(len(DEMO_CASES) * len(dense_w), "saq demo: dense ideal curves", unit="ω") as dense_bar:
+        for choice, label in DEMO_CASES:
+            law = choice.build(params)
+            results = []
+            for r in fork_imap(lambda w, law=law: steady_state(params, law, w, 0.01), dense_w, default_jobs()):
+                results.append(r)
+                dense_bar.step(choice.name)
+            dense.append(Transmissibility.from_results(results, label=f"{label}: ideal engine"))
     png = plot_transmissibility(
         dense, out / "comparison_fig_3_25_to_3_27.png",
         natural_frequencies_rad_s=params.natural_frequencies_rad_s(),

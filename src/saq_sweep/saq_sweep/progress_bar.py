@@ -58,8 +58,13 @@ class Progress:
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Remove the bar from the terminal (plain lines need nothing)."""
         if self._bar is not None:
             self._bar.close()
+            self._bar = None
 
     def step(self, note: str = "") -> None:
         self.done += 1

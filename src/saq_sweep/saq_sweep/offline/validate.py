@@ -58,7 +58,11 @@ def validate_model(measured_bag: str | Path, params: Any, law: Any, out_dir: Pat
     spread = float((amps.max() - amps.min()) / amplitude)
     omegas = [float(s.omega_rad_s) for s in segs]
     model_bag = Path(out_dir) / "model_bag"
-    run_graph(params, law, omegas, amplitude, bag_dir=model_bag, context=context, options=options)
+    from ..progress_bar import Progress
+
+    with Progress(len(omegas), f"saq validate {law.name}", unit="ω") as bar:
+        run_graph(params, law, omegas, amplitude, bag_dir=model_bag, context=context, options=options,
+                  on_result=lambda r: bar.step(f"ω = {r.omega_rad_s:.4g} rad/s {r.status}"))
     # The same analysis settings as the measurement (e.g. its noise-tolerant criterion).
     model = analyze_bag(model_bag, None, label=f"model: {law.name} {params.name}", settings=measured.settings)
     result = Validation(measured.transmissibility, model.transmissibility, amplitude, spread, model_bag)
