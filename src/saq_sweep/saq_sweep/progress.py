@@ -24,10 +24,10 @@ from pathlib import Path
 from typing import IO, Any
 
 from saq_plant.atomic import fsync_dir, write_atomic
-from saq_plant.model.steady import SteadyState, Transmissibility
+from saq_plant.model.steady import Orbit, SteadyState, Transmissibility
 
 __all__ = ["CSV_NAME", "RUN_YAML", "JOURNAL_NAME", "RowSink", "read_journal", "result_record", "result_from_record",
-           "first_difference"]
+           "orbit_record", "first_difference"]
 
 CSV_NAME = "transmissibility.csv"
 RUN_YAML = "run.yaml"
@@ -36,7 +36,7 @@ JOURNAL_NAME = "progress.jsonl"
 #: SteadyState fields kept in the journal (``history`` is not: it is written separately).
 _FIELDS = ("omega_rad_s", "amplitude_m", "status", "periods", "T_acc", "T_susp", "T_tire", "reason",
            "switches_per_period", "lockup_fraction", "sliding_fraction", "sliding_surface", "peaks",
-           "stage_fractions")
+           "stage_fractions", "period_multiple", "floquet_radius", "final_state", "orbits")
 
 
 def result_record(r: SteadyState) -> dict[str, Any]:
@@ -48,8 +48,12 @@ def result_record(r: SteadyState) -> dict[str, Any]:
             v = [float(x) for x in v]
         elif name == "stage_fractions":
             v = None if v is None else {k: float(x) for k, x in v.items()}
-        elif name in ("periods",):
+        elif name in ("periods", "period_multiple"):
             v = int(v)
+        elif name == "final_state":
+            v = [float(x) for x in v]
+        elif name == "orbits":
+            v = [orbit_record(o) for o in v]
         elif isinstance(v, float) or hasattr(v, "dtype"):
             v = float(v)
         out[name] = v
@@ -59,9 +63,19 @@ def result_record(r: SteadyState) -> dict[str, Any]:
 def result_from_record(d: dict[str, Any]) -> SteadyState:
     """The ``SteadyState`` of a journal line (without ``history``)."""
     kw = {name: d[name] for name in _FIELDS if name in d}
-    if "peaks" in kw:
-        kw["peaks"] = tuple(float(x) for x in kw["peaks"])
+    for name in ("peaks", "final_state"):
+        if name in kw:
+            kw[name] = tuple(float(x) for x in kw[name])
+    if "orbits" in kw:
+        kw["orbits"] = tuple(Orbit(**{**o, "found_by": tuple(o["found_by"])}) for o in kw["orbits"])
     return SteadyState(**kw)
+
+
+def orbit_record(o: Orbit) -> dict[str, Any]:
+    """One ``Orbit`` as plain data (the journal, ``run.yaml``'s ``orbits``)."""
+    return {"T_acc": float(o.T_acc), "T_susp": float(o.T_susp), "T_tire": float(o.T_tire),
+            "period_multiple": int(o.period_multiple), "floquet_radius": float(o.floquet_radius),
+            "found_by": list(o.found_by)}
 
 
 def read_journal(out_dir: Path) -> list[SteadyState]:

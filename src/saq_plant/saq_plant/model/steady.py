@@ -1,12 +1,29 @@
 """Periodic steady state under harmonic base input and the transmissibility sweep.
 
-For each excitation frequency w the quarter car is integrated period by period
-(``saq_plant.model.engine``) until two successive periods agree: the relative change of the
-three peaks max|x1''|, max|x1 - x2|, max|x2 - x3| is below ``tol`` (1e-6) and the state
-at the period boundaries repeats.  Newton shooting on the period map (its Jacobian
-comes from the engine) restarts the integration close to the periodic orbit, so
-lightly damped cases need a handful of periods instead of thousands; the convergence
-test is always made on periods that were actually integrated one after the other.
+**Start.** For each excitation frequency w the quarter car starts from rest, x = x' = 0
+at t = 0 with x3 = A sin wt, as the thesis' simulations (Ch. 3) and a shaker rig
+(Ch. 4) do (``start="rest"``, the default; ``"passive"`` or four numbers give other
+starts: a stepped sine's previous state, ``--probe``).  It is integrated period by
+period (``saq_plant.model.engine``) until the response repeats: the relative change of
+the three peaks max|x1''|, max|x1 - x2|, max|x2 - x3| is below ``tol`` (1e-6) and the
+state at the period boundaries repeats -- after one period, or after m <= 8 periods
+(a **subharmonic** of order m, ``period_multiple``; its maxima are taken over the m
+periods, and every proper divisor d of m must leave a lag-d difference above 100 tol).
+
+**Finding the orbit.** Newton shooting on the m-period map (its exact Jacobian, with
+saltation matrices, comes from the engine) may only *accelerate* the from-rest
+transient towards the orbit it is heading to (``_Trajectory.accelerate``): from the
+trajectory's current state y_k it finds an m-periodic orbit z, which is accepted only
+if its Floquet multipliers lie inside the unit circle (``floquet_radius`` < 1), y_k lies
+within 5 % of it, and the trajectory integrated on for 3 more blocks of m periods
+follows the linearisation about z (|e_j - J^j e_0| <= 0.05 |e_0|, e_j = y_{k+jm} - z).
+Otherwise the plain integration carries on (attempts at growing intervals, and
+whenever the plain test passes -- a slow transient still moves while two periods agree
+within tol, so the orbit is then polished by Newton).  The accepted orbit must pass the
+plain test itself: two blocks integrated from z one after the other.  For all six
+thesis laws on ``chalasani`` at 40 log-spaced frequencies of 1-150 rad/s this equals
+long plain integration from rest within 1e-6 (``tests/test_from_rest.py``,
+``benchmarks/check_from_rest.py``).
 
 Transmissibilities are those of §3.2 / Fig. 3.2 (ratios to the input velocity A w):
 
@@ -23,12 +40,20 @@ A run that does not settle reports its status instead of numbers:
 law whose Filippov solution slides on a switching surface (type 2 on x1' = 0) is
 ``converged``: the numbers are the limit of infinitely fast switching, and
 ``sliding_fraction`` / ``sliding_surface`` say how much of the period it slides, where.
+
+**Sweeps** (:func:`sweep_iter`): every frequency from rest, or a stepped sine
+(``up``/``down``: each frequency starts from the previous one's final state, as a rig
+steps its shaker); ``--probe N`` adds N deterministic starts per frequency
+(:func:`probe_states`) and lists the distinct stable orbits found
+(:func:`distinct_orbits`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Mapping, Iterable, Sequence
+from collections import deque
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,6 +74,19 @@ __all__ = [
     "Transmissibility",
     "log_omegas",
     "passive_guess",
+    "rest_state",
+    "start_state",
+    "probe_states",
+    "Orbit",
+    "distinct_orbits",
+    "same_orbit",
+    "START_NAMES",
+    "SWEEP_STARTS",
+    "sweep_order",
+    "sweep_iter",
+    "carried_start",
+    "with_probes",
+    "MAX_MULTIPLE",
 ]
 
 STATUSES = ("converged", "not_converged", "diverged", "chattering")
@@ -103,10 +141,39 @@ class SteadyState:
     #: (``stage_name``: firm / soft / demand of the clipped-demand laws); None otherwise.
     stage_fractions: Mapping[str, float] | None = None
     history: TimeHistory | None = None
+    #: m: the response repeats after m excitation periods (m > 1: a subharmonic of
+    #: order m); the maxima above are taken over those m periods.
+    period_multiple: int = 1
+    #: Largest |Floquet multiplier| of the m-period map at the orbit (< 1: stable); NaN
+    #: where not computed (plain integration without Newton shooting, not converged).
+    floquet_radius: float = math.nan
+    #: (x1, x1', x2, x2') at the end of the last integrated period: where a stepped-sine
+    #: sweep (``--start up|down``) starts the next frequency; () if unknown.
+    final_state: tuple[float, ...] = ()
+    #: With ``--probe``: every distinct stable orbit found at this frequency.
+    orbits: tuple["Orbit", ...] = ()
 
     @property
     def converged(self) -> bool:
         return self.status == "converged"
+
+    @property
+    def n_orbits(self) -> int:
+        """Distinct stable orbits found: ``len(orbits)`` after a probe, else 1 if converged."""
+        return len(self.orbits) if self.orbits else int(self.converged)
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """One distinct stable periodic orbit at a frequency (``--probe``), and the starts
+    that found it ("rest", "up", "down", "probe 3", ...)."""
+
+    T_acc: float
+    T_susp: float
+    T_tire: float
+    period_multiple: int
+    floquet_radius: float
+    found_by: tuple[str, ...]
 
 
 def _history(system: QuarterCarSystem, segments: Sequence[Segment], t_offset: float) -> TimeHistory:
@@ -162,15 +229,10 @@ def _history(system: QuarterCarSystem, segments: Sequence[Segment], t_offset: fl
     )
 
 
-def passive_guess(system: QuarterCarSystem) -> np.ndarray:
-    """A starting point only: the linear steady state of a passive damper.
-
-    For a passive law that is its own (exact) steady state; for an SA law, a passive
-    zeta = 0.25 car -- always well damped, so the solve stays well conditioned even at a
-    natural frequency where one of the law's stages is undamped.  The start of
-    :func:`steady_state`'s integration (and of the transient studies in
-    ``saq_sweep.offline.findings``); returns the state at t = 0 (sin = 0, cos = 1).
-    """
+def _linear_response(system: QuarterCarSystem) -> tuple[np.ndarray, np.ndarray]:
+    """(P, Q): the forced linear response x(t) = P sin wt + Q cos wt (x1, x1', x2, x2') of
+    the car with a passive damper -- the law's own for a passive law, else zeta = 0.25 --
+    plus the static part for a constant input (added to Q)."""
     if system.law_channel.kind == "passive":
         M = system.mode(tuple(1 for _ in range(system.n_surfaces))).M
     else:
@@ -189,18 +251,338 @@ def passive_guess(system: QuarterCarSystem) -> np.ndarray:
     big[n:, n:] = A4
     big[n:, :n] = -w * np.eye(n)
     rhs = -np.concatenate([bs, bc])
-    y = np.zeros(NSTATE)
-    y[S], y[C], y[ONE] = 0.0, 1.0, 1.0
+    zero = np.zeros(n)
     try:
         sol = np.linalg.solve(big, rhs)
-        y[:4] = sol[n:]  # value at t = 0: Q (cos term)
+        P, Q = sol[:n], sol[n:]
         if np.any(np.abs(b1) > 0):
-            y[:4] += np.linalg.lstsq(A4, -b1, rcond=None)[0]
+            Q = Q + np.linalg.lstsq(A4, -b1, rcond=None)[0]
     except np.linalg.LinAlgError:
-        pass
-    if not np.all(np.isfinite(y)):
-        y[:4] = 0.0
+        return zero, zero
+    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(Q))):
+        return zero, zero
+    return P, Q
+
+
+def passive_guess(system: QuarterCarSystem) -> np.ndarray:
+    """A starting point only: the linear steady state of a passive damper at t = 0.
+
+    For a passive law that is its own (exact) steady state; for an SA law, a passive
+    zeta = 0.25 car.  The start of :func:`steady_state` before issue 14 (now
+    ``start="passive"`` and probe 1 of :func:`probe_states`) and of the transient
+    studies in ``saq_sweep.offline.findings``; returns the state at t = 0 (sin = 0,
+    cos = 1).
+    """
+    y = rest_state(system)
+    y[:4] = _linear_response(system)[1]
     return y
+
+
+#: Starting states of :func:`steady_state` by name: ``rest`` (x = x' = 0 at t = 0, the
+#: thesis' simulations and a rig) and ``passive`` (:func:`passive_guess`, the start used
+#: before issue 14; probe 1 of :func:`probe_states`).
+START_NAMES = ("rest", "passive")
+#: Largest period multiple m (subharmonic of order m) the steady test looks for.
+MAX_MULTIPLE = 8
+#: Blocks of m periods the from-start trajectory is integrated on after a Newton orbit
+#: was found, to check it is heading there (``_Trajectory.accelerate``).
+_HEADING_BLOCKS = 3
+#: Relative distance of the trajectory from a Newton orbit above which no heading check
+#: is tried (the period map is far from linear there).
+_HEADING_RADIUS = 0.05
+#: The heading check's tolerance: |e_j - J^j e_0| <= _HEADING_RTOL |e_0| (plus round-off).
+_HEADING_RTOL = 0.05
+
+
+def rest_state(system: QuarterCarSystem) -> np.ndarray:
+    """The augmented state at rest at t = 0: x = x' = 0, x3 = A sin(0) = 0 (sin = 0,
+    cos = 1) -- how the thesis' simulations (Ch. 3) and a shaker rig (Ch. 4) start."""
+    y = np.zeros(NSTATE)
+    y[C] = 1.0
+    y[ONE] = 1.0
+    return y
+
+
+def start_state(system: QuarterCarSystem, start: str | Sequence[float] | np.ndarray) -> np.ndarray:
+    """The augmented state at t = 0 for ``start``: a name of :data:`START_NAMES`, or the
+    four numbers (x1, x1', x2, x2') in m and m/s (a stepped sine's previous final state,
+    a probe)."""
+    if isinstance(start, str):
+        if start == "rest":
+            return rest_state(system)
+        if start == "passive":
+            return passive_guess(system)
+        raise ValueError(f"start: must be one of {', '.join(START_NAMES)} or four numbers (got {start!r})")
+    x = np.asarray(start, dtype=float).reshape(-1)
+    if x.shape != (4,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"start: four finite numbers x1, x1', x2, x2' expected (got {start!r})")
+    y = rest_state(system)
+    y[:4] = x
+    return y
+
+
+#: The additive (R2, Roberts 2018) low-discrepancy steps of :func:`probe_states`.
+_R2 = (0.7548776662466927, 0.5698402909980532)
+
+
+def probe_states(system: QuarterCarSystem, n: int) -> list[np.ndarray]:
+    """``n`` deterministic starting states for ``--probe`` (a search for coexisting orbits).
+
+    With P sin + Q cos the passive zeta = 0.25 linear steady state (:func:`passive_guess`),
+    probe 1 is its state at t = 0 (Q: the start before issue 14) and probe k >= 2 is
+    s_k (P sin theta_k + Q cos theta_k) -- the linear response at phase theta_k, scaled --
+    with s_k = 4^(2 u_k - 1) in [1/4, 4] and theta_k = 2 pi v_k, where (u_k, v_k) =
+    frac(0.5 + k (0.75488, 0.56984)) is the R2 low-discrepancy sequence: amplitudes and
+    phases spread evenly whatever n.  Every probe starts at excitation phase 0.
+    """
+    if n < 0:
+        raise ValueError(f"probe: must be >= 0 (got {n!r})")
+    p, q = _linear_response(system)
+    out = []
+    for k in range(1, n + 1):
+        if k == 1:
+            s, th = 1.0, 0.0
+        else:
+            u, v = ((0.5 + k * a) % 1.0 for a in _R2)
+            s, th = 4.0 ** (2.0 * u - 1.0), 2.0 * math.pi * v
+        y = rest_state(system)
+        y[:4] = s * (p * math.sin(th) + q * math.cos(th))
+        out.append(y)
+    return out
+
+
+def _divisors(m: int) -> list[int]:
+    return [d for d in range(1, m) if m % d == 0]
+
+
+@dataclass
+class _Period:
+    """One integrated excitation period of the trajectory."""
+
+    y0: np.ndarray  # (4,) state at its start
+    res: PeriodResult
+    peaks: np.ndarray  # sampled peaks (convergence test)
+
+
+@dataclass
+class _Orbit:
+    """A periodic orbit accepted by the steady test: its m periods, one after the other."""
+
+    periods: list[PeriodResult]
+    multiple: int
+    floquet_radius: float  # NaN where not computed (plain integration without Newton)
+
+
+class _Diverged(Exception):
+    pass
+
+
+class _Trajectory:
+    """Plain period-by-period integration from a starting state (the true trajectory),
+    the steady test on it, and Newton shooting that may only accelerate it towards the
+    orbit it is heading to (module docstring: "Finding the orbit")."""
+
+    def __init__(self, system: QuarterCarSystem, sim: Simulator, y: np.ndarray, *, tol: float,
+                 max_periods: int, max_multiple: int) -> None:
+        self.system, self.sim = system, sim
+        self.y = y.copy()
+        self.signs = system.initial_signs(self.y)
+        self.tol, self.max_periods, self.max_multiple = tol, max_periods, max_multiple
+        self.ring: deque[_Period] = deque(maxlen=2 * max_multiple + 1)
+        self.periods = 0
+        self.unstable_multiplier = 0.0
+        self.floor = system.amplitude * 1e-9  # absolute state scale below which differences are round-off
+
+    # -- integration ----------------------------------------------------------------
+    def _run(self, y: np.ndarray, signs: tuple[int, ...], jacobian: bool) -> PeriodResult:
+        res = self.sim.run_period(y, signs, record=True, want_jacobian=jacobian)
+        self.periods += 1
+        lim = 1e6 * self.system.amplitude * max(1.0, self.system.omega)
+        if not np.all(np.isfinite(res.y_end)) or np.max(np.abs(res.y_end[:4])) > lim:
+            raise _Diverged()
+        return res
+
+    def step(self) -> _Period:
+        """One plain period of the true trajectory."""
+        res = self._run(self.y, self.signs, False)
+        rec = _Period(self.y[:4].copy(), res, sample_peaks(self.system, res.segments))
+        self.ring.append(rec)
+        self.y, self.signs = res.y_end.copy(), res.signs_end
+        return rec
+
+    def scale(self) -> float:
+        return float(np.max(np.abs(self.y[:4]))) + self.floor
+
+    # -- the steady test on integrated periods ----------------------------------------
+    def lag_residual(self, m: int, count: int | None = None) -> float:
+        """max |y_end[i] - y_end[i - m]| over the last ``count`` (default m) periods; inf
+        when fewer than m + count periods are held."""
+        recs = list(self.ring)
+        count = m if count is None else count
+        if len(recs) < m + count:
+            return math.inf
+        return max(float(np.max(np.abs(recs[-1 - i].res.y_end[:4] - recs[-1 - i - m].res.y_end[:4])))
+                   for i in range(count))
+
+    def repeats(self) -> int:
+        """The smallest m <= max_multiple after which the last m periods repeat the m
+        before them within ``tol`` (state and sampled peaks), with a genuinely m-periodic
+        response for m > 1 (every proper divisor d of m leaves a lag-d difference above
+        100 tol); 0 if none."""
+        recs = list(self.ring)
+        sc = self.scale()
+        for m in range(1, self.max_multiple + 1):
+            if len(recs) < 2 * m:
+                break
+            ok = True
+            for i in range(m):
+                a, b = recs[-1 - i], recs[-1 - i - m]
+                rel = np.max(np.abs(a.peaks - b.peaks) / np.maximum(np.abs(b.peaks), 1e-300))
+                if not (rel < self.tol and float(np.max(np.abs(a.res.y_end[:4] - b.res.y_end[:4]))) < self.tol * sc):
+                    ok = False
+                    break
+            if ok and all(self.lag_residual(d, m) > 100.0 * self.tol * sc for d in _divisors(m)):
+                return m
+        return 0
+
+    def plain_orbit(self, m: int) -> _Orbit:
+        recs = list(self.ring)[-m:]
+        return _Orbit([r.res for r in recs], m, math.nan)
+
+    # -- Newton shooting -------------------------------------------------------------
+    def _block(self, y: np.ndarray, m: int, jacobian: bool,
+               signs: tuple[int, ...] | None = None) -> tuple[list[PeriodResult], np.ndarray]:
+        """m periods from ``y`` (phase 0); the m-period map's Jacobian (4 x 4) if asked."""
+        out: list[PeriodResult] = []
+        J = np.eye(4)
+        signs = self.system.initial_signs(y) if signs is None else signs
+        for _ in range(m):
+            res = self._run(y, signs, jacobian)
+            out.append(res)
+            if jacobian:
+                J = res.jacobian[:4, :4] @ J
+            y, signs = res.y_end, res.signs_end
+        return out, J
+
+    def shoot(self, y0: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray, list[PeriodResult]] | None:
+        """Newton shooting on the m-period map from ``y0`` (exact Jacobian with saltation
+        matrices, ``engine``): the fixed point z, the map's Jacobian there and its m
+        periods; None if Newton does not converge within 8 iterations."""
+        sc = float(np.max(np.abs(y0[:4]))) + self.floor
+        y = y0.copy()
+        signs: tuple[int, ...] | None = self.signs if y0 is self.y else None
+        for _ in range(8):
+            if self.periods + m > self.max_periods:
+                return None
+            block, J = self._block(y, m, True, signs)
+            signs = None
+            resid = block[-1].y_end[:4] - y[:4]
+            if float(np.max(np.abs(resid))) <= 1e-11 * sc:
+                return y, J, block
+            try:
+                delta = np.linalg.solve(np.eye(4) - J, resid)
+            except np.linalg.LinAlgError:
+                return None
+            if not np.all(np.isfinite(delta)) or np.max(np.abs(delta)) > 1e3 * sc:
+                return None
+            y = y.copy()
+            y[:4] = y[:4] + delta
+        return None
+
+    def accelerate(self, m: int) -> _Orbit | None:
+        """Newton shooting that may only take the trajectory where it is going.
+
+        From the trajectory's current state y_k, Newton finds an m-periodic orbit z.  It
+        is accepted only if (1) its Floquet multipliers (eigenvalues of the m-period map's
+        Jacobian) lie inside the unit circle, (2) for m > 1 it is not an orbit of a
+        divisor of m, (3) y_k lies within 5 % (relative) of z, and (4) the trajectory,
+        integrated on for 3 more blocks of m periods, follows the linearisation about z:
+        |e_j - J^j e_0| <= 0.05 |e_0| for e_j = y_{k + j m} - z (a trajectory heading
+        elsewhere, or still far from linear, leaves it).  Then (5) two successive blocks
+        integrated from z agree within ``tol`` -- the usual steady test.  None otherwise;
+        the trajectory carries on where it is.
+        """
+        yk = self.y.copy()
+        sc = self.scale()
+        shot = self.shoot(self.y, m)
+        if shot is None:
+            return None
+        z, J, block = shot
+        rho = float(np.max(np.abs(np.linalg.eigvals(J))))
+        if rho >= 1.0:
+            self.unstable_multiplier = max(self.unstable_multiplier, rho)
+            return None
+        states = np.array([z[:4]] + [b.y_end[:4] for b in block[:-1]])
+        if m > 1 and any(max(float(np.max(np.abs(states[(i + d) % m] - states[i]))) for i in range(m)) <= 1e-8 * sc
+                         for d in _divisors(m)):
+            return None
+        e0 = yk[:4] - z[:4]
+        n0 = float(np.max(np.abs(e0)))
+        if n0 > _HEADING_RADIUS * sc:
+            return None
+        if n0 > 1e-12 * sc:
+            pred = e0.copy()
+            for _ in range(_HEADING_BLOCKS):
+                if self.periods + m > self.max_periods:
+                    return None
+                for _ in range(m):
+                    self.step()
+                pred = J @ pred
+                if float(np.max(np.abs(self.y[:4] - z[:4] - pred))) > _HEADING_RTOL * n0 + 1e-12 * sc:
+                    return None
+        if self.periods + 2 * m > self.max_periods:
+            return None
+        # (5): two blocks from z, one after the other (their periods are the orbit's).
+        first, _ = self._block(z, m, False, None)
+        second, _ = self._block(first[-1].y_end, m, False, first[-1].signs_end)
+        for a, b in zip(first, second):
+            pa, pb = sample_peaks(self.system, a.segments), sample_peaks(self.system, b.segments)
+            if np.max(np.abs(pa - pb) / np.maximum(np.abs(pb), 1e-300)) >= self.tol:
+                return None
+            if float(np.max(np.abs(a.y_end[:4] - b.y_end[:4]))) >= self.tol * sc:
+                return None
+        return _Orbit(second, m, rho)
+
+    def candidates(self) -> list[int]:
+        """Multiples worth a Newton attempt now: 1 when the last three periods switched as
+        often as each other; m > 1 when the switch counts repeat with lag m over the last
+        2 m periods and the lag-m difference is below a fifth of the lag-1 difference."""
+        recs = list(self.ring)
+        ev = [r.res.n_events for r in recs]
+        out = []
+        if len(ev) >= 3 and ev[-1] == ev[-2] == ev[-3]:
+            out.append(1)
+        r1 = self.lag_residual(1, 1)
+        for m in range(2, self.max_multiple + 1):
+            if len(ev) >= 2 * m and ev[-m:] == ev[-2 * m:-m] and self.lag_residual(m, 1) < 0.2 * r1:
+                out.append(m)
+        return out
+
+
+def _settle(traj: _Trajectory, newton: bool) -> tuple[str, str, _Orbit | None]:
+    """Integrate ``traj`` until it settles: (status, reason, orbit)."""
+    next_try, gap = 1, 2
+    while traj.periods < traj.max_periods:
+        traj.step()
+        m = traj.repeats()
+        if m:
+            plain = traj.plain_orbit(m)
+            if newton:  # polish: the plain test passes while a slow transient still moves
+                orbit = traj.accelerate(m)
+                if orbit is not None:
+                    return "converged", "", orbit
+            return "converged", "", plain
+        if newton and traj.periods >= next_try:
+            for m in traj.candidates():
+                orbit = traj.accelerate(m)
+                if orbit is not None:
+                    return "converged", "", orbit
+            next_try, gap = traj.periods + gap, min(2 * gap, 64)
+    reason = f"periods still differ after {traj.max_periods} periods"
+    if traj.unstable_multiplier > 0.0:
+        reason = (f"bounded but not periodic after {traj.max_periods} periods: the periodic orbit found by "
+                  f"shooting is unstable (largest Floquet multiplier |mu| = {traj.unstable_multiplier:.3g})")
+    return "not_converged", reason, None
 
 
 def steady_state(
@@ -215,120 +597,98 @@ def steady_state(
     steps_per_period: int | None = None,
     newton: bool = True,
     history: bool = False,
+    start: str | Sequence[float] | np.ndarray = "rest",
+    max_multiple: int = MAX_MULTIPLE,
 ) -> SteadyState:
-    """Periodic steady state at one frequency; see the module docstring."""
+    """Periodic steady state at one frequency, reached from ``start`` (default: rest);
+    see the module docstring.  ``newton=False``: plain integration only."""
+    if not (math.isfinite(tol) and tol >= 0.0):
+        raise ValueError(f"tol: must be a finite number >= 0 (got {tol!r})")
+    if max_periods < 1:
+        raise ValueError(f"max_periods: must be >= 1 (got {max_periods!r})")
+    if max_multiple < 1:
+        raise ValueError(f"max_multiple: must be >= 1 (got {max_multiple!r})")
     system = QuarterCarSystem(params, law, omega_rad_s, amplitude_m, steps_per_period=steps_per_period)  # type: ignore[arg-type]
     sim = Simulator(system, zero_finder)
-    y = passive_guess(system)
-    signs = system.initial_signs(y)
-    prev_peaks: np.ndarray | None = None
-    prev_end: np.ndarray | None = None
-    scale = amplitude_m
+    traj = _Trajectory(system, sim, start_state(system, start), tol=tol, max_periods=max_periods,
+                       max_multiple=max_multiple)
     nan3 = (math.nan, math.nan, math.nan)
-    last: PeriodResult | None = None
-    newton_ok = newton
-    periods = 0
-    status = "not_converged"
-    reason = f"periods still differ after {max_periods} periods"
-    # The true trajectory from rest; Newton jumps leave it, and it is resumed if the
-    # orbit they find turns out unstable (shooting converges to unstable orbits too).
-    traj: tuple[np.ndarray, tuple[int, ...]] = (y.copy(), signs)
-    on_trajectory = True
-    unstable_multiplier = 0.0
-    while periods < max_periods:
-        try:
-            res = sim.run_period(y, signs, record=True, want_jacobian=newton_ok)
-        except ChatteringError as exc:
-            return SteadyState(omega_rad_s, amplitude_m, "chattering", periods + 1, *nan3, reason=f"Zeno: {exc}")
-        periods += 1
-        if not np.all(np.isfinite(res.y_end)) or np.max(np.abs(res.y_end[:4])) > 1e6 * scale * max(1.0, omega_rad_s):
-            return SteadyState(omega_rad_s, amplitude_m, "diverged", periods, *nan3, reason="response grows without bound")
-        peaks = sample_peaks(system, res.segments)
-        resid = res.y_end[:4] - y[:4]
-        state_scale = np.max(np.abs(res.y_end[:4])) + 1e-300
-        last = res
-        if prev_peaks is not None and prev_end is not None:
-            rel = np.max(np.abs(peaks - prev_peaks) / np.maximum(np.abs(prev_peaks), 1e-300))
-            rel_state = float(np.max(np.abs(resid)) / state_scale)
-            if rel < tol and rel_state < tol:
-                stable = True
-                if not on_trajectory and zero_finder == "exact" and res.jacobian.size:
-                    rho = float(np.max(np.abs(np.linalg.eigvals(res.jacobian[:4, :4]))))
-                    stable = rho < 1.0 + 1e-6
-                    if not stable:
-                        unstable_multiplier = max(unstable_multiplier, rho)
-                if stable:
-                    status = "converged"
-                    reason = ""
-                    break
-                # Unstable orbit: resume the true trajectory with plain integration.
-                newton_ok = False
-                y, signs = traj[0].copy(), traj[1]
-                on_trajectory = True
-                prev_peaks = prev_end = None
-                continue
-        # Newton shooting: restart from the fixed point of the (locally affine) period map.
-        jumped = False
-        if newton_ok and float(np.max(np.abs(resid))) > 1e-9 * state_scale:
-            J4 = res.jacobian[:4, :4]
-            try:
-                delta = np.linalg.solve(np.eye(4) - J4, resid)
-            except np.linalg.LinAlgError:
-                delta = None
-            if delta is not None and np.all(np.isfinite(delta)) and np.max(np.abs(delta)) < 1e3 * state_scale:
-                if on_trajectory:
-                    traj = (res.y_end.copy(), res.signs_end)
-                y_new = res.y_end.copy()
-                y_new[:4] = y[:4] + delta
-                y = y_new
-                signs = system.initial_signs(y)
-                jumped = True
-                on_trajectory = False
-        if not jumped:
-            y = res.y_end
-            signs = res.signs_end
-            prev_peaks = peaks
-            prev_end = res.y_end
-            if on_trajectory:
-                traj = (res.y_end.copy(), res.signs_end)
-        else:
-            prev_peaks = None
-            prev_end = None
-        if periods > 40 and newton_ok:
-            newton_ok = False  # the switching sequence keeps changing: plain integration
-    if status != "converged" and unstable_multiplier > 0.0:
-        reason = (
-            f"bounded but not periodic after {max_periods} periods: the periodic orbit found by shooting "
-            f"is unstable (largest Floquet multiplier |mu| = {unstable_multiplier:.3g})"
-        )
-    assert last is not None
-    if status != "converged":
-        return SteadyState(omega_rad_s, amplitude_m, status, periods, *nan3, reason=reason)
-    peaks = continuous_peaks(system, last.segments)
-    vin = amplitude_m * omega_rad_s
-    lock_frac = last.sliding_time.get("continuous", 0.0) / system.period
+    try:
+        status, reason, orbit = _settle(traj, newton)
+    except ChatteringError as exc:
+        return SteadyState(omega_rad_s, amplitude_m, "chattering", traj.periods + 1, *nan3, reason=f"Zeno: {exc}")
+    except _Diverged:
+        return SteadyState(omega_rad_s, amplitude_m, "diverged", traj.periods, *nan3,
+                           reason="response grows without bound")
+    if orbit is None:
+        return SteadyState(omega_rad_s, amplitude_m, status, traj.periods, *nan3, reason=reason,
+                           final_state=tuple(float(v) for v in traj.y[:4]))
+    return _orbit_result(system, orbit, traj.periods, history)
+
+
+def _orbit_result(system: QuarterCarSystem, orbit: _Orbit, periods: int, history: bool) -> SteadyState:
+    """The ``SteadyState`` of an accepted orbit: maxima over its m periods (§3.2)."""
+    m, T = orbit.multiple, system.period
+    segments = [dataclasses.replace(seg, t0=seg.t0 + j * T, times=seg.times + j * T)
+                for j, res in enumerate(orbit.periods) for seg in res.segments]
+    peaks = continuous_peaks(system, segments)
+    vin = system.amplitude * system.omega
+
+    def share(kind: str) -> float:
+        return sum(r.sliding_time.get(kind, 0.0) for r in orbit.periods) / (m * T)
+
     # An on-off law's Filippov sliding (type 2 on x1' = 0, §3.4.1): the limit of
     # infinitely fast switching, with the equivalent force inside the two settings'
     # range (``QuarterCarSystem.sliding_consistent``) -- reported, with its share.
-    slide_frac = last.sliding_time.get("on-off", 0.0) / system.period
-    hist = _history(system, last.segments, 0.0) if history else None
-    stages = stage_fractions(system, last.segments)
+    slide_frac = share("on-off")
     return SteadyState(
-        omega_rad_s,
-        amplitude_m,
+        system.omega,
+        system.amplitude,
         "converged",
         periods,
         float(peaks[0] / vin),
         float(peaks[1] / vin),
         float(peaks[2] / vin),
-        switches_per_period=float(last.n_events),
-        lockup_fraction=lock_frac,
+        switches_per_period=sum(r.n_events for r in orbit.periods) / m,
+        lockup_fraction=share("continuous"),
         sliding_fraction=slide_frac,
-        sliding_surface=_sliding_surface(system, last.segments) if slide_frac > 0.0 else "",
+        sliding_surface=_sliding_surface(system, segments) if slide_frac > 0.0 else "",
         peaks=(float(peaks[0]), float(peaks[1]), float(peaks[2])),
-        history=hist,
-        stage_fractions=stages,
+        history=_history(system, segments, 0.0) if history else None,
+        stage_fractions=stage_fractions(system, segments),
+        period_multiple=m,
+        floquet_radius=orbit.floquet_radius,
+        final_state=tuple(float(v) for v in orbit.periods[-1].y_end[:4]),
     )
+
+
+def same_orbit(a: SteadyState, b: SteadyState, rtol: float = 1e-6) -> bool:
+    """Whether two converged results are the same response: the same period multiple m
+    and T_acc, T_susp, T_tire within ``rtol`` (the steady test's 1e-6).  Orbits are told
+    apart by their response, not their states: type 3 (alpha = 1) with lock-up at
+    4 rad/s on ``chalasani`` has stable orbits whose states differ by 20 % (x2') while
+    their maxima agree within 1e-11 -- they count once."""
+    if not (a.converged and b.converged) or a.period_multiple != b.period_multiple:
+        return False
+    return all(abs(getattr(a, k) - getattr(b, k)) <= rtol * abs(getattr(b, k)) for k in ("T_acc", "T_susp", "T_tire"))
+
+
+def distinct_orbits(found: Sequence[tuple[str, SteadyState]]) -> tuple[Orbit, ...]:
+    """The distinct stable orbits among ``(start label, result)`` pairs, in the order
+    first found, each with every start that reached it; unconverged results are left
+    out."""
+    groups: list[tuple[SteadyState, list[str]]] = []
+    for label, r in found:
+        if not r.converged:
+            continue
+        for first, labels in groups:
+            if same_orbit(r, first):
+                labels.append(label)
+                break
+        else:
+            groups.append((r, [label]))
+    return tuple(Orbit(r.T_acc, r.T_susp, r.T_tire, r.period_multiple, r.floquet_radius, tuple(labels))
+                 for r, labels in groups)
 
 
 def _sliding_surface(system: QuarterCarSystem, segments: Sequence[Segment]) -> str:
@@ -379,7 +739,12 @@ def log_omegas(start: float, stop: float, n: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Transmissibility:
-    """A transmissibility sweep (§3.2): one row per frequency."""
+    """A transmissibility sweep (§3.2): one row per frequency.
+
+    ``period_multiple``: m of each converged row (0 where not converged: no number);
+    ``orbits``: the distinct stable orbits found at the frequency (1 without ``--probe``
+    where converged, 0 where not).  Both default to those values from ``status``.
+    """
 
     omega_rad_s: np.ndarray
     T_acc: np.ndarray
@@ -389,28 +754,46 @@ class Transmissibility:
     periods: np.ndarray
     label: str = ""
     results: tuple[SteadyState, ...] = field(default=(), repr=False)
+    period_multiple: np.ndarray | None = None
+    orbits: np.ndarray | None = None
 
-    CSV_HEADER = "omega_rad_s,T_acc,T_susp,T_tire,status,periods"
+    CSV_HEADER = "omega_rad_s,T_acc,T_susp,T_tire,status,periods,period_multiple,orbits"
+    #: The six-column header before issue 14; such CSVs still read (every converged row
+    #: then has period_multiple 1 and orbits 1).
+    OLD_CSV_HEADER = "omega_rad_s,T_acc,T_susp,T_tire,status,periods"
+
+    def __post_init__(self) -> None:
+        conv = np.array([st == "converged" for st in self.status], dtype=int)
+        for name in ("period_multiple", "orbits"):
+            v = getattr(self, name)
+            object.__setattr__(self, name, conv.copy() if v is None else np.asarray(v, dtype=int))
 
     def to_csv(self) -> str:
+        assert self.period_multiple is not None and self.orbits is not None
         lines = [self.CSV_HEADER]
-        for w, a, s, t, st, n in zip(self.omega_rad_s, self.T_acc, self.T_susp, self.T_tire, self.status, self.periods):
-            lines.append(self.csv_row(w, a, s, t, st, n))
+        for row in zip(self.omega_rad_s, self.T_acc, self.T_susp, self.T_tire, self.status, self.periods,
+                       self.period_multiple, self.orbits):
+            lines.append(self.csv_row(*row))
         return "\n".join(lines) + "\n"
 
     @staticmethod
-    def csv_row(omega_rad_s: float, T_acc: float, T_susp: float, T_tire: float, status: str, periods: int) -> str:
+    def csv_row(omega_rad_s: float, T_acc: float, T_susp: float, T_tire: float, status: str, periods: int,
+                period_multiple: int = 1, orbits: int = 1) -> str:
         """One CSV line (no newline) of ``to_csv``: the one home of the row format, also
-        used by ``saq sweep`` to append each row as soon as its frequency is done."""
+        used by ``saq sweep`` to append each row as soon as its frequency is done.  A row
+        that did not converge has empty T and period_multiple fields."""
         def fmt(v: float) -> str:
             return "" if not math.isfinite(v) else repr(float(v))
 
-        return f"{float(omega_rad_s)!r},{fmt(T_acc)},{fmt(T_susp)},{fmt(T_tire)},{status},{int(periods)}"
+        m = str(int(period_multiple)) if status == "converged" and period_multiple > 0 else ""
+        return (f"{float(omega_rad_s)!r},{fmt(T_acc)},{fmt(T_susp)},{fmt(T_tire)},{status},{int(periods)},"
+                f"{m},{int(orbits)}")
 
     @classmethod
     def result_row(cls, r: SteadyState) -> str:
         """``csv_row`` of one ``SteadyState``."""
-        return cls.csv_row(r.omega_rad_s, r.T_acc, r.T_susp, r.T_tire, r.status, r.periods)
+        return cls.csv_row(r.omega_rad_s, r.T_acc, r.T_susp, r.T_tire, r.status, r.periods,
+                           r.period_multiple, r.n_orbits)
 
     @classmethod
     def from_results(cls, results: Iterable[SteadyState], label: str = "") -> "Transmissibility":
@@ -424,18 +807,28 @@ class Transmissibility:
             periods=np.array([r.periods for r in rs], dtype=int),
             label=label,
             results=rs,
+            period_multiple=np.array([r.period_multiple if r.converged else 0 for r in rs], dtype=int),
+            orbits=np.array([r.n_orbits for r in rs], dtype=int),
         )
 
     @classmethod
     def from_csv(cls, text: str, label: str = "") -> "Transmissibility":
+        """Read ``to_csv``'s format, or the six-column one of before (``OLD_CSV_HEADER``)."""
         lines = [ln for ln in text.strip().splitlines() if ln.strip()]
-        if not lines or lines[0].strip() != cls.CSV_HEADER:
-            raise ValueError(f"not a transmissibility CSV (expected header {cls.CSV_HEADER!r})")
+        header = lines[0].strip() if lines else ""
+        if header not in (cls.CSV_HEADER, cls.OLD_CSV_HEADER):
+            raise ValueError(f"not a transmissibility CSV (expected header {cls.CSV_HEADER!r}, "
+                             f"or the older {cls.OLD_CSV_HEADER!r})")
+        width = header.count(",") + 1
         cols: list[list[str]] = [ln.split(",") for ln in lines[1:]]
+        for i, c in enumerate(cols, start=2):
+            if len(c) != width:
+                raise ValueError(f"transmissibility CSV line {i}: {len(c)} fields, expected {width}")
 
         def num(v: str) -> float:
             return float(v) if v else math.nan
 
+        new = width == 8
         return cls(
             omega_rad_s=np.array([float(c[0]) for c in cols]),
             T_acc=np.array([num(c[1]) for c in cols]),
@@ -444,7 +837,75 @@ class Transmissibility:
             status=tuple(c[4] for c in cols),
             periods=np.array([int(c[5]) for c in cols], dtype=int),
             label=label,
+            period_multiple=np.array([int(c[6]) if c[6] else 0 for c in cols], dtype=int) if new else None,
+            orbits=np.array([int(c[7]) for c in cols], dtype=int) if new else None,
         )
+
+
+#: ``saq sweep --start``: every frequency from rest, or a stepped sine (ascending /
+#: descending) in which each frequency starts from the previous one's final state.
+SWEEP_STARTS = ("rest", "up", "down")
+
+
+def sweep_order(omegas_rad_s: Sequence[float], start: str) -> list[float]:
+    """The order a sweep solves its frequencies in: ascending for ``up``, descending for
+    ``down``, as given for ``rest``."""
+    if start not in SWEEP_STARTS:
+        raise ValueError(f"start: must be one of {', '.join(SWEEP_STARTS)} (got {start!r})")
+    ws = [float(w) for w in omegas_rad_s]
+    return sorted(ws) if start == "up" else sorted(ws, reverse=True) if start == "down" else ws
+
+
+def carried_start(previous: SteadyState | None) -> str | tuple[float, ...]:
+    """Where a stepped-sine frequency starts: the previous frequency's final state (a rig
+    that keeps shaking while the frequency steps; the excitation's phase restarts at 0,
+    where x3 = 0 is continuous), or rest for the first frequency and after a frequency
+    that diverged or chattered (its state is not a meaningful start)."""
+    if previous is None or not previous.final_state or previous.status in ("diverged", "chattering"):
+        return "rest"
+    return previous.final_state
+
+
+def with_probes(params: QuarterCarParams, law: object, result: SteadyState, n: int, *,
+                label: str = "rest", **kwargs: object) -> SteadyState:
+    """``result`` (found from the start named ``label``) with ``orbits``: the distinct
+    stable orbits that it and ``n`` more starts (:func:`probe_states`, "probe k") reach
+    at its frequency; ``result`` itself when n = 0."""
+    if n < 0:
+        raise ValueError(f"probe: must be >= 0 (got {n!r})")
+    if n == 0:
+        return result
+    spp = kwargs.get("steps_per_period")
+    system = QuarterCarSystem(params, law, result.omega_rad_s, result.amplitude_m, steps_per_period=spp)  # type: ignore[arg-type]
+    found = [(label, result)]
+    for k, y in enumerate(probe_states(system, n), start=1):
+        found.append((f"probe {k}", steady_state(params, law, result.omega_rad_s, result.amplitude_m,
+                                                 start=y[:4], **kwargs)))  # type: ignore[arg-type]
+    return dataclasses.replace(result, orbits=distinct_orbits(found))
+
+
+def sweep_iter(
+    params: QuarterCarParams,
+    law: object,
+    omegas_rad_s: Sequence[float],
+    amplitude_m: float,
+    *,
+    start: str = "rest",
+    probe: int = 0,
+    previous: SteadyState | None = None,
+    **kwargs: object,
+) -> Iterator[SteadyState]:
+    """Steady state at every frequency of ``omegas_rad_s`` in ``sweep_order``, each as
+    soon as it is known.  ``start="up"|"down"``: a stepped sine (each frequency starts
+    from ``carried_start`` of the one before; ``previous``: the result before the first
+    one, for a resumed sweep).  ``probe``: ``with_probes``."""
+    order = sweep_order(omegas_rad_s, start)
+    for w in order:
+        frm = "rest" if start == "rest" else carried_start(previous)
+        r = steady_state(params, law, w, amplitude_m, start=frm, **kwargs)  # type: ignore[arg-type]
+        r = with_probes(params, law, r, probe, label=start, **kwargs)
+        previous = r
+        yield r
 
 
 def sweep(
@@ -456,6 +917,5 @@ def sweep(
     label: str = "",
     **kwargs: object,
 ) -> Transmissibility:
-    """Steady state at every frequency of ``omegas_rad_s``."""
-    results = [steady_state(params, law, float(w), amplitude_m, **kwargs) for w in omegas_rad_s]  # type: ignore[arg-type]
-    return Transmissibility.from_results(results, label=label)
+    """Steady state at every frequency of ``omegas_rad_s`` (``sweep_iter``'s options)."""
+    return Transmissibility.from_results(sweep_iter(params, law, omegas_rad_s, amplitude_m, **kwargs), label=label)

@@ -1,0 +1,45 @@
+"""Issue 14, must-show 1 (CI subset): the ideal engine's default steady state starts from
+rest (x = x' = 0, x3 = A sin wt) and Newton shooting only accelerates the from-rest
+transient, so its result equals long plain integration from rest (no Newton) within
+1e-6 -- thesis laws of Table 2.1 / §3.4.2 at their Fig. 3.25 / Fig. 4.4 gains on
+``chalasani`` (Table 3.1), A = 10 mm.
+
+CI runs every 4th of the 40 log-spaced frequencies of 1-150 rad/s, plus type 3's
+subharmonic at 3.614 rad/s (m = 4) and type 2's bounded non-periodic response at
+28.2 rad/s, for all six laws (~70 points).  ``benchmarks/check_from_rest.py`` checks
+all 240 points with a 20 000-period reference (at the time of writing: 240/240 agree,
+observed differences 1e-16 .. 3e-10).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from check_from_rest import THESIS_LAWS, compare  # noqa: E402
+
+from saq_controller.laws import make_law
+from saq_plant.model.params import preset
+from saq_plant.model.steady import log_omegas, steady_state
+
+P = preset("chalasani")
+ALL = [float(w) for w in log_omegas(1.0, 150.0, 40)]
+SUBSET = sorted(set(ALL[::4]) | {ALL[10], ALL[26]})  # 3.614 (type 3, m = 4), 28.23 (type 2 not periodic)
+
+
+@pytest.mark.parametrize("name", THESIS_LAWS)
+def test_default_equals_long_plain_integration_from_rest(name):
+    law = make_law(name, {}, omega1_rad_s=P.omega1_rad_s, m1_kg=P.m1_kg)
+    bad = []
+    for w in SUBSET:
+        a = steady_state(P, law, w, 0.01)
+        b = steady_state(P, law, w, 0.01, newton=False, tol=1e-11, max_periods=6000)
+        ok, d = compare(a, b)
+        if not b.converged and not a.converged:
+            ok = True  # neither settles: no numbers from either
+        if not ok:
+            bad.append((w, a.status, a.period_multiple, b.status, b.period_multiple, d))
+    assert not bad, (name, bad)
