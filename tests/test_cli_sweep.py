@@ -18,7 +18,7 @@ import yaml
 
 from saq_plant.model.params import preset
 
-HEADER = "omega_rad_s,T_acc,T_susp,T_tire,status,periods"
+HEADER = "omega_rad_s,T_acc,T_susp,T_tire,status,periods,period_multiple,orbits"
 
 
 def saq(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:

@@ -19,7 +19,7 @@ def test_demo_graph_writes_csvs_bags_and_plot(tmp_path) -> None:
     assert proc.returncode == 0, proc.stderr[-2000:]
     for stem in ("passive", "type1", "type2star", "type3"):
         csv = (out / f"{stem}_transmissibility.csv").read_text().splitlines()
-        assert csv[0] == "omega_rad_s,T_acc,T_susp,T_tire,status,periods" and len(csv) == 3
+        assert csv[0] == "omega_rad_s,T_acc,T_susp,T_tire,status,periods,period_multiple,orbits" and len(csv) == 3
         assert (out / f"{stem}_ideal_transmissibility.csv").is_file()
         assert (out / "bags" / stem / "metadata.yaml").is_file()
     png = out / "comparison_fig_3_25_to_3_27.png"

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-HEADER = "omega_rad_s,T_acc,T_susp,T_tire,status,periods"
+HEADER = "omega_rad_s,T_acc,T_susp,T_tire,status,periods,period_multiple,orbits"
 
 # Graph engine: a passive car, 6 frequencies (about 0.4-1 s of wall time each here).
 GRAPH = ["sweep", "--engine", "graph", "--law", "passive", "--preset", "chalasani", "--omega", "10:60:6"]

@@ -39,6 +39,12 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--min-segment-s", dest="min_segment_s", type=nonneg("min-segment-s"), default=None,
                    metavar="S", help="graph engine: simulated seconds a frequency gets at least before it is "
                    "not_converged, whatever --max-periods says (default 120: slow transients decay in time)")
+    p.add_argument("--start", choices=("rest", "up", "down"), default=None,
+                   help="ideal engine: rest (default): every frequency from rest; up/down: a stepped sine, "
+                        "frequencies ascending/descending, each from the previous one's final state")
+    p.add_argument("--probe", type=int, default=0, metavar="N",
+                   help="ideal engine: N more deterministic starting states per frequency, to find coexisting "
+                        "stable orbits (run.yaml: orbits; CSV: orbits)")
     p.add_argument("--jobs", type=int, default=0, metavar="N",
                    help="ideal engine: frequencies are solved by N processes (default 0: one per CPU; 1: serial)")
     p.add_argument("--history", type=positive("history"), action="append", default=[], metavar="OMEGA",
@@ -86,6 +92,15 @@ def law_stage_record(law: Any, results: Any) -> dict[str, Any]:
     if sliding:
         out["sliding"] = sliding  # on-off Filippov sliding: the limit of infinitely fast switching
     return out
+
+
+def subharmonic_record(results: Any) -> dict[str, Any]:
+    """``run.yaml``'s ``subharmonics``: each converged frequency whose response repeats
+    only after m > 1 excitation periods, with m and the m-period map's Floquet radius."""
+    rows = [{"omega_rad_s": float(r.omega_rad_s), "period_multiple": int(r.period_multiple),
+             "floquet_radius": float(r.floquet_radius)}
+            for r in results if r.converged and getattr(r, "period_multiple", 1) > 1]
+    return {"subharmonics": rows} if rows else {}
 
 
 #: ``run.yaml`` keys whose flag is not ``--`` + the key with dashes (the resume check).
@@ -148,10 +163,11 @@ def _run(args: argparse.Namespace) -> int:
     from saq_plant.model.signals import SIGNALS, friction_conflict
 
     from ..runyaml import dump_yaml  # not PyYAML: its import alone is ~12 ms of start-up
-    from saq_plant.model.steady import DEFAULT_MAX_PERIODS, log_omegas, steady_state, Transmissibility
+    from saq_plant.model.steady import (DEFAULT_MAX_PERIODS, Transmissibility, log_omegas, steady_state, sweep_iter,
+                                        sweep_order)
     from ..windows import WindowCriteria
 
-    from ..progress import CSV_NAME, JOURNAL_NAME, RUN_YAML, RowSink
+    from ..progress import CSV_NAME, JOURNAL_NAME, RUN_YAML, RowSink, orbit_record
 
     if not args.resume:
         check_out(args.out)  # an existing non-empty --out is never overwritten
@@ -163,6 +179,13 @@ def _run(args: argparse.Namespace) -> int:
     min_segment_s = WindowCriteria().min_segment_s if args.min_segment_s is None else args.min_segment_s
     if args.jobs < 0:
         raise CliError(f"--jobs: must be >= 0 (got {args.jobs})")
+    if args.probe < 0:
+        raise CliError(f"--probe: must be >= 0 (got {args.probe})")
+    if args.engine == "graph" and (args.start is not None or args.probe):
+        flag = "--start" if args.start is not None else "--probe"
+        raise CliError(f"{flag}: ideal engine only for now (the graph sweep is continuous: each frequency "
+                       "starts from the state the previous one left, the first from rest)")
+    start_mode = args.start or "rest"
     if max_periods < 2:
         raise CliError(f"--max-periods: must be >= 2 (got {max_periods})")
     if args.steps_per_period is not None and args.steps_per_period < 8:
@@ -174,7 +197,7 @@ def _run(args: argparse.Namespace) -> int:
     if clash is not None:
         raise CliError(f"--friction: guide friction is not supported with {args.law} "
                        f"(its surface {SIGNALS[clash].symbol} = 0 is the friction surface)")
-    omegas = [float(w) for w in log_omegas(start, stop, n)]
+    omegas = sweep_order(log_omegas(start, stop, n), start_mode)
     if args.engine == "graph":
         require_graph_law(choice, "--engine")
     options_record: dict[str, Any] = {
@@ -184,6 +207,8 @@ def _run(args: argparse.Namespace) -> int:
         "omega": {"start_rad_s": start, "stop_rad_s": stop, "n": n, "spacing": "log"},
         "history": [float(w) for w in args.history],
     }
+    if args.engine == "ideal":
+        options_record.update(start=start_mode, probe=args.probe)
     if args.engine == "graph":  # as given (None: the preset's hardware decides)
         options_record.update(control_rate_hz=args.control_rate, switch_time_s=args.switch_time,
                               switch_timing=args.switch_timing, v1_source=args.v1_source,
@@ -236,20 +261,31 @@ def _run(args: argparse.Namespace) -> int:
         else:
             from ..forkmap import default_jobs, fork_imap
 
-            def solve(w: float) -> Any:
-                return steady_state(params, law, w, args.amplitude, zero_finder=args.zero_finder,
-                                    max_periods=max_periods, steps_per_period=args.steps_per_period)
+            kw: dict[str, Any] = dict(zero_finder=args.zero_finder, max_periods=max_periods,
+                                      steps_per_period=args.steps_per_period, probe=args.probe)
+            if start_mode == "rest":
+                def solve(w: float) -> Any:
+                    return next(sweep_iter(params, law, [w], args.amplitude, **kw))
 
-            for r in fork_imap(solve, todo, args.jobs or default_jobs()):  # in order, each as soon as known
-                finished(r)
+                for r in fork_imap(solve, todo, args.jobs or default_jobs()):  # in order, each as soon as known
+                    finished(r)
+            else:  # a stepped sine: one frequency after the other, each from the state the last one left
+                for r in sweep_iter(params, law, todo, args.amplitude, start=start_mode,
+                                    previous=done[-1] if done else None, **kw):
+                    finished(r)
             result = Transmissibility.from_results(sink.results, label=args.law)
             extra = {}
         files: dict[str, str] = {}
         for w in args.history:
-            r = steady_state(params, law, float(w), args.amplitude, zero_finder=args.zero_finder,
+            # A stepped sine's history starts where the sweep's own row at w ended (its orbit).
+            same = [r for r in result.results if r.omega_rad_s == float(w) and r.final_state]
+            frm = same[0].final_state if start_mode != "rest" and same else "rest"
+            r = steady_state(params, law, float(w), args.amplitude, zero_finder=args.zero_finder, start=frm,
                              max_periods=max_periods, steps_per_period=args.steps_per_period, history=True)
             name = f"history_omega_{w:g}.csv"
             files[name] = history_csv(r.history) if r.history is not None else f"# status {r.status}: {r.reason}\n"
+        orbit_rows = [{"omega_rad_s": float(r.omega_rad_s), "orbits": [orbit_record(o) for o in r.orbits]}
+                      for r in result.results] if args.engine == "ideal" and args.probe else []
         notes = [
             {"omega_rad_s": float(r.omega_rad_s), "status": r.status, "reason": r.reason}
             for r in result.results if r.status != "converged"
@@ -260,6 +296,8 @@ def _run(args: argparse.Namespace) -> int:
             "converged": int(sum(1 for s in result.status if s == "converged")),
             "not_converged_notes": notes,
             **law_stage_record(law, result.results),
+            **subharmonic_record(result.results),
+            **({"orbits": orbit_rows} if orbit_rows else {}),
             "versions": versions(),
             **extra,
         }
