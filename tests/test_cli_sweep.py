@@ -104,6 +104,43 @@ def test_sweep_same_numbers_as_library(tmp_path):
         assert float(r["T_acc"]) == ref.T_acc and float(r["T_tire"]) == ref.T_tire
 
 
+def test_stepped_sine_and_probe_outputs(tmp_path):
+    """``--start down --probe 2``: rows in descending frequency order, each from the
+    previous one's final state (the library's ``sweep_iter``, same numbers); the
+    ``period_multiple`` and ``orbits`` columns; run.yaml's options, ``orbits`` (each
+    distinct stable orbit, which start found it) and ``subharmonics`` (type 3 at
+    3.5 rad/s: m = 2)."""
+    from saq_controller.laws import make_law
+    from saq_plant.model.steady import sweep_iter
+
+    out = tmp_path / "o"
+    proc = saq("sweep", "--law", "type3", "--preset", "chalasani", "--omega", "3.5:5:3", "--start", "down",
+               "--probe", "2", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    rows = _rows(out / "transmissibility.csv")
+    ws = [float(r["omega_rad_s"]) for r in rows]
+    assert ws == sorted(ws, reverse=True) and ws[-1] == 3.5
+    p = preset("chalasani")
+    lw = make_law("type3", {}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
+    lib = list(sweep_iter(p, lw, np.geomspace(3.5, 5.0, 3), 0.01, start="down", probe=2))
+    for r, q in zip(rows, lib):
+        assert r["status"] == q.status and int(r["orbits"]) == q.n_orbits
+        if q.converged:
+            assert float(r["T_acc"]) == q.T_acc and int(r["period_multiple"]) == q.period_multiple
+        else:
+            assert r["T_acc"] == "" and r["period_multiple"] == ""
+    run = yaml.safe_load((out / "run.yaml").read_text())
+    assert run["options"]["start"] == "down" and run["options"]["probe"] == 2
+    assert [o["omega_rad_s"] for o in run["orbits"]] == ws
+    for entry, r in zip(run["orbits"], rows):
+        assert len(entry["orbits"]) == int(r["orbits"])
+        for o in entry["orbits"]:
+            assert o["found_by"] and 0.0 < o["floquet_radius"] < 1.0 and o["period_multiple"] >= 1
+    sub = {s["omega_rad_s"]: s["period_multiple"] for s in run.get("subharmonics", [])}
+    assert all(sub[float(r["omega_rad_s"])] == int(r["period_multiple"])
+               for r in rows if r["period_multiple"] not in ("", "1"))
+
+
 def test_sweep_help_mentions_units():
     proc = saq("sweep", "--help")
     assert proc.returncode == 0
@@ -144,6 +181,10 @@ BAD_CASES = {
     "yaml-unknown-key": (lambda t: BASE + ["--params", _yaml(t, "preset: rig\nmass_kg: 3\n")], "mass_kg"),
     "jobs-negative": (lambda t: BASE + ["--jobs", "-1"], "--jobs"),
     "unknown-switch-timing": (lambda t: BASE + ["--switch-timing", "late"], "switch-timing"),
+    "probe-negative": (lambda t: BASE + ["--probe", "-1"], "--probe"),
+    "unknown-start": (lambda t: BASE + ["--start", "sideways"], "start"),
+    "start-with-graph": (lambda t: _replace(BASE, "--engine", "graph") + ["--start", "up"], "--start"),
+    "probe-with-graph": (lambda t: _replace(BASE, "--engine", "graph") + ["--probe", "2"], "--probe"),
 }
 
 
