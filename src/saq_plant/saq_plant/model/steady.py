@@ -15,7 +15,7 @@ saltation matrices, comes from the engine) may only *accelerate* the from-rest
 transient towards the orbit it is heading to (``_Trajectory.accelerate``): from the
 trajectory's current state y_k it finds an m-periodic orbit z, which is accepted only
 if its Floquet multipliers lie inside the unit circle (``floquet_radius`` < 1), y_k lies
-within 5 % of it, and the trajectory integrated on for 3 more blocks of m periods
+within 50 % of it, and the trajectory integrated on for 3 more blocks of m periods
 follows the linearisation about z (|e_j - J^j e_0| <= 0.05 |e_0|, e_j = y_{k+jm} - z).
 Otherwise the plain integration carries on (attempts at growing intervals, and
 whenever the plain test passes -- a slow transient still moves while two periods agree
@@ -288,8 +288,8 @@ MAX_MULTIPLE = 8
 #: was found, to check it is heading there (``_Trajectory.accelerate``).
 _HEADING_BLOCKS = 3
 #: Relative distance of the trajectory from a Newton orbit above which no heading check
-#: is tried (the period map is far from linear there).
-_HEADING_RADIUS = 0.05
+#: is tried (the period map is far from linear there; the check itself decides below).
+_HEADING_RADIUS = 0.5
 #: The heading check's tolerance: |e_j - J^j e_0| <= _HEADING_RTOL |e_0| (plus round-off).
 _HEADING_RTOL = 0.05
 
@@ -477,7 +477,8 @@ class _Trajectory:
             block, J = self._block(y, m, True, signs)
             signs = None
             resid = block[-1].y_end[:4] - y[:4]
-            if float(np.max(np.abs(resid))) <= 1e-11 * sc:
+            # Grid-locked switching (secant / none) makes the map discontinuous: no exact root.
+            if float(np.max(np.abs(resid))) <= (1e-11 if self.sim.zero_finder == "exact" else 0.1 * self.tol) * sc:
                 return y, J, block
             try:
                 delta = np.linalg.solve(np.eye(4) - J, resid)
@@ -495,10 +496,13 @@ class _Trajectory:
         From the trajectory's current state y_k, Newton finds an m-periodic orbit z.  It
         is accepted only if (1) its Floquet multipliers (eigenvalues of the m-period map's
         Jacobian) lie inside the unit circle, (2) for m > 1 it is not an orbit of a
-        divisor of m, (3) y_k lies within 5 % (relative) of z, and (4) the trajectory,
+        divisor of m, (3) y_k lies within 50 % (relative) of z, and (4) the trajectory,
         integrated on for 3 more blocks of m periods, follows the linearisation about z:
         |e_j - J^j e_0| <= 0.05 |e_0| for e_j = y_{k + j m} - z (a trajectory heading
-        elsewhere, or still far from linear, leaves it).  Then (5) two successive blocks
+        elsewhere, or still far from linear, leaves it).  With the ``secant`` and ``none``
+        zero finders (switching locked to the grid, Figs. 3.19-3.24) J is the exact-event
+        map's, not theirs: (3) and (4) are skipped there (the rule before issue 14), and
+        the from-rest guarantee holds for ``exact`` only.  Then (5) two successive blocks
         integrated from z agree within ``tol`` -- the usual steady test.  None otherwise;
         the trajectory carries on where it is.
         """
@@ -518,9 +522,10 @@ class _Trajectory:
             return None
         e0 = yk[:4] - z[:4]
         n0 = float(np.max(np.abs(e0)))
-        if n0 > _HEADING_RADIUS * sc:
+        exact = self.sim.zero_finder == "exact"
+        if exact and n0 > _HEADING_RADIUS * sc:
             return None
-        if n0 > 1e-12 * sc:
+        if exact and n0 > 1e-12 * sc:
             pred = e0.copy()
             for _ in range(_HEADING_BLOCKS):
                 if self.periods + m > self.max_periods:
@@ -528,7 +533,8 @@ class _Trajectory:
                 for _ in range(m):
                     self.step()
                 pred = J @ pred
-                if float(np.max(np.abs(self.y[:4] - z[:4] - pred))) > _HEADING_RTOL * n0 + 1e-12 * sc:
+                off = float(np.max(np.abs(self.y[:4] - z[:4] - pred)))
+                if off > _HEADING_RTOL * n0 + 1e-12 * sc:
                     return None
         if self.periods + 2 * m > self.max_periods:
             return None
@@ -578,7 +584,7 @@ def _settle(traj: _Trajectory, newton: bool) -> tuple[str, str, _Orbit | None]:
                 if orbit is not None:
                     return "converged", "", orbit
             next_try, gap = traj.periods + gap, min(2 * gap, 64)
-    reason = f"periods still differ after {traj.max_periods} periods"
+    reason = f"bounded, but periods still differ after {traj.max_periods} periods"
     if traj.unstable_multiplier > 0.0:
         reason = (f"bounded but not periodic after {traj.max_periods} periods: the periodic orbit found by "
                   f"shooting is unstable (largest Floquet multiplier |mu| = {traj.unstable_multiplier:.3g})")
