@@ -7,8 +7,10 @@ transient, so its result equals long plain integration from rest (no Newton) wit
 CI runs every 4th of the 40 log-spaced frequencies of 1-150 rad/s, plus type 3's
 subharmonic at 3.614 rad/s (m = 4) and type 2's bounded non-periodic response at
 28.2 rad/s, for all six laws (~70 points).  ``benchmarks/check_from_rest.py`` checks
-all 240 points with a 20 000-period reference (at the time of writing: 240/240 agree,
-observed differences 1e-16 .. 3e-10).
+all 240 points with a 20 000-period reference (at the time of writing: 240/240 agree
+in 353 s on 2 loaded cores; largest difference 6.8e-7, type 3 at 1.137 rad/s, where the
+default accepted the plain test's orbit; 5 points settle in neither: type 2 at 28.2 and
+32.1, type 3 at 4.11, 6.87 and 32.1 rad/s).
 """
 
 from __future__ import annotations
