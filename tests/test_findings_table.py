@@ -26,7 +26,7 @@ EXPECTED = {
     "tire_deflection": "agrees",
     "zero_finder": "disagrees",
     "rig_single_peak": "agrees",
-    "rig_2dof": "partly",
+    "rig_2dof": "agrees",  # from rest (issue 14): type 4 at full capacity shows one peak (from the passive start, two)
     "rig_accel_order": "agrees",
     "rig_type4_vs_soft": "partly",
     "rig_susp": "partly",
