@@ -156,3 +156,12 @@ def test_graph_controller_computes_it_from_measured_signals(ros_context):
         ideal = steady_state(P, lw, g.omega_rad_s, 0.01)
         assert ideal.converged and g.converged, (g.omega_rad_s, g.status, g.reason)
         assert max_rel(g, ideal) < 0.02, (g.omega_rad_s, max_rel(g, ideal))
+
+
+def test_no_steady_state_at_the_body_resonance_from_rest():
+    """At w1 = 8.16 rad/s the groundhook leaves the body mode undamped but for the wheel:
+    the orbit shooting finds is neutral (|mu| = 1), the motion from rest never settles,
+    and no number is reported (the graph, run by hand for 6 000 periods, agrees)."""
+    r = steady_state(P, groundhook(), 8.16, 0.01, max_periods=1500)
+    assert r.status == "not_converged" and math.isnan(r.T_acc), (r.status, r.T_acc)
+    assert "not periodic" in r.reason or "still differ" in r.reason, r.reason
