@@ -16,6 +16,9 @@ benchmark near 3 minutes on 2 cores; ``--omega 1:150:40`` is the full band).
   (``client.map`` + ``gather``), wall time / tasks: what a task costs the scheduler and
   workers beyond its work; and the round trip of one no-op task (median of 50).
 * The design search's own overhead: local wall x workers - serial wall, per task.
+* The machine's ceiling: the same designs split over ``--workers`` plain processes
+  started at once (no Dask; ``--no-ceiling`` skips it): what two cores give two
+  independent processes here, the most any scheduler can reach.
 
 Prints one table and a scaling estimate to ``--cores`` cores (default 1000) from the
 measured time per design and Dask's per-task cost (README "saq design").
@@ -47,6 +50,8 @@ def main() -> int:
     ap.add_argument("--n", type=int, default=20, help="grid points per gain (n x n designs)")
     ap.add_argument("--noop", type=int, default=2000)
     ap.add_argument("--cores", type=int, default=1000)
+    ap.add_argument("--no-ceiling", action="store_true", help="skip the plain-processes ceiling")
+    ap.add_argument("--share", type=int, default=None, help=argparse.SUPPRESS)  # a ceiling process
     args = ap.parse_args()
 
     from distributed import Client, LocalCluster
@@ -63,6 +68,11 @@ def main() -> int:
                             (parse_metric("acc_peak"), parse_metric("tire_peak")),
                             omegas_rad_s=tuple(float(w) for w in log_omegas(float(start), float(stop), int(n))))
     items = list(enumerate(space.designs()))
+    if args.share is not None:  # one of the ceiling's plain processes: every workers-th design
+        t0 = time.perf_counter()
+        run_designs(problem, items[args.share::args.workers], Executor("none", 1), lambda r: None)
+        print(f"# share {args.share} {time.perf_counter() - t0:.3f}")
+        return 0
     print(f"bench_design: type4 on chalasani, {len(items)} designs, objectives acc_peak,tire_peak, "
           f"omega {args.omega}; {args.workers} workers")
 
@@ -98,6 +108,17 @@ def main() -> int:
         client.close()
         cluster.close()
 
+    ceiling_s = math.nan
+    if not args.no_ceiling:
+        import subprocess
+        import sys
+
+        cmd = [sys.executable, os.path.abspath(__file__), "--workers", str(args.workers), "--omega", args.omega,
+               "--n", str(args.n)]
+        procs = [subprocess.Popen([*cmd, "--share", str(k)], stdout=subprocess.PIPE, text=True)
+                 for k in range(args.workers)]
+        # each process times its own share (its interpreter start and imports left out)
+        ceiling_s = max(float(p.communicate()[0].split()[-1]) for p in procs)
     speedup = serial_s / local_s
     overhead_task_s = max(0.0, local_s * args.workers - serial_s) / max(1, stats["tasks"])
     print()
@@ -108,6 +129,10 @@ def main() -> int:
           f"{len(items) / local_s:.2f} | {speedup:.2f} |")
     print(f"| LocalCluster, start included | {local_s + start_s:.2f} | {len(items) / (local_s + start_s):.2f} | "
           f"{serial_s / (local_s + start_s):.2f} |")
+    if math.isfinite(ceiling_s):
+        print(f"| ceiling: {args.workers} plain processes at once, no Dask | {ceiling_s:.2f} | "
+              f"{len(items) / ceiling_s:.2f} | {serial_s / ceiling_s:.2f} |")
+        print(f"\nLocalCluster reaches {100 * ceiling_s / local_s:.0f} % of the machine's ceiling")
     print()
     print(f"rows equal (serial vs local): {same}")
     print(f"chunks: {stats['chunk_designs']} designs per task, {stats['tasks']} tasks; "
