@@ -21,8 +21,9 @@ P = preset("chalasani")
 W1 = P.omega1_rad_s
 WN = P.natural_frequencies_rad_s()
 T_NAMES = ("T_acc", "T_susp", "T_tire")
-#: Where the groundhook response is periodic (below, what happens elsewhere).
-OMEGAS = [1.0, 3.0, 8.16, 15.0, 30.0, 35.0, 47.0]
+#: Where the groundhook response from rest settles within 400 periods (below, what
+#: happens elsewhere; 1, 3 and 8.16 rad/s, used before issue 14, do not).
+OMEGAS = [1.14, 3.18, 5.31, 15.0, 30.0, 35.0, 47.0]
 
 
 def groundhook(**gains):
@@ -50,12 +51,14 @@ def test_forty_frequency_sweep_converges_or_says_why():
     its reason and no numbers -- never diverged (the damper only dissipates).
 
     Pure groundhook leaves the body mode without damping except through the wheel
-    force: at the time of writing (zeta = 0.707) the response is periodic over
-    1-7.8 rad/s and 11.5-47 rad/s (29 of 40 points); near the body resonance (8.9,
-    10.1 rad/s) and from 53 rad/s up the shooting orbit is Floquet-unstable and the
-    motion from rest settles on a bounded, beating (quasi-periodic) envelope -- e.g.
-    at 69 rad/s the suspension deflection peaks wander between 13 and 35 mm per period
-    after 1 200 periods.  Both are reported ``not_converged``."""
+    force.  From rest (issue 14; zeta = 0.707) the response settles within 400 periods
+    at 22 of 40 points at the time of writing: all of 11.5-47 rad/s and 10 of the 17
+    below 7.8 rad/s (the others still drifting: the body mode decays slowly); near the
+    body resonance (7.8-10.1 rad/s) and from 53 rad/s up the shooting orbit is
+    Floquet-unstable or neutral and the motion settles on a bounded, beating
+    (quasi-periodic) envelope -- e.g. at 69 rad/s the suspension deflection peaks
+    wander between 13 and 35 mm per period after 1 200 periods.  All are reported
+    ``not_converged``.  (From the passive start, before issue 14: 29 of 40.)"""
     lw = groundhook()
     results = [steady_state(P, lw, float(w), 0.01) for w in log_omegas(1.0, 150.0, 40)]
     for r in results:
@@ -66,7 +69,7 @@ def test_forty_frequency_sweep_converges_or_says_why():
             assert r.status == "not_converged" and "bounded" in r.reason, (r.omega_rad_s, r.status, r.reason)
             assert all(math.isnan(getattr(r, k)) for k in T_NAMES)
     converged = [r.omega_rad_s for r in results if r.converged]
-    assert len(converged) >= 25
+    assert len(converged) >= 20
     assert all(r.converged for r in results if 11.0 < r.omega_rad_s < 48.0)
 
 
