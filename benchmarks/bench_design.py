@@ -8,8 +8,9 @@ zeta_off (0.01-0.5, log) = 400 designs, objectives ``acc_peak,tire_peak`` over
 benchmark near 3 minutes on 2 cores; ``--omega 1:150:40`` is the full band).
 
 * serial: ``saq_sweep.design.search.run_designs`` with the serial executor (no Dask).
-* local: the same with ``--workers`` (default 2) single-threaded worker processes of a
-  ``distributed.LocalCluster`` on 127.0.0.1, chunks sized by ``execute.chunk_size``;
+* local: the same on ``saq_sweep.design.execute.open_executor("local", --workers)``
+  (default 2 single-threaded worker processes of a ``distributed.LocalCluster`` on
+  127.0.0.1, its ``LOCAL_CONFIG``), chunks sized by ``execute.chunk_size``;
   the cluster's start is timed apart and reported (it is paid once per command).
 * The rows of both must be equal (the benchmark checks it).
 * Per-task cost: ``--noop`` (default 2000) no-op tasks through the same cluster
@@ -29,7 +30,6 @@ Usage: .venv/bin/python benchmarks/bench_design.py [--workers 2] [--omega 1:150:
 from __future__ import annotations
 
 import argparse
-import logging
 import math
 import os
 import statistics
@@ -54,11 +54,9 @@ def main() -> int:
     ap.add_argument("--share", type=int, default=None, help=argparse.SUPPRESS)  # a ceiling process
     args = ap.parse_args()
 
-    from distributed import Client, LocalCluster
-
     from saq_plant.model.params import preset
     from saq_plant.model.steady import log_omegas
-    from saq_sweep.design.execute import Executor, chunk_size
+    from saq_sweep.design.execute import Executor, chunk_size, open_executor
     from saq_sweep.design.problem import DesignProblem, DesignSpace, parse_grid, parse_metric
     from saq_sweep.design.search import run_designs
 
@@ -83,14 +81,14 @@ def main() -> int:
     per_design_s = serial_s / len(items)
 
     t0 = time.perf_counter()
-    cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
-    client = Client(cluster)
+    local = open_executor("local", args.workers)  # what saq design --scheduler local runs on
+    executor = local.__enter__()
+    client = executor.client
     start_s = time.perf_counter() - t0
     try:
         local_rows: list = []
         t0 = time.perf_counter()
-        stats = run_designs(problem, items, Executor("local", args.workers, client), local_rows.append)
+        stats = run_designs(problem, items, executor, local_rows.append)
         local_s = time.perf_counter() - t0
         same = sorted(serial_rows, key=lambda r: r.index) == sorted(local_rows, key=lambda r: r.index)
 
@@ -105,8 +103,7 @@ def main() -> int:
             trips.append(time.perf_counter() - t0)
         trip_s = statistics.median(trips)
     finally:
-        client.close()
-        cluster.close()
+        local.__exit__(None, None, None)
 
     ceiling_s = math.nan
     if not args.no_ceiling:

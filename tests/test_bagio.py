@@ -381,7 +381,10 @@ def test_saq_messages_decode_with_rosbags_mcap_and_rclpy(tmp_path):
 # --- SIGINT in a child process -----------------------------------------------------
 
 CHILD = textwrap.dedent('''
-    import sys, time
+    import signal, sys, time
+    # a test run started in the background of a non-interactive shell ignores SIGINT,
+    # and children inherit that: restore Python's KeyboardInterrupt
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from saq_sweep.bagio import BagWriter
     from saq_sweep import encoding as enc
     with BagWriter(sys.argv[1]) as bag:

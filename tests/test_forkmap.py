@@ -78,9 +78,12 @@ def test_fork_imap_reraises_and_reaps_its_workers():
         for v in it:
             got.append(v)
     assert got == list(range(len(got))) and len(got) <= 5
-    # stopping early terminates the workers (none is left to reap)
+    # stopping early shuts the pool down: none of its workers is left (other children
+    # of this process, e.g. multiprocessing's resource tracker, are not the pool's)
+    import multiprocessing
+
     it = fork_imap(lambda x: x, list(range(50)), jobs=2)
     assert next(it) == 0
+    assert len(multiprocessing.active_children()) == 2
     it.close()
-    with pytest.raises(ChildProcessError):
-        os.waitpid(-1, os.WNOHANG)
+    assert multiprocessing.active_children() == []

@@ -38,12 +38,15 @@ def test_a_class_up_doubles_every_rms_exactly(name):
 
 
 def test_road_study_table_and_rankings():
+    # passive and type 4 have sweep predictions at 20 m/s; from rest (issue 14) type 1
+    # has none: 3 of the 200 band frequencies do not settle within 400 periods
+    thesis = [c for c in THESIS_CASES if c.key in ("passive", "type1", "type4")]
     cases = [c for c in COMPARE_CASES if c.key in ("passive", "add", "type4")]
-    study = road_study(P, ["C"], [20.0], 10.0, 1, cases=cases, with_sweep=THESIS_CASES[:2])
+    study = road_study(P, ["C"], [20.0], 10.0, 1, cases=cases, with_sweep=thesis)
     assert {r.case for r in study.runs} == {"passive", "add", "type4", "type1"}
     assert all(r.metrics is not None for r in study.runs)
     road, sweep = rankings(study, 20.0)
-    assert set(road) == {"passive", "type1"} == set(sweep)
+    assert set(road) == {"passive", "type4"} == set(sweep)  # ranked where a prediction exists
     text = road_study_markdown(study)
     assert "20 m/s" in text and ("the same" in text or "they differ" in text)
 

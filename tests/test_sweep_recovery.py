@@ -111,7 +111,7 @@ def test_report_recovers_the_finished_segments_of_the_killed_bag(graph_runs, tmp
     got = list(csv.DictReader((tmp_path / "r" / "transmissibility.csv").open()))
     assert len(got) >= len(rows)  # the bag was flushed at each segment end, before each row
     for line, g in zip(rows, got):
-        w, t_acc, t_susp, t_tire, status, periods = line.split(",")
+        w, t_acc, t_susp, t_tire, status, periods = line.split(",")[:6]  # + period_multiple, orbits
         assert float(g["omega_rad_s"]) == pytest.approx(float(w), rel=1e-12)
         assert g["status"] == status
         # the report judges the recorded windows by the sweep's own rule: the same numbers

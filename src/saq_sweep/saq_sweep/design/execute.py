@@ -2,7 +2,8 @@
 
 * ``none``: serial, in this process (Dask is not imported).
 * ``local``: a ``distributed.LocalCluster`` of one single-threaded worker process per
-  core (``--workers``), every address on 127.0.0.1, no dashboard.
+  core (``--workers``), every address on 127.0.0.1, no dashboard, no worker profiler
+  and no memory limit (``LOCAL_CONFIG``).
 * ``tcp://HOST:PORT``: a running scheduler (``dask scheduler``, dask-jobqueue,
   dask-kubernetes; the README says how), whose workers have SAQ installed.
 
@@ -30,7 +31,11 @@ from typing import Any
 from .problem import DesignError, DesignProblem, DesignRow, evaluate_chunk
 
 __all__ = ["SchedulerError", "parse_scheduler", "chunk_size", "Executor", "open_executor", "chunks_of",
-           "TARGET_CHUNK_S"]
+           "TARGET_CHUNK_S", "LOCAL_CONFIG"]
+
+#: Dask settings of the embedded ``local`` cluster (``open_executor``).
+LOCAL_CONFIG: dict[str, Any] = {"distributed.worker.profile.enabled": False,
+                                "distributed.admin.system-monitor.gil.enabled": False}
 
 #: Seconds of work a chunk aims at, at least: Dask's ~1 ms per task is then ~0.5 % overhead.
 TARGET_CHUNK_S = 0.2
@@ -110,12 +115,18 @@ def open_executor(scheduler: str, workers: int | None, *, connect_timeout_s: flo
     from distributed import Client, LocalCluster
 
     if scheduler == "local":
+        import dask
+
         from ..forkmap import default_jobs
 
         n = workers or default_jobs()
-        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, \
-                Client(cluster) as client:
+        # The workers' statistical profiler (a stack sample every 10 ms), GIL monitor and
+        # the nannies' memory polling cost about a tenth of a design's CPU on this
+        # 2-core machine (benchmarks/bench_design.py); a design needs little memory.
+        with dask.config.set(LOCAL_CONFIG), \
+                LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                             dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
+                             memory_limit=0) as cluster, Client(cluster) as client:
             yield Executor("local", n, client)
         return
     try:
