@@ -30,6 +30,7 @@ Usage: .venv/bin/python benchmarks/bench_design.py [--workers 2] [--omega 1:150:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import statistics
@@ -80,12 +81,11 @@ def main() -> int:
     serial_s = time.perf_counter() - t0
     per_design_s = serial_s / len(items)
 
-    t0 = time.perf_counter()
-    local = open_executor("local", args.workers)  # what saq design --scheduler local runs on
-    executor = local.__enter__()
-    client = executor.client
-    start_s = time.perf_counter() - t0
-    try:
+    with contextlib.ExitStack() as stack:
+        t0 = time.perf_counter()
+        executor = stack.enter_context(open_executor("local", args.workers))  # saq design --scheduler local
+        client = executor.client
+        start_s = time.perf_counter() - t0
         local_rows: list = []
         t0 = time.perf_counter()
         stats = run_designs(problem, items, executor, local_rows.append)
@@ -102,8 +102,6 @@ def main() -> int:
             client.submit(_noop, k, pure=False).result()
             trips.append(time.perf_counter() - t0)
         trip_s = statistics.median(trips)
-    finally:
-        local.__exit__(None, None, None)
 
     ceiling_s = math.nan
     if not args.no_ceiling:

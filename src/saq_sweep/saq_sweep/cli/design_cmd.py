@@ -11,6 +11,7 @@ Module top level: the standard library and ``.common`` only.
 from __future__ import annotations
 
 import argparse
+import contextlib
 from pathlib import Path
 from typing import Any
 
@@ -200,13 +201,13 @@ def _run(args: argparse.Namespace) -> int:
     designs = space.designs()
     have = {r.index for r in done}
     todo = [(i, g) for i, g in enumerate(designs) if i not in have]
-    try:
-        executor_cm = open_executor(scheduler, args.workers, connect_timeout_s=args.connect_timeout,
-                                    workers_timeout_s=6.0 * args.connect_timeout)
-        executor = executor_cm.__enter__()
-    except SchedulerError as exc:
-        raise CliError(str(exc)) from None
-    try:
+    with contextlib.ExitStack() as stack:  # the cluster closes before the plots are drawn
+        try:
+            executor = stack.enter_context(open_executor(scheduler, args.workers,
+                                                         connect_timeout_s=args.connect_timeout,
+                                                         workers_timeout_s=6.0 * args.connect_timeout))
+        except SchedulerError as exc:
+            raise CliError(str(exc)) from None
         args.out.mkdir(parents=True, exist_ok=True)
         write_atomic(args.out / RUN_YAML, dump_yaml({**head, "completed": False, "n_designs": len(designs),
                                                      "executor": executor.record(), "versions": versions()}),
@@ -224,21 +225,18 @@ def _run(args: argparse.Namespace) -> int:
                       f"{args.out / DESIGNS_CSV}; --resume continues", flush=True)
                 raise
             rows = sink.finish()
-        labelled: list[tuple[str, DesignRow]] = []
         extra: list[DesignRow] = []
         run_designs(problem, [(k, tuple(g[n] for n in problem.gain_names)) for k, (_, g) in enumerate(marks)],
                     executor, extra.append, chunk=1)
-        extra.sort(key=lambda r: r.index)
-        labelled = [(marks[r.index][0], r) for r in extra]
+        labelled = [(marks[r.index][0], r) for r in sorted(extra, key=lambda r: r.index)]
         reference: list[DesignRow] = []
         ref_problem = None
         if ref_space is not None:
             ref_problem = passive_reference(problem)
-            run_designs(ref_problem, list(enumerate(ref_space.designs())), executor, reference.append,
-                        chunk=max(1, len(ref_space.designs()) // max(1, executor.workers)))
+            ref_items = list(enumerate(ref_space.designs()))
+            run_designs(ref_problem, ref_items, executor, reference.append,
+                        chunk=max(1, len(ref_items) // max(1, executor.workers)))
             reference.sort(key=lambda r: r.index)
-    finally:
-        executor_cm.__exit__(None, None, None)
     front = pareto_set(problem, rows)
     result = DesignResult(problem, tuple(rows), tuple(front), tuple(marked(problem, labelled, front)),
                           ref_problem, tuple(reference), tuple(a.log for a in space.axes))
