@@ -313,7 +313,7 @@ class _PeakStepper(PlantStepper):
             return None
         mode = system.mode(signs)
         y_end = mode.powers[1] @ y
-        if sim.first_violation(mode, signs, y, y_end[None, :]) is not None:
+        if sim.first_violation(mode, signs, np.vstack([y, y_end])) is not None:
             return None
         return mode, y_end
 

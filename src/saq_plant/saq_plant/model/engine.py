@@ -70,6 +70,8 @@ ZERO_FINDERS = ("exact", "secant", "none")
 BASE_INPUTS = ("harmonic", "ramp")
 
 _TAYLOR_TERMS = 26
+#: Grid steps computed and screened for events at a time (``Simulator.run_steps``).
+_SCAN_STEPS = 256
 _ROOT_TOL_S = 1e-13
 
 
@@ -110,6 +112,11 @@ def expm(A: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
     for _ in range(squarings):
         out = out @ out
     return (out * d[:, None]) / d[None, :]
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 def _unit(i: int) -> np.ndarray:
@@ -231,6 +238,7 @@ class _Mode:
     guard_ids: tuple[tuple[str, int, int], ...]  # ("surface", j, 0) or ("exit", channel, +-1)
     sliding: tuple[int, ...]  # indices of channels in a sliding mode
     guard_rates: np.ndarray  # (n_guards, 7): d/dt of each guard, guards @ M
+    surface_signs: np.ndarray  # (n_guards,): the side each surface guard must keep (key[j]); 0 for exit guards
 
 
 class QuarterCarSystem:
@@ -372,6 +380,7 @@ class QuarterCarSystem:
             # the step count) of the excitation given.
             self.M0[V2, S] = 0.0
         self._modes: dict[tuple[int, ...], _Mode] = {}
+        self._equivalent: dict[tuple[int, ...], tuple[tuple[np.ndarray, ...], tuple[int, ...]]] = {}
 
     # -- helpers -------------------------------------------------------------------------
 
@@ -443,12 +452,22 @@ class QuarterCarSystem:
         ch = self.channels[ci]
         return ch.force_form(plus), ch.force_form(minus)
 
-    def equivalent_forces(self, signs: Sequence[int]) -> tuple[list[np.ndarray], list[int]]:
-        """Force forms of every channel; sliding ones by equivalent control."""
+    def equivalent_forces(self, signs: Sequence[int]) -> tuple[tuple[np.ndarray, ...], tuple[int, ...]]:
+        """Force forms of every channel; sliding ones by equivalent control.
+
+        A function of ``signs`` alone (the forms are linear in y), so it is computed once
+        per sign pattern: event handling asks for it at every switching."""
+        key = tuple(signs)
+        cached = self._equivalent.get(key)
+        if cached is None:
+            cached = self._equivalent[key] = self._solve_equivalent_forces(key)
+        return cached
+
+    def _solve_equivalent_forces(self, signs: tuple[int, ...]) -> tuple[tuple[np.ndarray, ...], tuple[int, ...]]:
         forces = self._forces_for(signs)
         sliding = [ci for ci, f in enumerate(forces) if f is None]
         if not sliding:
-            return [f for f in forces if f is not None], []
+            return tuple(f for f in forces if f is not None), ()
         M_rest = self.M0.copy()
         for ci, f in enumerate(forces):
             if f is not None:
@@ -466,7 +485,7 @@ class QuarterCarSystem:
         sol = np.linalg.solve(K, rhs)  # (m, 7): F_k = sol[k] . y
         for k, ci in enumerate(sliding):
             forces[ci] = sol[k]
-        return [f for f in forces if f is not None], sliding  # type: ignore[misc]
+        return tuple(f for f in forces if f is not None), tuple(sliding)  # type: ignore[misc]
 
     def mode(self, signs: tuple[int, ...]) -> _Mode:
         cached = self._modes.get(signs)
@@ -511,6 +530,8 @@ class QuarterCarSystem:
             guard_ids=tuple(ids),
             sliding=tuple(sliding),
             guard_rates=np.array(guards).reshape(len(guards), NSTATE) @ M,
+            surface_signs=_read_only(np.array([float(signs[idx]) if kind == "surface" else 0.0
+                                               for kind, idx, _ in ids])),
         )
         self._modes[signs] = mode
         return mode
@@ -627,27 +648,30 @@ def _swing_pairs(a: np.ndarray, b: np.ndarray, da: np.ndarray, db: np.ndarray) -
     return (swing & (low < 0.25 * np.minimum(a, b))).any(axis=1)
 
 
-def poly_eval(coeffs: np.ndarray, tau: float) -> float:
+def poly_eval(coeffs: np.ndarray | Sequence[float], tau: float) -> float:
+    """Horner's rule on plain floats (``coeffs`` ascending): the loop runs on Python
+    floats, several times faster than on numpy scalars, with the same IEEE results."""
     acc = 0.0
-    for c in coeffs[::-1]:
+    for c in reversed(coeffs.tolist() if isinstance(coeffs, np.ndarray) else coeffs):
         acc = acc * tau + c
     return acc
 
 
 def poly_root(coeffs: np.ndarray, a: float, b: float, fa: float, fb: float) -> float:
     """Root of the Taylor polynomial in [a, b] with fa*fb <= 0: Newton safeguarded by bisection."""
-    dcoeffs = coeffs[1:] * np.arange(1, len(coeffs))
+    cs = coeffs.tolist()
+    dcs = [k * c for k, c in enumerate(cs)][1:]
     x = a + (b - a) * abs(fa) / (abs(fa) + abs(fb)) if fa != fb else 0.5 * (a + b)
     lo, hi, flo = a, b, fa
     for _ in range(100):
-        fx = poly_eval(coeffs, x)
+        fx = poly_eval(cs, x)
         if fx == 0.0:
             return x
         if (fx > 0) == (flo > 0):
             lo, flo = x, fx
         else:
             hi = x
-        d = poly_eval(dcoeffs, x)
+        d = poly_eval(dcs, x)
         xn = x - fx / d if d != 0.0 else 0.5 * (lo + hi)
         if not (lo < xn < hi):
             xn = 0.5 * (lo + hi)
@@ -780,13 +804,19 @@ class Simulator:
                     continue
                 t_start = k * h + tau0
             else:
-                # Whole grid steps with the precomputed powers of expm(M h).
-                remaining = n - k
-                Y = mode.powers[1 : remaining + 1] @ run.y  # states at grid k+1 .. n
-                r = self.first_violation(mode, run.signs, run.y, Y, skip_surface)
+                # Whole grid steps with the precomputed powers of expm(M h), scanned a block
+                # of at most _SCAN_STEPS at a time: after an event only the steps up to the
+                # next one are computed, not every step to the period's end again.
+                ahead = min(n - k, _SCAN_STEPS)
+                # states at grid k .. k + ahead (row 0: run.y), as one matrix-vector product:
+                # the stacked (m, 9, 9) @ (9,) product loops matrix by matrix, slower.
+                Ys = (mode.powers.reshape(-1, NSTATE)[: (ahead + 1) * NSTATE] @ run.y).reshape(ahead + 1, NSTATE)
+                Y = Ys[1:]
+                r = self.first_violation(mode, run.signs, Ys, skip_surface)
                 if r is None:
                     self._advance_grid(run, mode, k * h, Y)
-                    break
+                    k, skip_surface = k + ahead, None
+                    continue
                 if r > 0:
                     self._advance_grid(run, mode, k * h, Y[:r])
                     k, skip_surface = k + r, None
@@ -810,21 +840,23 @@ class Simulator:
         return PeriodResult(run.y.copy(), run.signs, run.J, run.segments, run.n_events, run.sliding_time)
 
     def first_violation(
-        self, mode: _Mode, signs: tuple[int, ...], y: np.ndarray, Y: np.ndarray, skip_surface: int | None = None
+        self, mode: _Mode, signs: tuple[int, ...], states: np.ndarray, skip_surface: int | None = None
     ) -> int | None:
-        """Index of the first grid state in ``Y`` where some guard has changed sign.
+        """Index ``r`` of the first grid step (from ``states[r]`` to ``states[r + 1]``) in
+        which some guard changes sign or may swing through zero and back.
 
-        ``y`` is the state the grid steps start from (in ``mode`` with ``signs``) and
-        ``Y`` the states after 1, 2, ... steps; None: no guard of the mode changes sign
-        at any of them, so no event falls inside (short of a double crossing within one
-        step).  ``skip_surface``: a surface the state starts on (just crossed).
+        ``states``: the grid states of ``mode`` (with ``signs``), the starting state first
+        (row 0) and then the states after 1, 2, ... steps; None: no guard of the mode
+        changes sign at any of them and none can swing through zero inside a step, so no
+        event falls in these steps.  ``skip_surface``: a surface the state starts on (just
+        crossed).
         """
         if not mode.guards.size:
             return None
-        g0 = mode.guards @ y
-        expected = self._expected_signs(mode, signs, g0, skip_surface)
-        GY = Y @ mode.guards.T
-        rows = np.nonzero((GY * expected[None, :] < 0.0).any(axis=1))[0]
+        G = states @ mode.guards.T  # (n + 1, m): every guard at every grid point
+        expected = self._expected_signs(mode, signs, G[0], skip_surface)
+        gs = G * expected[None, :]
+        rows = np.nonzero((gs[1:] < 0.0).any(axis=1))[0]
         first = int(rows[0]) if rows.size else None
         # A guard can cross twice inside one step and be back on its side at the step's
         # end (a grazing swing through zero: vr dipping below 0 for a fraction of a
@@ -833,25 +865,23 @@ class Simulator:
         # and the cubic Hermite interpolant of the end values and slopes reaching the
         # other side; ``_find_event`` then locates the zeros on the step's Taylor series
         # (a false alarm is a step taken as usual).
-        upto = len(Y) if first is None else first
+        upto = len(states) - 1 if first is None else first
         if upto > 0:
-            gs = np.vstack([g0[None, :], GY[:upto]]) * expected[None, :]  # (upto + 1, m)
+            gs = gs[: upto + 1]
             # A swing inside step i puts the grid values' minimum at point i or i + 1:
             # only steps next to a discrete local minimum of some guard are screened
             # (their slopes computed), the rest cannot hold one.
             # At the two ends the neighbour is missing: the slope there decides.
-            h = self.sys.h
             falling_in = np.empty(gs.shape, dtype=bool)
-            falling_in[0] = (mode.guard_rates @ y) * expected < 0.0
+            falling_in[0] = (mode.guard_rates @ states[0]) * expected < 0.0
             falling_in[1:] = gs[1:] <= gs[:-1]  # point j is no higher than j - 1
             rising_out = np.empty(gs.shape, dtype=bool)
             rising_out[:-1] = gs[:-1] <= gs[1:]  # point j is no higher than j + 1
-            rising_out[-1] = (mode.guard_rates @ Y[upto - 1]) * expected > 0.0
+            rising_out[-1] = (mode.guard_rates @ states[upto]) * expected > 0.0
             steps = np.nonzero((falling_in[:-1] & rising_out[1:]).any(axis=1))[0]
             if steps.size:
-                states = np.vstack([y[None, :], Y[:upto]])
                 rows = np.unique(np.concatenate([steps, steps + 1]))
-                ds_rows = (states[rows] @ mode.guard_rates.T) * (expected[None, :] * h)
+                ds_rows = (states[rows] @ mode.guard_rates.T) * (expected[None, :] * self.sys.h)
                 ia, ib = np.searchsorted(rows, steps), np.searchsorted(rows, steps + 1)
                 hit = np.nonzero(_swing_pairs(gs[steps], gs[steps + 1], ds_rows[ia], ds_rows[ib]))[0]
                 if hit.size:
@@ -886,12 +916,14 @@ class Simulator:
     def _expected_signs(
         self, mode: _Mode, signs: tuple[int, ...], g_start: np.ndarray, skip_surface: int | None
     ) -> np.ndarray:
-        exp = np.empty(len(mode.guard_ids))
+        """The sign each guard of ``mode`` must keep: a surface its side (``signs``, which
+        is the mode's key); an exit guard g = F_eq - F_side its sign at entry (strictly
+        inside the range; -side when it starts on the bound)."""
+        if not mode.sliding:
+            return mode.surface_signs
+        exp = mode.surface_signs.copy()
         for i, (kind, idx, side) in enumerate(mode.guard_ids):
-            if kind == "surface":
-                exp[i] = signs[idx]
-            else:
-                # exit guard g = F_eq - F_side: its sign at entry (strictly inside the range)
+            if kind != "surface":
                 exp[i] = 1.0 if g_start[i] > 0 else -1.0
                 if g_start[i] == 0.0:
                     exp[i] = -side
@@ -913,16 +945,19 @@ class Simulator:
         if not mode.guards.size:
             return None
         g_a = mode.guards @ y_a
-        g_b = mode.guards @ y_b
         expected = self._expected_signs(mode, signs, g_a, skip_surface)
+        fas = (g_a * expected).tolist()
+        fbs = ((mode.guards @ y_b) * expected).tolist()
         best: tuple[float, int] | None = None
         coeff_all = W @ mode.guards.T  # (K, n_guards): Taylor coefficients of each guard
+        slopes = (coeff_all[1] * expected).tolist()  # d(guard)/dtau at the step start
         rates_b: np.ndarray | None = None  # guard slopes at the step end, when needed
         for i, (kind, idx, side) in enumerate(mode.guard_ids):
-            e = expected[i]
-            fa = float(g_a[i]) * e
-            fb = float(g_b[i]) * e
+            fa, fb = fas[i], fbs[i]
             just_crossed = kind == "surface" and idx == skip_surface
+            if fb >= 0.0 and not just_crossed and not (fa > 0.0 and slopes[i] < 0.0):
+                continue  # on its side at both ends, not heading into the surface at the start
+            e = expected[i]
             coeffs = coeff_all[:, i] * e
             if just_crossed:
                 # The step starts on this surface (round-off may put it a hair on the old
@@ -939,8 +974,6 @@ class Simulator:
             elif fb >= 0.0:
                 # both ends on the expected side: a swing through zero inside the step?
                 # (slope into the surface at the start, out of it at the end)
-                if not (fa > 0.0 and coeffs[1] < 0.0):
-                    continue
                 if rates_b is None:
                     rates_b = mode.guard_rates @ y_b
                 if not rates_b[i] * e > 0.0:

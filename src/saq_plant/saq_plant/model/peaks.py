@@ -60,12 +60,13 @@ def peak_forms(system: QuarterCarSystem, mode: Any) -> tuple[np.ndarray, np.ndar
 def sample_peaks(system: QuarterCarSystem, segments: Sequence[Segment]) -> np.ndarray:
     """Largest |x1''|, |x1 - x2|, |x2 - x3| over the samples of ``segments`` (no refinement)."""
     peaks = np.zeros(3)
+    forms: dict[tuple[int, ...], np.ndarray] = {}  # (NSTATE, 3) per mode: one product per segment
     for seg in segments:
-        forms = peak_forms(system, seg.mode)
-        for q, form in enumerate(forms):
-            vals = np.abs(seg.states @ form)
-            if vals.size:
-                peaks[q] = max(peaks[q], float(vals.max()))
+        F = forms.get(seg.mode.key)
+        if F is None:
+            F = forms[seg.mode.key] = np.column_stack(peak_forms(system, seg.mode))
+        if len(seg.states):
+            np.maximum(peaks, np.abs(seg.states @ F).max(axis=0), out=peaks)
     return peaks
 
 

@@ -325,9 +325,9 @@ def ride(params: QuarterCarParams, law: Any, profile: RoadProfile, speed_m_s: fl
                     states[k + 1], modes[k + 1] = y, mode
                     continue
         mode = system.mode(signs)
-        Y = mode.powers[1:ns + 1] @ y
-        if sim.first_violation(mode, signs, y, Y) is None:
-            y = Y[-1]
+        Ys = mode.powers[:ns + 1] @ y
+        if sim.first_violation(mode, signs, Ys) is None:
+            y = Ys[-1]
         else:
             res = sim.run_steps(y, signs, record=False, want_jacobian=False)
             y, signs = res.y_end, res.signs_end

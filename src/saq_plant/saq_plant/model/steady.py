@@ -464,22 +464,25 @@ class _Trajectory:
             y, signs = res.y_end, res.signs_end
         return out, J
 
-    def shoot(self, y0: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray, list[PeriodResult]] | None:
+    def shoot(self, y0: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray, list[PeriodResult], bool] | None:
         """Newton shooting on the m-period map from ``y0`` (exact Jacobian with saltation
-        matrices, ``engine``): the fixed point z, the map's Jacobian there and its m
-        periods; None if Newton does not converge within 8 iterations."""
+        matrices, ``engine``): the fixed point z, the map's Jacobian there, its m periods,
+        and whether those periods started from z's own ``initial_signs`` (then they are
+        exactly the block a fresh integration from z gives); None if Newton does not
+        converge within 8 iterations."""
         sc = float(np.max(np.abs(y0[:4]))) + self.floor
         y = y0.copy()
         signs: tuple[int, ...] | None = self.signs if y0 is self.y else None
         for _ in range(8):
             if self.periods + m > self.max_periods:
                 return None
+            fresh = signs is None
             block, J = self._block(y, m, True, signs)
             signs = None
             resid = block[-1].y_end[:4] - y[:4]
             # Grid-locked switching (secant / none) makes the map discontinuous: no exact root.
             if float(np.max(np.abs(resid))) <= (1e-11 if self.sim.zero_finder == "exact" else 0.1 * self.tol) * sc:
-                return y, J, block
+                return y, J, block, fresh
             try:
                 delta = np.linalg.solve(np.eye(4) - J, resid)
             except np.linalg.LinAlgError:
@@ -511,7 +514,7 @@ class _Trajectory:
         shot = self.shoot(self.y, m)
         if shot is None:
             return None
-        z, J, block = shot
+        z, J, block, fresh = shot
         rho = float(np.max(np.abs(np.linalg.eigvals(J))))
         if rho >= 1.0:
             self.unstable_multiplier = max(self.unstable_multiplier, rho)
@@ -536,10 +539,13 @@ class _Trajectory:
                 off = float(np.max(np.abs(self.y[:4] - z[:4] - pred)))
                 if off > _HEADING_RTOL * n0 + 1e-12 * sc:
                     return None
-        if self.periods + 2 * m > self.max_periods:
+        # (5): two blocks from z, one after the other (their periods are the orbit's).  The
+        # first is Newton's last block when that one started from z as a fresh integration
+        # would (the Jacobian does not change the trajectory): one period saved.
+        need = m if fresh else 2 * m
+        if self.periods + need > self.max_periods:
             return None
-        # (5): two blocks from z, one after the other (their periods are the orbit's).
-        first, _ = self._block(z, m, False, None)
+        first = block if fresh else self._block(z, m, False, None)[0]
         second, _ = self._block(first[-1].y_end, m, False, first[-1].signs_end)
         for a, b in zip(first, second):
             pa, pb = sample_peaks(self.system, a.segments), sample_peaks(self.system, b.segments)
