@@ -70,6 +70,13 @@ ZERO_FINDERS = ("exact", "secant", "none")
 BASE_INPUTS = ("harmonic", "ramp")
 
 _TAYLOR_TERMS = 26
+#: Sample points inside a step where ``Simulator._find_event`` looks for a sign change
+#: of a guard that starts on its surface (16ths, the end included) or may swing through
+#: zero inside (32nds, both ends excluded).
+_SIXTEENTHS = np.arange(1, 17) / 16.0
+_THIRTY_SECONDS = np.arange(1, 32) / 32.0
+_SIXTEENTHS.setflags(write=False)
+_THIRTY_SECONDS.setflags(write=False)
 #: Grid steps computed and screened for events at a time (``Simulator.run_steps``).
 _SCAN_STEPS = 256
 _ROOT_TOL_S = 1e-13
@@ -814,17 +821,17 @@ class Simulator:
                 Y = Ys[1:]
                 r = self.first_violation(mode, run.signs, Ys, skip_surface)
                 if r is None:
-                    self._advance_grid(run, mode, k * h, Y)
+                    self._advance_grid(run, mode, k * h, Ys)
                     k, skip_surface = k + ahead, None
                     continue
                 if r > 0:
-                    self._advance_grid(run, mode, k * h, Y[:r])
+                    self._advance_grid(run, mode, k * h, Ys[: r + 1])
                     k, skip_surface = k + r, None
                 W = self._taylor_stack(mode, run.y)
                 ev = self._find_event(mode, W, 0.0, h, run.y, Y[r], run.signs, skip_surface, partial=False)
                 if ev is None:
                     # Crossing lost in refinement (grazing): take the step and carry on.
-                    self._advance_grid(run, mode, k * h, Y[r : r + 1])
+                    self._advance_grid(run, mode, k * h, Ys[r : r + 2])
                     k, skip_surface = k + 1, None
                     continue
                 t_start = k * h
@@ -888,16 +895,17 @@ class Simulator:
                     return int(steps[hit[0]])
         return first
 
-    def _advance_grid(self, run: "_RunState", mode: _Mode, t0: float, Y: np.ndarray) -> None:
-        """Move along ``len(Y)`` whole grid steps of ``mode`` starting at time ``t0``."""
-        m = len(Y)
+    def _advance_grid(self, run: "_RunState", mode: _Mode, t0: float, states: np.ndarray) -> None:
+        """Move along ``len(states) - 1`` whole grid steps of ``mode`` starting at time
+        ``t0``; ``states``: the grid states, ``run.y`` first."""
+        m = len(states) - 1
         if run.want_jacobian:
             run.J = mode.powers[m] @ run.J
         if run.record:
             times = t0 + self.sys.h * np.arange(0, m + 1)
-            run.segments.append(Segment(mode, t0, run.y.copy(), times, np.vstack([run.y[None, :], Y])))
+            run.segments.append(Segment(mode, t0, run.y.copy(), times, states))
         self._account_sliding(mode, m * self.sys.h, run.sliding_time)
-        run.y = Y[-1]
+        run.y = states[-1]
 
     def _advance(self, run: "_RunState", mode: _Mode, t0: float, dt: float, y_end: np.ndarray) -> None:
         """Move ``dt`` (inside one grid step) along ``mode`` to ``y_end``."""
@@ -962,7 +970,7 @@ class Simulator:
             if just_crossed:
                 # The step starts on this surface (round-off may put it a hair on the old
                 # side): a new crossing needs the guard to go positive and then negative.
-                ts = np.linspace(a, b, 17)[1:]
+                ts = a + (b - a) * _SIXTEENTHS
                 vals = (np.vander(ts, len(coeffs), increasing=True) @ coeffs).tolist()
                 first_pos = next((q for q, v in enumerate(vals) if v > 0.0), None)
                 if first_pos is None:
@@ -978,7 +986,7 @@ class Simulator:
                     rates_b = mode.guard_rates @ y_b
                 if not rates_b[i] * e > 0.0:
                     continue
-                ts = np.linspace(a, b, 33)[1:-1]
+                ts = a + (b - a) * _THIRTY_SECONDS
                 vals = (np.vander(ts - a, len(coeffs), increasing=True) @ coeffs).tolist()
                 first_neg = next((q for q, v in enumerate(vals) if v < 0.0), None)
                 if first_neg is None:
