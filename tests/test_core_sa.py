@@ -96,54 +96,65 @@ def test_positive_homogeneity_in_amplitude(name):
 ZF_OMEGAS = sorted(set(np.round(np.geomspace(5.0, 150.0, 16), 6).tolist()) | {round(WN[1] * 1.001, 6)})
 
 
+#: Plain periods from rest allowed the grid-locked zero finders (``secant``, ``none``).
+ZF_MAX_PERIODS = 1000
+#: Type 3's one-step secant against the exact switching, largest relative T departure
+#: where both settle (test_zero_finder_study_type3).
+WORST_TYPE3_SECANT = 0.15  # observed 0.070
+
+
 def _zero_finder_study(lw):
+    """Per frequency of ``ZF_OMEGAS`` (64 steps/period for all three zero finders): the
+    ``exact`` engine's default steady state (from rest, Newton only accelerating it), and
+    the grid-locked ``secant``/``none`` runs by plain integration from rest (no Newton:
+    switching snapped to the grid makes their period map discontinuous, so shooting has
+    no exact root to find), as the thesis' own simulations started."""
     rows = []
     for w in ZF_OMEGAS:
-        # Started from the passive zeta = 0.25 response (the default before issue 14): the
-        # study compares zero finders, and from rest the grid-locked secant/none maps do
-        # not settle within 150 periods at several frequencies (type 1: 5-9.9 rad/s).
-        res = {zf: steady_state(P, lw, w, 0.01, zero_finder=zf, steps_per_period=64, max_periods=150,
-                                start="passive")
-               for zf in ("exact", "secant", "none")}
+        res = {"exact": steady_state(P, lw, w, 0.01, steps_per_period=64)}
+        for zf in ("secant", "none"):
+            res[zf] = steady_state(P, lw, w, 0.01, zero_finder=zf, steps_per_period=64, newton=False,
+                                   max_periods=ZF_MAX_PERIODS)
         rows.append((w, res))
     return rows
 
 
-@pytest.mark.xfail(strict=True, reason="issue 14 (open): with the new steady test (Newton on the m-period map "
-                   "must converge; attempts only when the switch counts repeat) the grid-locked secant/none "
-                   "maps settle at too few of the 17 frequencies within 150 periods")
-@pytest.mark.parametrize("name,gains", [("type1", {"zeta": 0.707}), ("type3", {"alpha": 1.0})])
-def test_zero_finder_study(name, gains):
-    """(c) Figs. 3.19-3.24: influence of the zero finder, same grid (>= 64 steps/period)
-    for all three modes.  d_none = |T_none - T_exact| / T_exact, likewise d_secant.
+def test_zero_finder_study_type1():
+    """(c) Figs. 3.19-3.21: influence of the zero finder on type 1 (zeta = 0.707), same
+    grid (64 steps/period) for all three.  d_none = |T_none - T_exact| / T_exact,
+    likewise d_secant.
 
     What the thesis claims and what is asserted:
 
     * 'none' (force switched at the end of the step) departs from 'exact' most near the
-      natural frequencies (Figs. 3.19, 3.22, acceleration): the frequency of the largest
-      d_none(T_acc) lies within a factor 1.5 of a coupled natural frequency (7.78 or
-      69.96 rad/s).  Measured (SAQ at the time of writing, 17 frequencies 5-150 rad/s):
-      type 1 max d_none(T_acc) = 0.060 at 9.87 rad/s (secant 0.011 there), secant <= none
-      at 32/39 pairs; type 3 max d_none(T_acc) = 0.195 at 9.87 rad/s (secant 0.0049),
-      secant <= none at 33/33 pairs.
+      natural frequencies (Fig. 3.19, acceleration).  From rest this holds more strongly
+      than the thesis shows: within a factor 1.3 of w1 (6.3, 7.9, 9.9 rad/s) 'none' has
+      no steady state at all -- bounded, not periodic after 1 000 periods (switching
+      snapped to the grid makes the period map discontinuous).  Where it settles, its
+      largest d_none(T_acc) (2.5e-3) is at 15.5 rad/s = 2.0 w1: not within the factor
+      1.5 of a natural frequency that the thesis' curves suggest, but on the body mode's
+      side of the band.  Asserted: every study frequency within 1.3 w1 reports
+      ``not_converged``; the largest settled departure lies nearer (log scale) to w1
+      than to w2.
+      Before issue 14 (started from the passive response, 150 periods) the study found
+      d_none(T_acc) = 0.060 at 9.87 rad/s: a response that was not periodic, reported.
     * the one-step secant of Eq. 2.14 is at least as good as 'none' at most frequencies
-      (>= 2/3 of the (w, quantity) pairs), and its worst departure is smaller.
-    * DISAGREEMENT / what is true beyond the thesis: the largest d_none of the other
-      quantities need not be near a natural frequency (type 3 tire deflection on a
-      1-150 rad/s grid: 0.40 at 35 rad/s, between them), so only T_acc is held to it.
-      The thesis says (Figs. 3.20-3.21) that for type 1 the zero finder matters only up
-      to w1 for T_tire/T_susp; SAQ finds the tire departure largest just above w1 too.  Below ~5 rad/s the
-      'none' run does not settle to a periodic orbit at all (switching snapped to the
-      grid makes the period map discontinuous; 'not_converged'), which is why the sweep
-      starts at 5 rad/s; such frequencies are left out of the comparison, as are the
-      (real, Floquet-unstable) non-periodic type 3 responses of the exact solution.
+      (>= 2/3 of the (w, quantity) pairs; observed 29/36), and its worst departure is
+      smaller for every quantity (observed T_acc 1.7e-3 vs 2.5e-3, T_tire 2.7e-3 vs 5.3e-2).
+    * DISAGREEMENT / beyond the thesis: the thesis says (Figs. 3.20-3.21) that the zero
+      finder matters only up to w1 for T_tire/T_susp; SAQ finds the tire departure
+      largest just above w1 too (5.3e-2 at 12.4 rad/s).
+
+    Measured (from rest; ZF_OMEGAS, 17 frequencies 5-150 rad/s): 'exact' and 'secant'
+    settle at 17/17, 'none' at 12/17 (not at 5, 6.3, 7.9, 9.9 and 48 rad/s).
     """
-    lw = law(name, **gains)
+    name = "type1"
+    lw = law(name, zeta=0.707)
     rows = _zero_finder_study(lw)
     d_none: dict[str, list[tuple[float, float]]] = {k: [] for k in T_NAMES}
     d_sec: dict[str, list[tuple[float, float]]] = {k: [] for k in T_NAMES}
     pairs = better = 0
-    print(f"\nzero-finder study {name} {gains}  (w rad/s: d_secant | d_none for T_acc, T_susp, T_tire)")
+    print(f"\nzero-finder study {name} zeta=0.707  (w rad/s: d_secant | d_none for T_acc, T_susp, T_tire)")
     for w, res in rows:
         st = {zf: r.status for zf, r in res.items()}
         assert set(st.values()) <= set(STATUSES)
@@ -170,9 +181,77 @@ def test_zero_finder_study(name, gains):
         ws, dsk = max(d_sec[k], key=lambda t: t[1])
         print(f"  {k}: max d_none {dk:.3g} at {wk:.3f}; max d_secant {dsk:.3g} at {ws:.3f}")
         assert dsk < dk, f"{name} {k}: worst secant departure {dsk:.3g} >= worst none departure {dk:.3g}"
-    assert d_peak > 1e-3, "'none' should visibly depart from 'exact' (Figs. 3.19/3.22)"
-    assert near <= 1.5, f"{name}: largest d_none(T_acc) at {w_peak:.3f} rad/s, not near {WN}"
+    assert d_peak > 1e-3, "'none' should visibly depart from 'exact' (Fig. 3.19)"
+    # Near w1 'none' departs so far that it has no steady state at all: bounded, never periodic.
+    near_w1 = [(w, res["none"]) for w, res in rows if max(w / WN[0], WN[0] / w) <= 1.3]
+    assert len(near_w1) >= 3
+    for w, r in near_w1:
+        assert r.status == "not_converged", (w, r.status)
+    # Where it settles, its largest T_acc departure belongs to the body mode: nearer (on a
+    # log scale) to w1 than to w2.
+    assert abs(math.log(w_peak / WN[0])) < abs(math.log(w_peak / WN[1])), \
+        f"{name}: largest d_none(T_acc) at {w_peak:.3f} rad/s, nearer to w2 = {WN[1]:.2f} than to w1"
     assert better >= (2 * pairs) / 3, f"{name}: secant <= none only at {better}/{pairs} pairs"
+
+
+def _period_peaks(lw, w: float, zero_finder: str, periods: int) -> np.ndarray:
+    """Per-period sampled T values (rows: periods) of plain integration from rest."""
+    from saq_plant.model.peaks import sample_peaks
+    from saq_plant.model.steady import rest_state
+
+    system = QuarterCarSystem(P, lw, w, 0.01, steps_per_period=64)
+    sim = Simulator(system, zero_finder)
+    y = rest_state(system)
+    signs = system.initial_signs(y)
+    out = []
+    for _ in range(periods):
+        res = sim.run_period(y, signs, record=True, want_jacobian=False)
+        y, signs = res.y_end, res.signs_end
+        out.append(sample_peaks(system, res.segments) / (0.01 * w))
+    return np.array(out)
+
+
+def test_zero_finder_study_type3():
+    """(c) Figs. 3.22-3.24: the zero finder under type 3 (alpha = 1), 64 steps/period.
+
+    DISAGREEMENT with the thesis: its 'none' curves (force switched at the end of the
+    step) are drawn as steady-state transmissibilities, but from rest that response never
+    becomes periodic.  Type 3's force jumps by K1 z at a switching, and snapping the
+    switching to the grid makes the period map discontinuous: the trajectory stays
+    bounded and keeps wandering.  Observed (plain integration from rest, 3 000 periods):
+    the per-period T_acc varies by 24-27 % at 7.65 rad/s, 11-13 % at 22.1 rad/s and
+    5.5-5.8 % at 64.1 rad/s, over periods 900-1 000 and 2 900-3 000 alike; at all 17
+    frequencies of the study 'none' reports ``not_converged`` after 1 000 periods.  So
+    the thesis' claim that 'none' departs from 'exact' most near the natural
+    frequencies (Fig. 3.22) has no steady state to be tested on; what is asserted is the
+    non-periodicity (spread over periods 200-300 > 2 %, status ``not_converged``, not
+    ``diverged``) and, for the one-step secant of Eq. 2.14, which does settle at most
+    frequencies (observed 12/17, where 'exact' settles too), its departure from 'exact'
+    where both settle (observed at most 0.070; asserted < 0.15).
+    """
+    lw = law("type3", alpha=1.0)
+    for w in (7.65, 22.14, 64.09):
+        pk = _period_peaks(lw, w, "none", 300)[200:]
+        spread = (pk.max(axis=0) - pk.min(axis=0)) / pk.mean(axis=0)
+        print(f"type3 none w={w}: per-period spread over periods 200-300 {np.round(spread, 4)}")
+        assert spread[0] > 0.02, (w, spread)
+        r = steady_state(P, lw, w, 0.01, zero_finder="none", steps_per_period=64, newton=False, max_periods=300)
+        assert r.status == "not_converged", (w, r.status, r.reason)
+    settled, worst = 0, 0.0
+    for w in ZF_OMEGAS:
+        ex = steady_state(P, lw, w, 0.01, steps_per_period=64)
+        sec = steady_state(P, lw, w, 0.01, zero_finder="secant", steps_per_period=64, newton=False,
+                           max_periods=ZF_MAX_PERIODS)
+        if ex.converged and sec.converged:
+            settled += 1
+            d = max(rel(getattr(sec, k), getattr(ex, k)) for k in T_NAMES)
+            worst = max(worst, d)
+            print(f"  w={w:8.3f}  d_secant {d:.3g}")
+        else:
+            print(f"  w={w:8.3f}  exact {ex.status}, secant {sec.status}")
+    print(f"type3 secant vs exact: {settled}/{len(ZF_OMEGAS)} settle in both, worst departure {worst:.3g}")
+    assert settled >= (2 * len(ZF_OMEGAS)) // 3
+    assert worst < WORST_TYPE3_SECANT
 
 
 # ------------------------------------------------------------------ (d) lock-up

@@ -297,10 +297,9 @@ def probe_omegas(preset_name: str = "chalasani") -> tuple[tuple[float, ...], dic
     return tuple(om), sl
 
 
-#: Without an exact zero-finder the switching instants lock to the grid and the response is
-#: not exactly periodic: plain period-by-period integration (no Newton shooting, whose
-#: Jacobian is meaningless there), a looser tolerance 1e-3 and at most 25 periods.
-ZF_OPTS: tuple[tuple[str, Any], ...] = ()  # see SettledSweepKey
+#: Extra ``steady_state`` options of the approximate zero finders: none -- they are solved
+#: with the exact runs' 1e-6 criterion, within ``SettledSweepKey.periods`` periods.
+ZF_OPTS: tuple[tuple[str, Any], ...] = ()
 
 
 def zf_curve(base: Curve, zf: str, name: str | None = None) -> Curve:
