@@ -33,9 +33,18 @@ from .problem import DesignError, DesignProblem, DesignRow, evaluate_chunk
 __all__ = ["SchedulerError", "parse_scheduler", "chunk_size", "Executor", "open_executor", "chunks_of",
            "TARGET_CHUNK_S", "LOCAL_CONFIG"]
 
-#: Dask settings of the embedded ``local`` cluster (``open_executor``).
+#: Dask settings of the embedded ``local`` cluster (``open_executor``).  On a machine whose
+#: cores all compute, every periodic callback of the scheduler (in this process) takes
+#: CPU from a worker: the workers' profiler and GIL monitor go; the event-loop health
+#: tick (every 20 ms by default), the system monitor (500 ms) and work stealing (100 ms;
+#: with the scheduler's task queuing nothing is left to steal among equal workers) run
+#: less or not at all -- the scheduler process's CPU falls from about 2.9 % to 1.4 % of
+#: a core while the workers compute (measured with 250 ms tasks on 2 workers).
 LOCAL_CONFIG: dict[str, Any] = {"distributed.worker.profile.enabled": False,
-                                "distributed.admin.system-monitor.gil.enabled": False}
+                                "distributed.admin.system-monitor.gil.enabled": False,
+                                "distributed.admin.tick.interval": "200ms",
+                                "distributed.admin.system-monitor.interval": "5s",
+                                "distributed.scheduler.work-stealing": False}
 
 #: Seconds of work a chunk aims at, at least: Dask's ~1 ms per task is then ~0.5 % overhead.
 TARGET_CHUNK_S = 0.2
