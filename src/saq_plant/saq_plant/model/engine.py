@@ -238,7 +238,7 @@ class _Mode:
 
     key: tuple[int, ...]
     M: np.ndarray
-    powers: np.ndarray  # (n+1, 7, 7): expm(M h)^k, k = 0..n
+    powers: np.ndarray  # (n_max + 1, 9, 9): expm(M h)^k, k = 0..n_max = min(n_steps, _SCAN_STEPS)
     taylor: np.ndarray  # (K, 7, 7): M^k / k!
     forces: tuple[np.ndarray, ...]  # per channel force form
     guards: np.ndarray  # (n_guards, 7)
@@ -388,6 +388,7 @@ class QuarterCarSystem:
             self.M0[V2, S] = 0.0
         self._modes: dict[tuple[int, ...], _Mode] = {}
         self._equivalent: dict[tuple[int, ...], tuple[tuple[np.ndarray, ...], tuple[int, ...]]] = {}
+        self._side_forms: dict[tuple[tuple[int, ...], int], tuple[np.ndarray, np.ndarray]] = {}
 
     # -- helpers -------------------------------------------------------------------------
 
@@ -449,7 +450,15 @@ class QuarterCarSystem:
         return forces
 
     def side_forms(self, signs: Sequence[int], ci: int) -> tuple[np.ndarray, np.ndarray]:
-        """Force forms of channel ``ci`` on the + and - side of its sliding surface."""
+        """Force forms of channel ``ci`` on the + and - side of its sliding surface (once
+        per sign pattern and channel: every switching asks for them)."""
+        key = (tuple(signs), ci)
+        cached = self._side_forms.get(key)
+        if cached is None:
+            cached = self._side_forms[key] = self._side_forms_of(key[0], ci)
+        return cached
+
+    def _side_forms_of(self, signs: tuple[int, ...], ci: int) -> tuple[np.ndarray, np.ndarray]:
         cs = list(self.channel_signs(signs, ci))
         j = cs.index(0)
         plus = list(cs)
@@ -503,12 +512,14 @@ class QuarterCarSystem:
         for ch, f in zip(self.channels, forces):
             M += np.outer(ch.beta, f)
         E = expm(M * self.h, self._scale)
-        powers = np.empty((self.n_steps + 1, NSTATE, NSTATE))
+        # E^0 .. E^n_max: the longest run of grid steps taken at once (``_SCAN_STEPS``).
+        n_max = min(self.n_steps, _SCAN_STEPS)
+        powers = np.empty((n_max + 1, NSTATE, NSTATE))
         powers[0] = np.eye(NSTATE)
         powers[1] = E
-        filled = 1  # powers[0..filled] hold E^0..E^filled; double until n
-        while filled < self.n_steps:
-            m = min(filled, self.n_steps - filled)
+        filled = 1  # powers[0..filled] hold E^0..E^filled; double until n_max
+        while filled < n_max:
+            m = min(filled, n_max - filled)
             powers[filled + 1 : filled + 1 + m] = powers[1 : m + 1] @ powers[filled]
             filled += m
         taylor = np.empty((_TAYLOR_TERMS, NSTATE, NSTATE))
@@ -665,8 +676,15 @@ def poly_eval(coeffs: np.ndarray | Sequence[float], tau: float) -> float:
 
 
 def poly_root(coeffs: np.ndarray, a: float, b: float, fa: float, fb: float) -> float:
-    """Root of the Taylor polynomial in [a, b] with fa*fb <= 0: Newton safeguarded by bisection."""
-    cs = coeffs.tolist()
+    """Root of the Taylor polynomial in [a, b] with fa*fb <= 0: Newton safeguarded by bisection.
+
+    Terms whose size on [a, b] is below 1e-18 of the largest are left out (they cannot
+    change a double); on a grid step (|M h| <= 0.5, ``QuarterCarSystem``) that is about
+    the last ten of the 26."""
+    span = max(abs(a), abs(b))
+    sizes = np.abs(coeffs) * span ** np.arange(len(coeffs))
+    keep = int(np.nonzero(sizes > 1e-18 * sizes.max())[0][-1]) + 1 if sizes.max() > 0.0 else 1
+    cs = coeffs[:keep].tolist()
     dcs = [k * c for k, c in enumerate(cs)][1:]
     x = a + (b - a) * abs(fa) / (abs(fa) + abs(fb)) if fa != fb else 0.5 * (a + b)
     lo, hi, flo = a, b, fa

@@ -326,7 +326,7 @@ def ride(params: QuarterCarParams, law: Any, profile: RoadProfile, speed_m_s: fl
                     continue
         mode = system.mode(signs)
         Ys = mode.powers[:ns + 1] @ y
-        if sim.first_violation(mode, signs, Ys) is None:
+        if ns < len(mode.powers) and sim.first_violation(mode, signs, Ys) is None:
             y = Ys[-1]
         else:
             res = sim.run_steps(y, signs, record=False, want_jacobian=False)
