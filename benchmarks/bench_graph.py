@@ -17,7 +17,7 @@ frequency and control rate (no actuator delay), with both statuses.
     FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/loopback.xml ROS_DOMAIN_ID=190 \\
         .venv/bin/python benchmarks/bench_graph.py [--windows 100] [--repeat 3] [--no-three] [--publish-every 10]
     ... benchmarks/bench_graph.py --table [--rates 250,1000,4000] [--laws passive,type1,...]
-        [--switch-timing predicted|sampled] [--v1-source state|accelerometer]
+        [--switch-timing predicted|sampled] [--v1-source state|accelerometer] [--block-spread 1.0]
 """
 from __future__ import annotations
 
@@ -224,7 +224,7 @@ def accuracy_table(a: argparse.Namespace) -> int:
             t0 = time.perf_counter()
             runs[rate] = run_graph(p, law, omegas, 0.01, options=GraphOptions(
                 control_rate_hz=rate, max_periods=a.max_periods, switch_timing=a.switch_timing,
-                v1_source=a.v1_source))
+                v1_source=a.v1_source, block_spread=a.block_spread))
             print(f"# {name} {rate:g} Hz: wall {time.perf_counter() - t0:.1f} s, rtf {runs[rate].realtime_factor:.2f}",
                   file=sys.stderr, flush=True)
         for i, w in enumerate(omegas):
@@ -238,7 +238,8 @@ def accuracy_table(a: argparse.Namespace) -> int:
                     cells.append(f"{g.status} ({g.periods}), {d[0]:+.3f} %, {d[1]:+.3f} %, {d[2]:+.3f} %")
                 else:
                     cells.append(f"{g.status} ({g.periods})")
-            print(f"| {name} | {w:g} | {id_.status} | {id_.T_acc:.5g} | " + " | ".join(cells) + " |", flush=True)
+            slide = f" (sliding {id_.sliding_fraction:.1%})" if id_.sliding_fraction > 0.0 else ""
+            print(f"| {name} | {w:g} | {id_.status}{slide} | {id_.T_acc:.5g} | " + " | ".join(cells) + " |", flush=True)
     print(f"load {os.getloadavg()[0]:.2f}", file=sys.stderr)
     return 0
 
@@ -260,6 +261,9 @@ def main() -> int:
                     help="--table: the controller's switch timing (default: the graph's default, predicted)")
     ap.add_argument("--v1-source", choices=("state", "accelerometer"), default=None,
                     help="--table: where the controller's x1' comes from (default: state)")
+    ap.add_argument("--block-spread", dest="block_spread", type=float, default=None,
+                    help="--table: the sweep's block_spread (default: the graph's; 1.0 takes a sampled on-off "
+                         "law's chatter about its sliding surface as steady once the block maxima stop changing)")
     ap.add_argument("--echo", choices=("ping", "pong"), help=argparse.SUPPRESS)  # echo_ceiling's processes
     ap.add_argument("--echo-n", type=int, default=5000, help=argparse.SUPPRESS)
     a = ap.parse_args()
