@@ -95,6 +95,21 @@ def test_type3_alpha_above_one_only_dissipates_and_stays_bounded() -> None:
     assert pw.min() >= -1e-6 * np.abs(pw).max()
 
 
+def test_type3_alpha_above_one_loses_its_stable_periodic_orbit_below_wn1() -> None:
+    """Issue 14: at 6.3 rad/s (0.8 ω_n1) type 3 with α = 1.5 reaches no periodic orbit from
+    rest or from 2 probe starts -- the orbit shooting finds there repels (|μ| > 1) -- and
+    stays bounded; with α = 1 the same starts reach one stable orbit."""
+    w = F.grid(F.T3_BAND)[7]
+    assert 6.0 < w < 6.6
+    a15 = SweepKey("chalasani", F._T3_15_BAND, (w,), 0.01).compute().results[0]
+    a10 = SweepKey("chalasani", F._T3_1_BAND, (w,), 0.01).compute().results[0]
+    assert a15.status == "not_converged" and a15.n_orbits == 0
+    assert a15.unstable_floquet_radius > 1.05
+    assert "unstable" in a15.reason
+    assert a10.converged and a10.n_orbits == 1 and a10.floquet_radius < 1.0
+    assert math.isnan(a10.unstable_floquet_radius)
+
+
 def test_rig_highly_damped_single_peak_and_firm_worst() -> None:
     """§4.6: single peak between the natural frequencies; firm > normal > soft in acceleration."""
     rig = params_for("rig", 0.0)

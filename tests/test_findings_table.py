@@ -21,7 +21,7 @@ EXPECTED = {
     "type3_best_mid": "agrees",
     "type2s_compromise": "disagrees",
     "type2_unstable": "partly",
-    "type3_alpha_gt1": "disagrees",
+    "type3_alpha_gt1": "partly",  # issue 14: no growth, but no stable periodic orbit below ω_n1 (|μ| >= 1)
     "susp_deflection": "partly",
     "tire_deflection": "agrees",
     "zero_finder": "disagrees",

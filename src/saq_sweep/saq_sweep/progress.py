@@ -36,7 +36,8 @@ JOURNAL_NAME = "progress.jsonl"
 #: SteadyState fields kept in the journal (``history`` is not: it is written separately).
 _FIELDS = ("omega_rad_s", "amplitude_m", "status", "periods", "T_acc", "T_susp", "T_tire", "reason",
            "switches_per_period", "lockup_fraction", "sliding_fraction", "sliding_surface", "peaks",
-           "stage_fractions", "period_multiple", "floquet_radius", "final_state", "orbits")
+           "stage_fractions", "period_multiple", "floquet_radius", "unstable_floquet_radius", "final_state",
+           "orbits")
 
 
 def result_record(r: SteadyState) -> dict[str, Any]:

@@ -147,6 +147,11 @@ class SteadyState:
     #: Largest |Floquet multiplier| of the m-period map at the orbit (< 1: stable); NaN
     #: where not computed (plain integration without Newton shooting, not converged).
     floquet_radius: float = math.nan
+    #: ``not_converged`` only: the largest |Floquet multiplier| (>= 1) of the periodic
+    #: orbits Newton shooting found and rejected as unstable -- the motion is bounded
+    #: but not periodic because the only periodic orbit there repels; NaN if shooting
+    #: found none (or the row converged).
+    unstable_floquet_radius: float = math.nan
     #: (x1, x1', x2, x2') at the end of the last integrated period: where a stepped-sine
     #: sweep (``--start up|down``) starts the next frequency; () if unknown.
     final_state: tuple[float, ...] = ()
@@ -634,7 +639,9 @@ def steady_state(
                            reason="response grows without bound")
     if orbit is None:
         return SteadyState(omega_rad_s, amplitude_m, status, traj.periods, *nan3, reason=reason,
-                           final_state=tuple(float(v) for v in traj.y[:4]))
+                           final_state=tuple(float(v) for v in traj.y[:4]),
+                           unstable_floquet_radius=traj.unstable_multiplier if traj.unstable_multiplier > 0.0
+                           else math.nan)
     return _orbit_result(system, orbit, traj.periods, history)
 
 

@@ -77,6 +77,11 @@ _T2 = Curve("type2", (("zeta", 0.707),), label="SA type 2 ζ=0.707")
 _T2S = Curve("type2star", (("zeta", 0.707), ("zeta0", 0.16)), label="SA type 2* ζ=0.707 ζ₀=0.16")
 _T3 = Curve("type3", (("alpha", 1.0),), label="SA type 3 α=1.0")
 _T3_15 = Curve("type3", (("alpha", 1.5),), opts=(("max_periods", 60),), label="SA type 3 α=1.5")
+#: The type 3 alpha > 1 check over the band (issue 14): from rest plus 2 probe starts per
+#: frequency (``steady.with_probes``), alpha = 1.5 against the thesis' alpha = 1.
+T3_BAND = (1.0, 150.0, 20)
+_T3_15_BAND = Curve("type3", (("alpha", 1.5),), opts=(("probe", 2),), label="SA type 3 α=1.5, 2 probes")
+_T3_1_BAND = Curve("type3", (("alpha", 1.0),), opts=(("probe", 2),), label="SA type 3 α=1.0, 2 probes")
 _CH3_LAWS = {"p025": _P[0.25], "t1": _T1, "t2s": _T2S, "t3": _T3}
 def _rig_curve(mode: str, cap: float = 1.0) -> Curve:
     if mode == "type4":
@@ -213,6 +218,8 @@ def required_inputs(
     wn1, wn2 = params_for("chalasani", 0.0).natural_frequencies_rad_s()
     a15 = (0.5 * wn1, wn1, 2 * wn1, math.sqrt(wn1 * wn2), wn2, 2 * wn2)
     K["t3a15_probe"] = SweepKey("chalasani", _T3_15, tuple(float(w) for w in a15), CH3_A_M)
+    K["t3a15_band"] = SweepKey("chalasani", _T3_15_BAND, grid(T3_BAND), CH3_A_M)
+    K["t3a1_band"] = SweepKey("chalasani", _T3_1_BAND, grid(T3_BAND), CH3_A_M)
     for i, w in enumerate(a15):
         K[f"t3a15_long_{i}"] = LongRunKey("chalasani", _T3_15, float(w), CH3_A_M)
         K[f"t3a15_hist_{i}"] = HistoryKey("chalasani", _T3_15, float(w), CH3_A_M)
@@ -544,15 +551,23 @@ def f_type2_unstable(inp: Mapping[str, Any]) -> Finding:
     )
 
 
-@_finding("t3a15_probe", *[f"t3a15_long_{i}" for i in range(6)], *[f"t3a15_hist_{i}" for i in range(6)])
+@_finding("t3a15_probe", "t3a15_band", "t3a1_band", *[f"t3a15_long_{i}" for i in range(6)],
+          *[f"t3a15_hist_{i}" for i in range(6)])
 def f_type3_alpha_gt1(inp: Mapping[str, Any]) -> Finding:
+    """§3.4.3 / §3.7: type 3 with alpha > 1 "unstable".  Judged three ways: (1) growth --
+    diverged steady-state searches or 100 periods of plain integration, with the damper's
+    power F_d·vr (negative: energy put in, the thesis' "negative damping"); (2) the
+    stability of the periodic response -- from rest plus 2 probe starts per frequency over
+    1-150 rad/s (``T3_BAND``), whether any start reaches a stable periodic orbit and, where
+    none does, the largest |Floquet multiplier| of the orbit Newton shooting found there
+    (``SteadyState.unstable_floquet_radius``); (3) the same for alpha = 1 (the thesis'
+    choice) as the reference."""
     sw = inp["t3a15_probe"]
     st = list(sw.status)
     longs = [inp[f"t3a15_long_{i}"] for i in range(6)]
     div_ss = [i for i, s_ in enumerate(st) if s_ == "diverged"]
     div_long = [i for i, L in enumerate(longs) if L["status"] == "diverged"]
     injected = [i for i, L in enumerate(longs) if L["power_ratio"] < -1e-6]
-    beyond = [i for i, L in enumerate(longs) if L["z_last_over_A"] > L["z_bound_over_A"]]
     hmin = []
     for i in range(6):
         ss = inp[f"t3a15_hist_{i}"]
@@ -560,8 +575,15 @@ def f_type3_alpha_gt1(inp: Mapping[str, Any]) -> Finding:
             h = ss.history
             pw = h.fd_N * h.vr_m_s
             hmin.append(float(np.min(pw) / max(np.max(np.abs(pw)), 1e-300)))
+    band15, band1 = list(inp["t3a15_band"].results), list(inp["t3a1_band"].results)
+    # frequencies where no start reaches a stable periodic orbit with alpha = 1.5
+    lost = [r for r in band15 if r.n_orbits == 0 and r.status != "diverged"]
+    lost_ok1 = [r1 for r, r1 in zip(band15, band1) if r.n_orbits == 0 and r1.n_orbits > 0]
+    repel = [r for r in lost if math.isfinite(r.unstable_floquet_radius) and r.unstable_floquet_radius >= 1.0]
+    multi15 = [r for r in band15 if r.n_orbits > 1]
     labels = ("0.5ω_n1", "ω_n1", "2ω_n1", "√(ω_n1ω_n2)", "ω_n2", "2ω_n2")
-    nums = {
+    n_band = len(band15)
+    nums: dict[str, Any] = {
         "steady-state status at " + ", ".join(labels): ", ".join(st),
         "T_acc (α=1.5) [1/s]": ", ".join(f"{v:.3g}" for v in sw.T_acc),
         "plain integration (100 periods): status": ", ".join(L["status"] for L in longs),
@@ -569,36 +591,65 @@ def f_type3_alpha_gt1(inp: Mapping[str, Any]) -> Finding:
         "plain integration: final max|z|/A vs energy bound": ", ".join(
             f"{L['z_last_over_A']:.3g}/{L['z_bound_over_A']:.3g}" for L in longs),
         "converged periodic states: min F_d·vr / max|F_d·vr|": ", ".join(f"{v:.2g}" for v in hmin) or "none",
+        f"α=1.5, {n_band} frequencies 1-150 rad/s, from rest + 2 probes: with a stable orbit": n_band - len(lost),
+        f"α=1.0, same starts: with a stable orbit (of {n_band})": sum(r.n_orbits > 0 for r in band1),
+        "α=1.5: no stable periodic orbit from any start at ω [rad/s]": ", ".join(
+            f"{r.omega_rad_s:.3g}" for r in lost) or "none",
+        "  there: |μ| of the periodic orbit shooting found (>= 1: it repels)": ", ".join(
+            f"{r.unstable_floquet_radius:.3g}" for r in lost) or "none",
+        "  of those, α=1.0 has a stable orbit at": len(lost_ok1),
+        "α=1.5: largest |μ| of the stable orbits found": _r(max(
+            (o.floquet_radius for r in band15 for o in r.orbits), default=math.nan)),
+        "α=1.5: frequencies with more than one stable orbit": ", ".join(
+            f"{r.omega_rad_s:.3g} ({r.n_orbits})" for r in multi15) or "none",
     }
     diverged = sorted(set(div_ss) | set(div_long))
+    dissipation = (
+        "In SAQ's type 3 the force is on only while Φ = -z·vr > 0 and then F_d = -αK1·z, so F_d·vr = αK1·(-z·vr) "
+        ">= 0: for every α the damper only dissipates and cannot supply 'negative damping' (the plain runs' "
+        "min F_d·vr confirms it). α > 1 over-cancels the spring during the on-stage (net stiffness -(α-1)K1 on "
+        "m1), which changes the waveform, but the energy of the car can then grow at most like t² (sqrt(E) "
+        "linear in t, the base input alone), never exponentially. "
+    )
     if diverged and not injected:
         verdict, reason = "agrees", ""
+    elif repel and not diverged:
+        verdict = "partly"
+        reason = (
+            dissipation + f"Yet α > 1 does destabilise the steady response: at {len(lost)} of {n_band} frequencies "
+            "(" + ", ".join(f"{r.omega_rad_s:.3g}" for r in lost) + " rad/s) neither rest nor the probe starts "
+            "reach a periodic orbit within the 400-period budget, and at " + ", ".join(
+                f"{r.omega_rad_s:.3g}" for r in repel) + " the periodic orbit Newton shooting finds has a Floquet "
+            f"multiplier on or outside the unit circle (|μ| up to {max(r.unstable_floquet_radius for r in repel):.3g}"
+            "): it repels, and the motion stays bounded but never settles -- while α = 1 reaches a stable orbit "
+            f"at {len(lost_ok1)} of these {len(lost)} frequencies. That is an instability of the periodic solution "
+            "(the over-cancelled spring, -(α-1)K1 on m1 during the on-stage), not growth and not negative damping: "
+            "the thesis' advice (α <= 1) holds, its reason does not."
+        )
     else:
         verdict = "disagrees"
-        reason = (
-            "In SAQ's type 3 the force is on only while Φ = -z·vr > 0 and then F_d = -αK1·z, so F_d·vr = αK1·(-z·vr) "
-            ">= 0: for every α the damper only dissipates and cannot supply 'negative damping'. α > 1 over-cancels "
-            "the spring during the on-stage (net stiffness -(α-1)K1 on m1), which changes the waveform, but the "
-            "energy of the car can then grow at most like t² (sqrt(E) linear in t, the base input alone), never "
-            "exponentially. "
-        )
+        reason = dissipation
         if diverged:
             reason += (
                 "The engine does report 'diverged' at " + ", ".join(labels[i] for i in diverged)
                 + ", but those runs show F_d·vr < 0 (energy put in by the damper) and |z| beyond the energy bound: "
-                "an artefact of the engine's lock-up (sliding) treatment for α > 1, not a property of the law -- "
-                "likely the same kind of numerical 'instability' the thesis saw. (Reported as an engine issue.)"
+                "an artefact of the engine's lock-up (sliding) treatment for α > 1, not a property of the law."
             )
         else:
-            reason += "All runs stay bounded."
+            reason += "All runs stay bounded" + (
+                ", and a stable periodic orbit is reached at every frequency." if not lost else
+                "; at " + ", ".join(f"{r.omega_rad_s:.3g}" for r in lost) + " rad/s no start settles within the "
+                "budget, but shooting finds no repelling orbit there either (a slow transient, not an instability).")
     return Finding(
-        "type3_alpha_gt1", "§3.4.3, §3.7",
-        "\"The variations in the value of the tuning factor to more than unity would cause instability ... The value "
-        "of alpha more than unity would create conditions of negative damping\"",
+        "type3_alpha_gt1", "§3.4.3",
+        "\"The SA-type 3 system will be unstable when the value for the tuning factor, α, is greater than unity "
+        "... the semi-active damper will introduce negative damping\" (§3.4.3); \"The variations in the value "
+        "of the tuning factor to more than unity would cause instability\" (§3.4.3, its review)",
         nums, verdict,
         "agrees if type 3 with α = 1.5 diverges at any of 6 frequencies (steady-state search or 100 periods of "
-        "plain integration) while the damper only dissipates (min F_d·vr >= -1e-6 max|F_d·vr|); otherwise "
-        "disagrees",
+        "plain integration) while the damper only dissipates (min F_d·vr >= -1e-6 max|F_d·vr|); partly if "
+        "nothing diverges but at some of 20 frequencies 1-150 rad/s no start (rest, 2 probes) reaches a stable "
+        "periodic orbit and the orbit shooting finds there repels (|μ| >= 1); otherwise disagrees",
         reason,
     )
 
