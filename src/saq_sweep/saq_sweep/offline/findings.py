@@ -581,6 +581,7 @@ def f_type3_alpha_gt1(inp: Mapping[str, Any]) -> Finding:
     lost_ok1 = [r1 for r, r1 in zip(band15, band1) if r.n_orbits == 0 and r1.n_orbits > 0]
     repel = [r for r in lost if math.isfinite(r.unstable_floquet_radius) and r.unstable_floquet_radius >= 1.0]
     multi15 = [r for r in band15 if r.n_orbits > 1]
+    lost1 = [r for r in band1 if r.n_orbits == 0 and r.status != "diverged"]
     labels = ("0.5ω_n1", "ω_n1", "2ω_n1", "√(ω_n1ω_n2)", "ω_n2", "2ω_n2")
     n_band = len(band15)
     nums: dict[str, Any] = {
@@ -598,6 +599,8 @@ def f_type3_alpha_gt1(inp: Mapping[str, Any]) -> Finding:
         "  there: |μ| of the periodic orbit shooting found (>= 1: it repels)": ", ".join(
             f"{r.unstable_floquet_radius:.3g}" for r in lost) or "none",
         "  of those, α=1.0 has a stable orbit at": len(lost_ok1),
+        "α=1.0: no stable periodic orbit from any start at ω [rad/s] (|μ| of shooting's orbit)": ", ".join(
+            f"{r.omega_rad_s:.3g} ({r.unstable_floquet_radius:.3g})" for r in lost1) or "none",
         "α=1.5: largest |μ| of the stable orbits found": _r(max(
             (o.floquet_radius for r in band15 for o in r.orbits), default=math.nan)),
         "α=1.5: frequencies with more than one stable orbit": ", ".join(
@@ -623,8 +626,13 @@ def f_type3_alpha_gt1(inp: Mapping[str, Any]) -> Finding:
             f"multiplier on or outside the unit circle (|μ| up to {max(r.unstable_floquet_radius for r in repel):.3g}"
             "): it repels, and the motion stays bounded but never settles -- while α = 1 reaches a stable orbit "
             f"at {len(lost_ok1)} of these {len(lost)} frequencies. That is an instability of the periodic solution "
-            "(the over-cancelled spring, -(α-1)K1 on m1 during the on-stage), not growth and not negative damping: "
-            "the thesis' advice (α <= 1) holds, its reason does not."
+            "(the over-cancelled spring, -(α-1)K1 on m1 during the on-stage), not growth and not negative damping. "
+            "It is a matter of degree, not a threshold at α = 1: α = 1 itself reaches no periodic orbit at "
+            + (", ".join(f"{r.omega_rad_s:.3g}" for r in lost1) or "no frequency") + " rad/s"
+            + (f" (|μ| up to {max((r.unstable_floquet_radius for r in lost1 if math.isfinite(r.unstable_floquet_radius)), default=math.nan):.3g})" if lost1
+               else "")
+            + f"; α = 1.5 widens the loss to {len(lost)} of {n_band} frequencies. The thesis' advice (α <= 1) holds "
+            "in that sense; its reason (negative damping) does not."
         )
     else:
         verdict = "disagrees"
