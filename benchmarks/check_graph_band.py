@@ -31,7 +31,8 @@ from pathlib import Path
 from saq_plant.model.steady import Transmissibility
 from saq_sweep.cli.common import omega_spec
 
-THESIS_LAWS = ("passive", "type1", "type2", "type2star", "type3", "type4")
+from check_from_rest import THESIS_LAWS  # this folder: the script's own sys.path[0]
+
 #: Issue 14's acceptance bar for graph vs ideal (relative, each of the three T).
 BAR = 0.02
 
