@@ -5,11 +5,13 @@ Builds (once, cached) an SAQ-layout bag with >= 1 M messages -- 1 kHz samples on
 excitation and segment markers, 8 frequencies of a linear passive quarter car --
 then times, in the same run and alternately:
 
-(a) raw: ``rosbags.highlevel.AnyReader`` iterating every message and deserializing
-    it (``reader.deserialize``), and
+(a) raw: ``rosbags.highlevel.AnyReader`` iterating the messages of the topics
+    ``analyze_bag`` reads (``bagdata.wanted_topics``: every topic but /clock, which is
+    20 % of this bag's messages) and deserializing them (``reader.deserialize``), and
 (b) ``analyze_bag`` on the same bag (default SAQ mapping),
 
-and prints messages/s of both (messages in the bag / wall time) and the ratio.
+and prints messages/s of both (the messages each one reads, the same
+``analyze_bag``'s ``messages_read`` counts, / wall time) and the ratio.
 Target: (b) >= 50 % of (a).
 
     PYTHONPATH=src/saq_plant:src/saq_controller:src/saq_sweep \\
@@ -76,14 +78,16 @@ def build_bag(path: Path, steps: int) -> int:
     return n
 
 
-def raw_read(path: Path) -> int:
+def raw_read(path: Path, topics: set[str]) -> int:
+    """Read and deserialize every message of ``topics``; returns how many."""
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
     n = 0
     with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         deser = reader.deserialize
-        for conn, _t, raw in reader.messages():
+        conns = [c for c in reader.connections if c.topic in topics]
+        for conn, _t, raw in reader.messages(connections=conns):
             deser(raw, conn.msgtype)
             n += 1
     return n
@@ -97,6 +101,8 @@ def main() -> int:
     args = ap.parse_args()
 
     from saq_sweep.bagio import BagReader
+    from saq_sweep.offline.bagdata import wanted_topics
+    from saq_sweep.offline.mapping import TopicMapping
     from saq_sweep.offline.report import analyze_bag
 
     bag = args.bag_dir / f'saq_{args.steps}'
@@ -104,10 +110,14 @@ def main() -> int:
         t0 = time.perf_counter()
         n = build_bag(bag, args.steps)
         print(f'built {bag}: {n} messages in {time.perf_counter() - t0:.1f} s')
+    topics = set(wanted_topics(TopicMapping.saq_default()))
     with BagReader(bag) as r:
         total = r.count()
+        present = topics & set(r.topics())
+        read = sum(r.count(t) for t in present)
     size = sum(f.stat().st_size for f in bag.iterdir())
-    print(f'bag: {bag} ({total} messages, {size / 2**20:.0f} MiB, cpus={os.cpu_count()})')
+    print(f'bag: {bag} ({total} messages, {read} on the {len(present)} topics analyze_bag reads, '
+          f'{size / 2**20:.0f} MiB, cpus={os.cpu_count()})')
     assert total >= 1_000_000 or args.steps < 200_000, total
     with open(next(bag.glob('*.mcap')), 'rb') as f:  # page cache warm-up
         while f.read(1 << 24):
@@ -116,13 +126,13 @@ def main() -> int:
     best_raw = best_an = math.inf
     for _ in range(args.repeat):
         t0 = time.perf_counter()
-        n_raw = raw_read(bag)
+        n_raw = raw_read(bag, topics)
         best_raw = min(best_raw, time.perf_counter() - t0)
         t0 = time.perf_counter()
         rep = analyze_bag(bag)
         best_an = min(best_an, time.perf_counter() - t0)
-    assert n_raw == total
-    raw_rate, an_rate = total / best_raw, total / best_an
+    assert n_raw == read == rep.messages_read, (n_raw, read, rep.messages_read)
+    raw_rate, an_rate = read / best_raw, read / best_an
     print(f'(a) rosbags raw read + deserialize: {best_raw:7.2f} s  {raw_rate:10.0f} msg/s')
     print(f'(b) analyze_bag:                    {best_an:7.2f} s  {an_rate:10.0f} msg/s '
           f'({rep.messages_read} decoded, {len(rep.segments)} segments, '

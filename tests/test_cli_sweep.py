@@ -190,12 +190,13 @@ BAD_CASES = {
 
 @pytest.mark.parametrize("case", list(BAD_CASES))
 def test_bad_input_one_line_error_nothing_written(tmp_path, case):
-    """Bad input: one line on stderr naming the parameter, non-zero exit, no traceback,
-    and nothing written (the --out folder is not created)."""
+    """Bad input: one line on stderr naming the parameter, exit status 2 (the contract of
+    ``saq <cmd>: error: <param>: <problem>``), no traceback, and nothing written (the
+    --out folder is not created)."""
     build, word = BAD_CASES[case]
     out = tmp_path / "out"
     proc = saq(*build(tmp_path), "--out", str(out))
-    assert proc.returncode != 0, (case, proc.stdout)
+    assert proc.returncode == 2, (case, proc.returncode, proc.stderr)
     assert "Traceback" not in proc.stderr, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1, (case, proc.stderr)
@@ -210,7 +211,7 @@ def test_existing_nonempty_out_is_refused_and_untouched(tmp_path):
     keep.write_text("precious results\n")
     before = sorted(p.name for p in out.iterdir())
     proc = saq(*BASE, "--out", str(out))
-    assert proc.returncode != 0
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
     assert "Traceback" not in proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "--out" in lines[0], proc.stderr

@@ -52,7 +52,8 @@ def _passive(zeta: float):
 
 @pytest.mark.parametrize("zeta", [0.05, 0.25, 1.0])
 def test_passive_matches_closed_form_frequency_response(zeta):
-    """Fig. 3.2a-c (low / medium / high damping): SAQ == receptance solve within 1e-6 rel.
+    """Fig. 3.2a-c (low / medium / high damping): SAQ == receptance solve within 5e-11
+    rel, i.e. to round-off (observed worst 1.7e-12, 1.1e-12, 6.9e-12 for the three zeta).
 
     25 log-spaced frequencies 0.5-300 rad/s on the Table 3.1 (chalasani) preset; the
     amplitude is 10 mm (the answer must not depend on it for a linear system).
@@ -69,7 +70,7 @@ def test_passive_matches_closed_form_frequency_response(zeta):
         for name, g, e in zip(("T_acc", "T_susp", "T_tire"), got, ref):
             err = abs(g - e) / abs(e)
             worst = max(worst, err)
-            assert err <= 1e-6, f"zeta={zeta} w={w:.4g} {name}: SAQ {g!r} vs closed form {e!r} (rel {err:.2e})"
+            assert err <= 5e-11, f"zeta={zeta} w={w:.4g} {name}: SAQ {g!r} vs closed form {e!r} (rel {err:.2e})"
     print(f"\npassive zeta={zeta}: worst relative error vs closed form {worst:.2e}")
 
 
@@ -94,7 +95,8 @@ def test_bilinear_passive_dissipates_and_is_grid_independent(setting):
     """Table A.4 bilinear passive damper (Nissan 300ZX): the engine is piecewise EXACT.
 
     Between break velocities the system is linear, and break crossings are located as
-    events, so halving the grid step changes T by < 1e-8 (relative).  The damper power
+    events, so halving the grid step changes T by < 1e-13 (relative; observed <= 1.2e-14,
+    round-off).  The damper power
     F_d (x1' - x2') is >= 0 at every history sample (a passive damper only dissipates),
     and the 50 mm amplitude drives |vr| past both break velocities (both slopes used).
     """
@@ -111,7 +113,7 @@ def test_bilinear_passive_dissipates_and_is_grid_independent(setting):
         assert QuarterCarSystem(P, law, w, A, steps_per_period=2 * n0).n_steps == 2 * n0
         for name in ("T_acc", "T_susp", "T_tire"):
             ta, tb = getattr(a, name), getattr(b, name)
-            assert abs(ta - tb) <= 1e-8 * abs(tb), f"{setting} w={w:.4g} {name}: {ta!r} (n={n0}) vs {tb!r} (n={2 * n0})"
+            assert abs(ta - tb) <= 1e-13 * abs(tb), f"{setting} w={w:.4g} {name}: {ta!r} (n={n0}) vs {tb!r} (n={2 * n0})"
         h = a.history
         power = h.fd_N * h.vr_m_s
         scale = float(np.max(np.abs(h.fd_N)) * np.max(np.abs(h.vr_m_s)))

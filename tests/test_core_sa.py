@@ -48,7 +48,8 @@ OMEGAS = [1.0, 3.0, W1, 15.0, 35.0, P.omega2_rad_s, 1.001 * WN[1], 150.0]
 @pytest.mark.parametrize("name", ["type1", "type2star", "type3", "type4"])
 def test_grid_convergence_exact_zero_finder(name):
     """(a) With the exact zero finder the result does not depend on the grid: doubling
-    the number of steps per period changes no T by more than 1e-5 (relative), at eight
+    the number of steps per period changes no T by more than 1e-10 (relative; observed
+    <= 8.6e-12, type 3; types 1, 2*, 4 <= 7.7e-13), at eight
     frequencies from 1 to 150 rad/s including w1 = 8.165 rad/s and the wheel-hop region
     (w2 = sqrt(K2/m2) = 66.7 rad/s and 1.001 x the coupled 69.96 rad/s).  Laws at their
     Fig. 3.25 / Fig. 4.4 default gains."""
@@ -63,7 +64,7 @@ def test_grid_convergence_exact_zero_finder(name):
             continue
         checked += 1
         e = max_rel(a, b)
-        assert e <= 1e-5, f"{name} w={w:.4g}: n={n0} vs {2 * n0} steps change T by {e:.2e}"
+        assert e <= 1e-10, f"{name} w={w:.4g}: n={n0} vs {2 * n0} steps change T by {e:.2e}"
     assert checked == len(OMEGAS), f"{name}: only {checked}/{len(OMEGAS)} frequencies converged"
 
 
@@ -74,7 +75,9 @@ def test_grid_convergence_exact_zero_finder(name):
 def test_positive_homogeneity_in_amplitude(name):
     """(b) Every law with linear dampers is positively homogeneous of degree one
     (Eqs. 2.7-2.12: scaling the input scales every state, the condition functions keep
-    their signs), so T at A = 1 mm and A = 50 mm agree within 1e-6.  Type 2 chatters
+    their signs), so T at A = 1 mm and A = 50 mm agree within 3e-10 (observed <= 3.2e-11,
+    type 3 at 1 rad/s; 1.5e-11 at 3 rad/s) and the lock-up fractions within 1e-11
+    (observed <= 1.6e-12).  Type 2 chatters
     above ~10 rad/s (the on-off law slides on x1' = 0): both amplitudes must then report
     the same status."""
     lw = law(name)
@@ -86,8 +89,8 @@ def test_positive_homogeneity_in_amplitude(name):
         if a.status == "converged":
             n_conv += 1
             e = max_rel(a, b)
-            assert e <= 1e-6, f"{name} w={w:.4g}: A=1 mm vs 50 mm differ by {e:.2e}"
-            assert a.lockup_fraction == pytest.approx(b.lockup_fraction, rel=1e-6, abs=1e-9)
+            assert e <= 3e-10, f"{name} w={w:.4g}: A=1 mm vs 50 mm differ by {e:.2e}"
+            assert a.lockup_fraction == pytest.approx(b.lockup_fraction, rel=1e-10, abs=1e-11)
     assert n_conv >= 3
 
 

@@ -50,13 +50,14 @@ def _lockstep_tacc(law_name: str, settings: dict, omega: float, dt: float, perio
 
 def test_sky_hook_lockstep_approaches_ideal_as_control_rate_rises() -> None:
     """Type 1 at w1 (lock-up present, Eq. 2.16): a sampled controller sending the demanded
-    force converges to the ideal engine as the control period shrinks."""
+    force converges to the ideal engine as the control period shrinks (observed T_acc
+    off by 2.0e-3 at 1 kHz, 5.0e-4 at 4 kHz; bar 1 % at 1 kHz)."""
     p = preset("chalasani")
     w = p.omega1_rad_s
     ideal = steady_state(p, make_law("type1", {"zeta": 0.707}, omega1_rad_s=w, m1_kg=p.m1_kg), w, 0.01).T_acc
     err_1k = abs(_lockstep_tacc("type1", {"zeta": 0.707}, w, 1e-3, 30) / ideal - 1.0)
     err_4k = abs(_lockstep_tacc("type1", {"zeta": 0.707}, w, 2.5e-4, 30) / ideal - 1.0)
-    assert err_1k < 0.02
+    assert err_1k < 0.01
     assert err_4k < err_1k
 
 
@@ -64,8 +65,9 @@ def test_passive_stepper_matches_ideal() -> None:
     p = preset("chalasani")
     w = 20.0
     ideal = steady_state(p, make_law("passive", {"zeta": 0.25}, omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg), w, 0.01).T_acc
-    # end-of-step samples at 10 kHz: within the sampling error of the peak
-    assert abs(_lockstep_tacc("passive", {"zeta": 0.25}, w, 1e-4, 40) / ideal - 1.0) < 1e-4
+    # end-of-step samples at 10 kHz: within the sampling error of the peak, at most
+    # 1 - cos(w dt / 2) = 5e-7 (observed 2.1e-7)
+    assert abs(_lockstep_tacc("passive", {"zeta": 0.25}, w, 1e-4, 40) / ideal - 1.0) < 1e-6
 
 
 def test_commands_follow_law_kind() -> None:

@@ -57,7 +57,8 @@ def _rel(g, i):
     ("type4", (8.16, 30.0)),
 ])
 def test_graph_reproduces_ideal_engine_at_1kHz(ros_context, law_name, omegas):
-    """1 kHz, instant actuator: within 2 % of the ideal engine where it converges; where
+    """1 kHz, instant actuator: within 0.05 % of the ideal engine where it converges
+    (observed at most 7.4e-5, type 2* at 30 rad/s; passive, type 1-4 <= 3.4e-5); where
     it does not (chattering / not_converged) the graph reports no converged number."""
     from saq_plant.model.params import preset
     from saq_sweep.graph import run_graph
@@ -72,7 +73,7 @@ def test_graph_reproduces_ideal_engine_at_1kHz(ros_context, law_name, omegas):
         if ideal.converged:
             assert g.status == "converged", (law_name, g.omega_rad_s, g.status)
             for gv, iv in ((g.T_acc, ideal.T_acc), (g.T_susp, ideal.T_susp), (g.T_tire, ideal.T_tire)):
-                assert _rel(gv, iv) < 0.02, (law_name, g.omega_rad_s, gv, iv)
+                assert _rel(gv, iv) < 5e-4, (law_name, g.omega_rad_s, gv, iv)
         else:
             assert g.status != "converged", (law_name, g.omega_rad_s, ideal.status, g.T_acc)
             assert math.isnan(g.T_acc)
@@ -84,7 +85,8 @@ def test_sampling_error_shrinks_with_control_rate_and_predicted_switching_remove
     than half the 1 kHz error.  ``predicted`` (the default with an instant actuator): the
     switch falls at the extrapolated zero of Phi inside the period and the velocity
     estimate knows the commanded force steps -- at 1 kHz a quarter of the sampled 4 kHz
-    error at most, and within 0.5 %."""
+    error at most, and within 0.05 % (observed: sampled 3.4e-2 at 1 kHz, 8.8e-3 at 4 kHz;
+    predicted 9.3e-5 at 1 kHz)."""
     from saq_plant.model.params import preset
     from saq_sweep.graph import GraphOptions, run_graph
     from saq_plant.model.steady import steady_state
@@ -103,7 +105,7 @@ def test_sampling_error_shrinks_with_control_rate_and_predicted_switching_remove
     sampled_1k, sampled_4k = worst(1000.0, "sampled"), worst(4000.0, "sampled")
     predicted_1k = worst(1000.0, "predicted")
     assert sampled_4k < 0.5 * sampled_1k
-    assert predicted_1k < 0.25 * sampled_4k and predicted_1k < 0.005, (predicted_1k, sampled_1k, sampled_4k)
+    assert predicted_1k < 0.25 * sampled_4k and predicted_1k < 5e-4, (predicted_1k, sampled_1k, sampled_4k)
 
 
 # ------------------------------------------------------------- rig actuator (§4.2, §4.4)
@@ -292,21 +294,20 @@ def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_comp
                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=_env())
         assert _wait_for_windows(ros_context, 30) >= 30  # in lockstep: 30 of the 100 windows done
         assert sweep.poll() is None and "FAIL-SAFE" not in plant_log.read_text()
-        t_kill = time.time()
         ctl.send_signal(signal.SIGKILL)
         ctl.wait(timeout=10)
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline and "FAIL-SAFE" not in plant_log.read_text():
-            time.sleep(0.05)
-        out, _ = sweep.communicate(timeout=120)
+        out, _ = sweep.communicate(timeout=300)  # the last windows run on the fail-safe damper
     finally:
         _stop([plant, ctl])
         for f in logs:
             f.close()
     text = plant_log.read_text()
-    line = next(ln for ln in text.splitlines() if "FAIL-SAFE" in ln)
-    t_log = float(line.split("[")[2].split("]")[0])  # [WARN] [<wall time>] [saq_plant]: ...
-    assert t_log - t_kill < timeout_s + 0.5, (t_log - t_kill, line)
+    lines = [ln for ln in text.splitlines() if "FAIL-SAFE" in ln]
+    assert len(lines) == 1, text[-2000:]  # logged once
+    # not early: the plant had no command for longer than the timeout (how soon after it:
+    # test_nodes.py checks the watchdog rule on a controlled clock; no wall-clock bound here)
+    idle = float(lines[0].split("no damper command for ")[1].split(" s")[0])
+    assert idle >= timeout_s, lines[0]
     assert sweep.returncode == 0, out[-2000:]
     _check_bag(bag)
     with BagReader(bag) as rd:

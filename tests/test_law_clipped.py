@@ -89,19 +89,19 @@ def test_forty_frequency_sweep_converges_or_says_why(name):
 
 @pytest.mark.parametrize("name", NEW_LAWS)
 def test_grid_convergence_and_amplitude_homogeneity(name):
-    """Doubling the steps per period changes no T by more than 1e-5; the law is
-    positively homogeneous (F* linear, the range linear in vr), so T at A = 1 mm and
-    50 mm agree within 1e-6."""
+    """Doubling the steps per period changes no T by more than 5e-13 (observed <= 3.8e-14,
+    round-off); the law is positively homogeneous (F* linear, the range linear in vr),
+    so T at A = 1 mm and 50 mm agree within 3e-12 (observed <= 3.0e-13)."""
     law = build(name)
     for w in OMEGAS:
         n0 = QuarterCarSystem(P, law, w, 0.01).n_steps
         a = steady_state(P, law, w, 0.01)
         b = steady_state(P, law, w, 0.01, steps_per_period=2 * n0)
         assert a.converged and b.converged, (w, a.reason, b.reason)
-        assert max_rel(a, b) <= 1e-5, (w, max_rel(a, b))
+        assert max_rel(a, b) <= 5e-13, (w, max_rel(a, b))
         small, big = steady_state(P, law, w, 0.001), steady_state(P, law, w, 0.05)
         assert small.converged and big.converged, w
-        assert max_rel(small, big) <= 1e-6, (w, max_rel(small, big))
+        assert max_rel(small, big) <= 3e-12, (w, max_rel(small, big))
 
 
 @pytest.mark.parametrize("name", NEW_LAWS)

@@ -74,24 +74,24 @@ def test_forty_frequency_sweep_converges_or_says_why():
 
 
 def test_grid_convergence_exact_zero_finder():
-    """Doubling the steps per period changes no T by more than 1e-5."""
+    """Doubling the steps per period changes no T by more than 2e-10 (observed <= 2.1e-11)."""
     lw = groundhook()
     for w in OMEGAS:
         n0 = QuarterCarSystem(P, lw, w, 0.01).n_steps
         a = steady_state(P, lw, w, 0.01)
         b = steady_state(P, lw, w, 0.01, steps_per_period=2 * n0)
         assert a.status == b.status == "converged", (w, a.reason, b.reason)
-        assert max_rel(a, b) <= 1e-5, w
+        assert max_rel(a, b) <= 2e-10, (w, max_rel(a, b))
 
 
 def test_positive_homogeneity_in_amplitude():
-    """Linear in the state: T at A = 1 mm and 50 mm agree within 1e-6."""
+    """Linear in the state: T at A = 1 mm and 50 mm agree within 5e-10 (observed <= 6.4e-11)."""
     lw = groundhook()
     for w in OMEGAS:
         a = steady_state(P, lw, w, 0.001)
         b = steady_state(P, lw, w, 0.05)
         assert a.status == b.status == "converged", w
-        assert max_rel(a, b) <= 1e-6, w
+        assert max_rel(a, b) <= 5e-10, (w, max_rel(a, b))
 
 
 def test_newton_result_is_the_from_rest_steady_state():

@@ -74,7 +74,8 @@ def test_grid_convergence_and_homogeneity():
         b = steady_state(P, h, w, 0.01, steps_per_period=2 * n0)
         c = steady_state(P, h, w, 0.05)
         assert a.converged and b.converged and c.converged, w
-        assert max_rel(a, b) <= 1e-5 and max_rel(a, c) <= 1e-6, w
+        # observed: grid 1.3e-14, 10 mm vs 50 mm 1.4e-13 (round-off)
+        assert max_rel(a, b) <= 2e-13 and max_rel(a, c) <= 1e-12, (w, max_rel(a, b), max_rel(a, c))
 
 
 @pytest.mark.parametrize("blend", [0.25, 0.5, 0.75])

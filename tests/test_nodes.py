@@ -44,7 +44,7 @@ def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
         ideal = steady_state(p, _built(law, p), r.omega_rad_s, 0.01)
         assert r.status == "converged"
         for g, i in ((r.T_acc, ideal.T_acc), (r.T_susp, ideal.T_susp), (r.T_tire, ideal.T_tire)):
-            assert abs(g / i - 1) < 0.02
+            assert abs(g / i - 1) < 2e-4, (r.omega_rad_s, g, i)  # observed <= 2.8e-5 (T_susp, 30 rad/s)
     # rosbags AnyReader path (BagReader) and mcap + mcap-ros2-support both decode every message
     with BagReader(tmp_path / "bag") as bag:
         topics = bag.topics()
@@ -125,11 +125,11 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
         assert tuple(last.name) == MEASUREMENT_CHANNELS and len(last.position) == len(MEASUREMENT_CHANNELS) == 5
         assert len(last.velocity) == 5 and len(last.effort) == 5  # kept filled
         assert got["meas"] >= 5 * got["imu"]
-        # the controller dies (is no longer spun): fail-safe within the timeout, sim time goes on
+        # the controller dies (is no longer spun): fail-safe, sim time goes on (when: the
+        # watchdog rule is checked on a controlled clock in the test below, not here --
+        # no wall-clock asserts on two shared cores)
         ex.remove_node(ctl)
-        t_kill = time.monotonic()
-        assert _spin_until(ex, lambda: plant.in_failsafe, timeout_s=10)
-        assert time.monotonic() - t_kill < 0.3 + 0.5
+        assert _spin_until(ex, lambda: plant.in_failsafe, timeout_s=60)
         k0 = plant.core.k
         assert _spin_until(ex, lambda: plant.core.k > k0 + 50, timeout_s=10)
         assert plant.failsafe_entries == 1
@@ -145,6 +145,41 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
         ctl.destroy_node()
         plant.destroy_subscription(probe)
         plant.destroy_subscription(probe2)
+        plant.destroy_node()
+
+
+def test_the_watchdog_enters_failsafe_once_the_timeout_has_passed(ros_context, monkeypatch):
+    """The fail-safe rule on a controlled clock (the node's ``time.monotonic`` replaced):
+    a controlled plant idle for just under ``failsafe_timeout_s`` stays out of fail-safe,
+    just over it enters it, once; the watchdog ticks at most timeout/4 apart, so with
+    timers on time fail-safe comes at most 1.25 x the timeout after the last command.
+    Replaces a wall-clock bound on the whole graph (flaky on two shared cores)."""
+    import types
+
+    from rclpy.parameter import Parameter
+    from saq_plant import node as plant_node
+    from saq_plant.node import PlantNode
+
+    now = [1000.0]
+    monkeypatch.setattr(plant_node, "time", types.SimpleNamespace(monotonic=lambda: now[0],
+                                                                  perf_counter=time.perf_counter))
+    timeout = 0.3
+    plant = PlantNode(context=ros_context, parameter_overrides=[Parameter("failsafe_timeout_s", value=timeout)])
+    try:
+        assert plant._watchdog.timer_period_ns <= timeout / 4 * 1e9
+        plant._controlled = True  # a controller has answered before
+        assert not plant._waiting_sweep
+        plant._last_progress = now[0]
+        now[0] += timeout - 1e-3
+        plant._on_watchdog()
+        assert not plant.in_failsafe and plant.failsafe_entries == 0
+        now[0] += 2e-3
+        plant._on_watchdog()
+        assert plant.in_failsafe and plant.failsafe_entries == 1
+        now[0] += 10 * timeout
+        plant._on_watchdog()
+        assert plant.in_failsafe and plant.failsafe_entries == 1  # entered once, not re-entered
+    finally:
         plant.destroy_node()
 
 

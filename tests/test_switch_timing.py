@@ -149,28 +149,31 @@ def _lockstep_worst(law_name: str, omega: float, timing: str, windows: int, v1_s
 def test_continuous_law_holds_the_force_demanded_at_mid_period():
     """Type 3 (Eq. 2.11) at 8.16 rad/s: with ``predicted`` timing the controller holds
     F* extrapolated to the middle of the period (removing the zero-order hold's mean
-    delay of dt/2): the difference to the ideal engine drops from ~0.5 % to < 0.05 %."""
+    delay of dt/2): the difference to the ideal engine drops from ~0.5 % to < 0.005 %
+    (observed 4.8e-3 sampled, 6.9e-6 predicted)."""
     sampled = _lockstep_worst("type3", 8.16, "sampled", 60)
     predicted = _lockstep_worst("type3", 8.16, "predicted", 60)
-    assert predicted < 0.0005 < 0.002 < sampled, (predicted, sampled)
+    assert predicted < 5e-5 < 0.002 < sampled, (predicted, sampled)
 
 
 def test_lockstep_loop_type2star_30_rad_s_matches_the_ideal_engine():
-    """Type 2* at 30 rad/s: with predicted timing the window peaks stay within 0.5 % of
-    the ideal engine; with sampled timing they do not (O(omega dt) switching delay)."""
+    """Type 2* at 30 rad/s: with predicted timing the window peaks stay within 0.2 % of
+    the ideal engine; with sampled timing they do not (O(omega dt) switching delay).
+    Observed: predicted 5.6e-4, sampled 4.6e-2."""
     predicted = _lockstep_worst("type2star", 30.0, "predicted", 200)
     sampled = _lockstep_worst("type2star", 30.0, "sampled", 200)
-    assert predicted < 0.005 < sampled, (predicted, sampled)
+    assert predicted < 0.002 < 0.005 < sampled, (predicted, sampled)
 
 
 def test_state_velocity_with_predicted_timing_follows_the_ideal_engine():
     """``v1_source`` state (the plant's x1', as the analytical laws assume) with
-    predicted timing: sky-hook type 1 at 8.16 rad/s within 0.05 % (its x1' no longer
-    drifts as an integrated accelerometer does: 1.5 %), and type 2* at 150 rad/s --
-    42 samples per excitation period -- within 1 %, where the zero-order hold is more
-    than 5 % off."""
-    assert _lockstep_worst("type1", 8.16, "predicted", 60, "state") < 0.0005
+    predicted timing: sky-hook type 1 at 8.16 rad/s within 0.005 % (observed 9.2e-6; its
+    x1' no longer drifts as an integrated accelerometer does: 1.5 %), and type 2* at
+    150 rad/s -- 42 samples per excitation period -- within 2 % (observed 0.70 %: the
+    quasi-periodic band of the last 20 windows; the bar was 1 %, too thin), where the
+    zero-order hold is more than 5 % off (observed 12.6 %)."""
+    assert _lockstep_worst("type1", 8.16, "predicted", 60, "state") < 5e-5
     assert _lockstep_worst("type1", 8.16, "predicted", 60, "accelerometer") > 0.005
     predicted = _lockstep_worst("type2star", 150.0, "predicted", 300, "state")
     sampled = _lockstep_worst("type2star", 150.0, "sampled", 300, "state")
-    assert predicted < 0.01 < 0.05 < sampled, (predicted, sampled)
+    assert predicted < 0.02 < 0.05 < sampled, (predicted, sampled)

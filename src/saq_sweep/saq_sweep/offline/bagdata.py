@@ -49,12 +49,11 @@ class _TopicData:
         self.fn = eval(f'lambda m: ({", ".join(exprs)},)', {'__builtins__': {}})
 
 
-def read_bags(paths: Sequence[Path], mapping: TopicMapping,
-          progress: Callable[[int, int], None] | None) -> dict[str, Any]:
-    """Read every mapped topic of ``paths`` (in order) into per-topic row lists."""
-    chans = mapping.channels()
-    wanted: dict[str, tuple[str, str]] = {}  # topic -> (type, role)
-    for name, ch in chans.items():
+def wanted_topics(mapping: TopicMapping) -> dict[str, tuple[str, str]]:
+    """The topics ``read_bags`` reads under ``mapping``: topic -> (type, role).  Every
+    other topic of a bag (e.g. /clock) is skipped."""
+    wanted: dict[str, tuple[str, str]] = {}
+    for name, ch in mapping.channels().items():
         wanted.setdefault(ch.topic, (ch.type, name))
     if mapping.excitation is not None:
         wanted.setdefault(mapping.excitation.topic, (mapping.excitation.type, 'excitation'))
@@ -62,6 +61,14 @@ def read_bags(paths: Sequence[Path], mapping: TopicMapping,
         wanted.setdefault(mapping.segment.topic, (mapping.segment.type, 'segment'))
     if mapping.period_peaks is not None:
         wanted.setdefault(mapping.period_peaks, ('std_msgs/msg/Float64MultiArray', 'period_peaks'))
+    return wanted
+
+
+def read_bags(paths: Sequence[Path], mapping: TopicMapping,
+          progress: Callable[[int, int], None] | None) -> dict[str, Any]:
+    """Read every mapped topic of ``paths`` (in order) into per-topic row lists."""
+    chans = mapping.channels()
+    wanted = wanted_topics(mapping)
 
     counts: dict[str, int] = {}
     data: dict[str, _TopicData] = {}
