@@ -395,7 +395,7 @@ CHILD = textwrap.dedent('''
             i += 1
             if i == 50:
                 print('ready', flush=True)
-            time.sleep(0.0005)
+            time.sleep(0.0005)  # a paced producer (not synchronisation): SIGINT lands mid-write
 ''')
 
 

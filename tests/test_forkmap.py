@@ -12,7 +12,7 @@ from saq_sweep.forkmap import fork_map
 def _square_with_pid(x: int) -> tuple[int, int]:
     import time
 
-    time.sleep(0.02)  # work that takes a while, so that the tasks spread over the workers
+    time.sleep(0.02)  # simulated work (not synchronisation): the tasks spread over the workers
     return x * x, os.getpid()
 
 
@@ -50,16 +50,13 @@ def test_fork_imap_yields_in_order_as_results_come():
 
     def slow_first(x: int) -> tuple[int, int]:
         if x == 0:
-            time.sleep(0.3)
+            time.sleep(0.3)  # simulated slow work (not synchronisation): item 0 finishes last
         return x * x, os.getpid()
 
-    t0 = time.monotonic()
-    got = []
-    for value in fork_imap(slow_first, list(range(9)), jobs=3):
-        got.append((value, time.monotonic() - t0))
-    assert [v[0] for v, _ in got] == [x * x for x in range(9)]
-    assert 2 <= len({pid for (_, pid), _ in got}) <= 3  # the workers, none of them this process
-    assert all(pid != os.getpid() for (_, pid), _ in got)
+    got = list(fork_imap(slow_first, list(range(9)), jobs=3))
+    assert [v for v, _ in got] == [x * x for x in range(9)]
+    assert 2 <= len({pid for _, pid in got}) <= 3  # the workers, none of them this process
+    assert all(pid != os.getpid() for _, pid in got)
     assert list(fork_imap(lambda x: -x, [1, 2], jobs=1)) == [-1, -2]
     assert list(fork_imap(lambda x: -x, [], jobs=4)) == []
 

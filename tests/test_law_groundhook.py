@@ -149,7 +149,8 @@ def test_friction_is_refused_on_its_surface():
 @pytest.mark.timeout(600)
 def test_graph_controller_computes_it_from_measured_signals(ros_context):
     """The controller node takes x2' = x1' - vr (the plant's x1' and the LVT) and the
-    graph at 1 kHz matches the ideal engine within 2 % at 15 and 30 rad/s."""
+    graph at 1 kHz matches the ideal engine within 1 % at 15 and 30 rad/s (observed
+    1.7e-3 and 3.0e-3, T_acc: the held force)."""
     from saq_sweep.graph import run_graph
 
     choice = LawChoice.of("groundhook")
@@ -158,7 +159,7 @@ def test_graph_controller_computes_it_from_measured_signals(ros_context):
     for g in run.results:
         ideal = steady_state(P, lw, g.omega_rad_s, 0.01)
         assert ideal.converged and g.converged, (g.omega_rad_s, g.status, g.reason)
-        assert max_rel(g, ideal) < 0.02, (g.omega_rad_s, max_rel(g, ideal))
+        assert max_rel(g, ideal) < 0.01, (g.omega_rad_s, max_rel(g, ideal))
 
 
 def test_no_steady_state_at_the_body_resonance_from_rest():

@@ -107,8 +107,8 @@ def test_graph_matches_the_ideal_engine(ros_context):
     """Both parts can act at once, one on each side of vr = 0: the controller sends the
     pair (F+, F-) (``Law.side_forces``, mode FORCE_PAIR) and the plant's valve delivers
     F+ while vr > 0, F- while vr < 0 and locks in between.  The graph at 1 kHz matches
-    the ideal engine within 1 % at 8.16 and 30 rad/s (the issue's bar is 2 %; observed
-    at the time of writing 1.6e-4 and 5.0e-3, T_acc at 30 rad/s: the held forces)."""
+    the ideal engine within 2 % at 8.16 and 30 rad/s (observed 1.6e-4 and 5.0e-3, T_acc
+    at 30 rad/s: the held forces; the former 1 % bar was only 2x that)."""
     from saq_sweep.graph import run_graph
 
     choice = LawChoice.of("hybrid")
@@ -118,7 +118,7 @@ def test_graph_matches_the_ideal_engine(ros_context):
         ideal = steady_state(P, law, g.omega_rad_s, 0.01)
         assert ideal.converged and g.converged, (g.omega_rad_s, g.status, g.reason)
         rel = max(abs(getattr(g, k) - getattr(ideal, k)) / getattr(ideal, k) for k in ("T_acc", "T_susp", "T_tire"))
-        assert rel < 0.01, (g.omega_rad_s, rel)
+        assert rel < 0.02, (g.omega_rad_s, rel)
 
 
 def test_side_forces_are_the_two_stages_at_the_sample():

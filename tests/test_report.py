@@ -172,7 +172,9 @@ def expected_T() -> np.ndarray:
     return np.array([closed_T(w) for w, _ in SEGMENTS])
 
 
-def assert_T(trans: Transmissibility, rows=None, rtol=1e-3):
+def assert_T(trans: Transmissibility, rows=None, rtol=3e-4):
+    """T against the closed form; 3e-4 default (observed <= 5.2e-5: the 5 rad/s segment's
+    deliberate transient)."""
     exp = expected_T() if rows is None else expected_T()[rows]
     got = np.column_stack([trans.T_acc, trans.T_susp, trans.T_tire])
     assert got.shape == exp.shape
@@ -203,22 +205,23 @@ def test_saq_bag_matches_closed_form(bags):
         assert q.amplitude_m == A
         assert q.converged and 2 <= q.periods <= 4
         assert q.periods_available in (n - 1, n)
-        assert q.amplitude_fit_m == pytest.approx(A, rel=1e-6)
-        assert q.thd_acc < 1e-3  # sinusoid (+ the last of the transient at 5 rad/s)
+        assert q.amplitude_fit_m == pytest.approx(A, rel=1e-12)  # observed <= 5.3e-15
+        assert q.thd_acc < 3e-4  # sinusoid (+ the last of the transient at 5 rad/s: 5.4e-5)
         assert q.switches_per_period == 0.0
         assert q.marker_status == 'ok'
-        assert q.reference is not None and q.reference_max_rel_diff < 1e-3
+        assert q.reference is not None and q.reference_max_rel_diff < 3e-4  # observed <= 5.2e-5
     assert rep.reference is not None
     assert_T(rep.reference, rtol=1e-12)
 
 
 def test_peak_refinement_accuracy(bags):
-    """Sample maxima at 120 rad/s can miss the peak by up to 1.8e-3; the parabola gets < 2e-5."""
+    """Sample maxima at 120 rad/s can miss the peak by up to 1.8e-3; the parabola gets
+    < 2e-6 (observed 2.0e-7)."""
     rep = analyze_bag(bags['saq'])
     got = np.array([rep.transmissibility.T_acc, rep.transmissibility.T_susp, rep.transmissibility.T_tire]).T
     err = np.abs(got / expected_T() - 1)
-    assert np.max(err[1:]) < 2e-5  # settled segments (15..120 rad/s)
-    assert np.max(err[0]) < 1e-4  # 5 rad/s: the last of the deliberate transient
+    assert np.max(err[1:]) < 2e-6  # settled segments (15..120 rad/s)
+    assert np.max(err[0]) < 3e-4  # 5 rad/s: the last of the deliberate transient (5.2e-5; 1e-4 was < 2x)
 
 
 def test_excitation_only_and_estimated_segmentation(bags):
@@ -243,7 +246,7 @@ def test_wall_clock_log_times(tmp_path):
     assert rep.transmissibility.status == ('converged', 'converged')
     exp = np.array([closed_T(w) for w, _ in segs])
     got = np.column_stack([rep.transmissibility.T_acc, rep.transmissibility.T_susp, rep.transmissibility.T_tire])
-    np.testing.assert_allclose(got, exp, rtol=1e-3)
+    np.testing.assert_allclose(got, exp, rtol=5e-8)  # observed 5.1e-9
     assert rep.segments[0].t_start_s == pytest.approx(0.0, abs=1e-3)
     assert rep.segments[1].t_start_s == pytest.approx(10 * 2 * math.pi / 15.0, abs=2e-3)
 

@@ -141,16 +141,18 @@ def test_report_recovers_ideal_transmissibility(small):
     rep = analyze_bag(small[0].bags[0], TopicMapping.from_yaml(MAPPING))
     assert len(rep.segments) == 3
     f = np.array([q.omega_rad_s for q in rep.segments]) / (2 * math.pi)
-    np.testing.assert_allclose(f, [2.0, 3.0, 5.0], rtol=1e-3)
+    np.testing.assert_allclose(f, [2.0, 3.0, 5.0], rtol=2e-4)  # observed 2.3e-5
     assert all(q.converged for q in rep.segments)
-    assert all(q.amplitude_m == pytest.approx(6.35e-3, rel=2e-3) for q in rep.segments)
+    assert all(q.amplitude_m == pytest.approx(6.35e-3, rel=2e-3) for q in rep.segments)  # observed 6.6e-4
     p = preset('rig').with_friction(8.6)
     law = make_law('passive', dampers={'damper': damper_model('firm')},
                    omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg)
     ideal = sweep(p, law, 2 * math.pi * np.array([2.0, 3.0, 5.0]), 6.35e-3)
-    for name in ('T_acc', 'T_susp', 'T_tire'):
+    # the noisy synthetic bag against the ideal engine: observed 7.6e-3 (T_acc), 2.6e-2
+    # (T_susp), 1.1e-2 (T_tire); one 5 % bar was < 2x the T_susp difference
+    for name, rtol in (('T_acc', 0.03), ('T_susp', 0.08), ('T_tire', 0.04)):
         got = getattr(rep.transmissibility, name)
-        np.testing.assert_allclose(got, getattr(ideal, name), rtol=0.05, err_msg=name)
+        np.testing.assert_allclose(got, getattr(ideal, name), rtol=rtol, err_msg=name)
 
 
 def test_generate_refuses_non_empty_out(tmp_path):
