@@ -177,14 +177,14 @@ def test_filippov_solution_is_the_limit_of_a_lagging_two_state_valve(name, omega
     """The engine's ADD / SH-ADD (the projection of -K1 z [+ alpha m1 x1']) is the limit
     of the published two-state rule realised by a real valve: as the lag tau and the
     switching width shrink, T_acc of the independent integration approaches the
-    engine's, to 1e-3 at tau = 0.1 ms.  (Observed at the time of writing: ADD at 8.16
-    rad/s 7.9e-3, 2.4e-3, 8.0e-4 for tau = 1, 0.3, 0.1 ms; SH-ADD at 20 rad/s within
-    1.2e-4 throughout.)"""
+    engine's, to 2.5e-3 at tau = 0.1 ms (observed: ADD at 8.16 rad/s 7.9e-3 and 8.0e-4
+    for tau = 1 and 0.1 ms -- linear in tau; SH-ADD at 20 rad/s 7.3e-5 and 4.5e-5; the
+    former 1e-3 bar was 1.25x the ADD value)."""
     law = build(name)
     engine = steady_state(P, law, omega, 0.01).T_acc
     errors = [abs(_two_state_with_lagging_valve(name, law, omega, tau, tau / 10.0, 40) / engine - 1.0)
               for tau in (1e-3, 1e-4)]
-    assert errors[-1] <= 1e-3, errors
+    assert errors[-1] <= 2.5e-3, errors
     assert errors[-1] <= errors[0] + 2e-4, errors
 
 
@@ -207,13 +207,13 @@ def test_lqr_gain_solves_the_riccati_equation():
     Pm = solve_continuous_are(A, B, Q, R, s=N)
     K_ref = np.linalg.solve(R, B.T @ Pm + N.T).ravel()
     K = np.array(lqr_gain(P, rho_z, rho_t, rho_f))
-    np.testing.assert_allclose(K, K_ref, rtol=1e-6)
+    np.testing.assert_allclose(K, K_ref, rtol=1e-12)  # observed 1.2e-14
     assert np.all(np.linalg.eigvals(A - B @ K.reshape(1, 4)).real < 0)
 
 
 def test_active_lqr_equals_the_linear_closed_loop_frequency_response():
     """active-lqr is linear: its T are the closed-form harmonic response of
-    x' = (A - BK) x + E x3' (zt' = x2' - x3'), within 1e-9."""
+    x' = (A - BK) x + E x3' (zt' = x2' - x3'), within 5e-13 (observed 4.8e-14)."""
     law = build("active-lqr")
     m1, m2, k1, k2 = P.m1_kg, P.m2_kg, P.k1_N_m, P.k2_N_m
     A = np.array([[0, 1, 0, -1], [-k1 / m1, 0, 0, 0], [0, 0, 0, 1], [k1 / m2, 0, -k2 / m2, 0]], dtype=float)
@@ -226,9 +226,9 @@ def test_active_lqr_equals_the_linear_closed_loop_frequency_response():
         acc = abs((Acl[1] @ X))
         r = steady_state(P, law, w, 0.01)
         assert r.converged
-        assert r.T_acc == pytest.approx(acc / w, rel=1e-9)
-        assert r.T_susp == pytest.approx(abs(X[0]) / w, rel=1e-9)
-        assert r.T_tire == pytest.approx(abs(X[2]) / w, rel=1e-9)
+        assert r.T_acc == pytest.approx(acc / w, rel=5e-13)
+        assert r.T_susp == pytest.approx(abs(X[0]) / w, rel=5e-13)
+        assert r.T_tire == pytest.approx(abs(X[2]) / w, rel=5e-13)
 
 
 def test_saq_sweep_refuses_bad_gains_and_friction_in_one_line(tmp_path):

@@ -29,8 +29,9 @@ def test_type3_subharmonic_is_converged_and_checked_over_20_m_periods(omega, m):
     """Type 3 (Eq. 2.11, alpha = 1) from rest settles on a subharmonic: the response
     repeats after m excitation periods, not one.  Reported converged with its m, maxima
     over the m periods, a stable m-period map (Floquet radius < 1); plain integration
-    from its final state over 20 m periods repeats with period m within 1e-9 (and not
-    with any shorter one), and every block of m periods has the reported maxima."""
+    from its final state over 20 m periods repeats with period m within 1e-12 (observed
+    <= 6.0e-14; and not with any shorter one), and every block of m periods has the
+    reported maxima within 1e-11 (observed <= 8.2e-13)."""
     lw = law("type3")
     r = steady_state(P, lw, omega, A)
     assert r.converged and r.period_multiple == m, (r.status, r.period_multiple, r.reason)
@@ -50,13 +51,13 @@ def test_type3_subharmonic_is_converged_and_checked_over_20_m_periods(omega, m):
             segs = []
     ends = np.array(ends)
     scale = np.max(np.abs(ends))
-    assert np.max(np.abs(ends[m:] - ends[:-m])) <= 1e-9 * scale
+    assert np.max(np.abs(ends[m:] - ends[:-m])) <= 1e-12 * scale
     for d in range(1, m):
         if m % d == 0:
             assert np.max(np.abs(ends[d:] - ends[:-d])) > 1e-4 * scale, d
     want = np.array([r.T_acc, r.T_susp, r.T_tire]) * A * omega
     for b in blocks:
-        np.testing.assert_allclose(b, want, rtol=1e-6)
+        np.testing.assert_allclose(b, want, rtol=1e-11)
 
 
 def test_newton_off_finds_the_same_subharmonic():
@@ -64,7 +65,8 @@ def test_newton_off_finds_the_same_subharmonic():
     a = steady_state(P, lw, 3.5, A)
     b = steady_state(P, lw, 3.5, A, newton=False, tol=1e-11, max_periods=3000)
     assert a.period_multiple == b.period_multiple == 2
-    assert abs(a.T_susp / b.T_susp - 1.0) < 1e-6 and math.isnan(b.floquet_radius)
+    assert abs(a.T_susp / b.T_susp - 1.0) < 2e-12  # observed 2.1e-13 (the plain run's tol 1e-11)
+    assert math.isnan(b.floquet_radius)
 
 
 def test_start_state_and_bad_starts():
