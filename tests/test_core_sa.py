@@ -190,9 +190,10 @@ def test_type1_lockup_and_breakaway_force():
     Lock holds while the demanded force F_d** can produce it, and breaks away when
     |H| reaches |F_d**|.  SAQ evaluates F_d** as the CURRENT demanded force c x1' (the
     Filippov limit of the law at vr -> 0; the thesis wording "damper force at the instant
-    of lock-up" is read this way).  Asserted: lock intervals exist; |vr| <= 1e-9 m/s
-    inside them; F_d = -H there; |H| <= |c x1'| inside; at each breakaway -H equals
-    c x1' within 1e-6 relative.
+    of lock-up" is read this way).  Asserted: lock intervals exist; |vr| <= 5e-15 m/s
+    inside them (observed 4.2e-16); F_d = -H there within 3e-14 of the force scale
+    (observed 2.3e-15); |H| <= |c x1'| inside; at each breakaway -H equals c x1' within
+    3e-14 relative (observed 3.1e-15).
     """
     lw = law("type1", zeta=0.707)
     c = lw.c_Ns_m
@@ -202,13 +203,13 @@ def test_type1_lockup_and_breakaway_force():
     L = h.locked
     frac = float(np.mean(L))
     assert 0.0 < frac < 1.0 and r.lockup_fraction > 0.0
-    assert np.max(np.abs(h.vr_m_s[L])) <= 1e-9
+    assert np.max(np.abs(h.vr_m_s[L])) <= 5e-15
     x2dd = P.k2_N_m * (h.x3_m - h.x2_m) / (P.m1_kg + P.m2_kg)
     hold = P.m1_kg * x2dd + P.k1_N_m * (h.x1_m - h.x2_m)
     demand = c * h.x1dot_m_s
     fscale = float(np.max(np.abs(demand)))
     # Inside lock: the damper supplies exactly the holding force, which the law can produce.
-    assert np.max(np.abs(h.fd_N[L] + hold[L])) <= 1e-6 * fscale
+    assert np.max(np.abs(h.fd_N[L] + hold[L])) <= 3e-14 * fscale
     assert np.all(np.abs(hold[L]) <= np.abs(demand[L]) * (1 + 1e-9) + 1e-9 * fscale)
     assert np.all(h.fd_N[L] * demand[L] >= -1e-9 * fscale**2)  # between 0 and c x1'
     # Breakaways: last locked sample before an unlocked one (one-sided limits share t).
@@ -221,7 +222,7 @@ def test_type1_lockup_and_breakaway_force():
         err = abs(-hold[i] - demand[i]) / abs(demand[i])
         print(f"  breakaway t={h.t_s[i]:.6f} s: holding force H={hold[i]:+.6f} N, c x1'={demand[i]:+.6f} N, "
               f"rel err {err:.2e}")
-        assert err <= 1e-6, (h.t_s[i], hold[i], demand[i])
+        assert err <= 3e-14, (h.t_s[i], hold[i], demand[i])
         assert abs(h.t_s[i + 1] - h.t_s[i]) <= 1e-12  # breakaway is an exact event instant
     for i in entries:
         # Lock is entered at vr = 0 with the holding force inside the law's range.

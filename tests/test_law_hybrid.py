@@ -44,14 +44,14 @@ def test_stages_clip_each_part_by_its_own_condition():
 @pytest.mark.parametrize("w", OMEGAS)
 def test_blend_one_is_type1_and_blend_zero_is_groundhook(w):
     """B = 1 equals sky-hook type 1 (Eq. 2.9) and B = 0 the groundhook, with the same zeta,
-    within 1e-9 (observed <= 5e-14 and <= 5e-12), with the same status where either
+    within 1e-12 (observed <= 3.5e-14 and <= 7.2e-14), with the same status where either
     does not converge."""
     for blend, other in ((1.0, "type1"), (0.0, "groundhook")):
         a = steady_state(P, law("hybrid", blend=blend), w, 0.01)
         b = steady_state(P, law(other), w, 0.01)
         assert a.status == b.status, (blend, w, a.status, b.status)
         if a.converged:
-            assert max_rel(a, b) <= 1e-9, (blend, w, max_rel(a, b))
+            assert max_rel(a, b) <= 1e-12, (blend, w, max_rel(a, b))
 
 
 def test_forty_frequency_sweep_converges_or_says_why():
