@@ -241,25 +241,31 @@ def test_lockstep_is_deterministic(ros_context):
     assert np.isfinite(a.results[0].switches_per_period)
 
 
-def test_a_late_sweep_does_not_put_the_plant_into_failsafe(ros_context):
+def test_a_late_sweep_does_not_put_the_plant_into_failsafe(ros_context, monkeypatch):
     """The plant waits at a window boundary for the sweep.  When the sweep is later than
     ``failsafe_timeout_s`` the plant goes on without it -- and serves the controller's
     answer that arrived meanwhile, instead of counting the wait against the controller
-    and entering fail-safe one watchdog tick later."""
-    import time as _time
+    and entering fail-safe one watchdog tick later.  On a controlled clock."""
+    import types
 
     from rclpy.parameter import Parameter
+    from saq_plant import node as plant_node
     from saq_plant.node import PlantNode
 
+    now = [1000.0]
+    monkeypatch.setattr(plant_node, "time", types.SimpleNamespace(monotonic=lambda: now[0],
+                                                                  perf_counter=time.perf_counter))
     plant = PlantNode(context=ros_context, parameter_overrides=[Parameter("failsafe_timeout_s", value=0.2)])
     try:
         plant._controlled = True  # a controller has answered before
         step = plant.core.k
         plant._waiting_sweep = True
         plant._held_cmd = (2.0, 1000.0, 0.0, float(plant.core.stamp_ns))  # passive, answers this step
-        plant._last_progress = _time.monotonic() - 0.3  # the sweep is 0.3 s late
+        plant._last_progress = now[0]
+        now[0] += 0.3  # the sweep is 0.3 s late
         plant._on_watchdog()
         assert plant.core.k == step + 1 and not plant._waiting_sweep
+        now[0] += 0.05
         plant._on_watchdog()  # the next tick: the controller is not late
         assert not plant.in_failsafe and plant.failsafe_entries == 0
     finally:
