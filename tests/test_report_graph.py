@@ -25,7 +25,7 @@ def test_report_of_graph_bag_reproduces_the_run(tmp_path, ros_context) -> None:
     assert got.status == swept.status
     for attr in ("T_acc", "T_susp", "T_tire"):
         a, b = np.asarray(getattr(got, attr)), np.asarray(getattr(swept, attr))
-        assert np.all(np.abs(a / b - 1.0) < 1e-3), (attr, a, b)
+        assert np.all(np.abs(a / b - 1.0) < 1e-12), (attr, a, b)  # observed 0: the same peaks
     # Recorded once each, end markers included (the last one too): the bag is complete.
     assert all(q.peak_source == "period_peaks" for q in rep.segments)
     assert all(np.isfinite(q.reference_max_rel_diff) and q.reference_max_rel_diff < 1e-12 for q in rep.segments)
@@ -33,4 +33,4 @@ def test_report_of_graph_bag_reproduces_the_run(tmp_path, ros_context) -> None:
     # instants, whose one-sided limits the samples can miss (hence the peak-hold windows).
     for q in rep.segments:
         if np.all(np.isfinite(q.samples_T)):
-            assert abs(q.samples_T[1] / q.T_susp - 1.0) < 5e-3
+            assert abs(q.samples_T[1] / q.T_susp - 1.0) < 5e-5  # observed <= 6.4e-6

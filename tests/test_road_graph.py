@@ -56,8 +56,9 @@ def test_passive_graph_on_a_class_c_road_is_the_ideal_ride_and_the_closed_form(r
     """ISO 8608 class C, 20 m/s: the graph's passive ride equals the ideal engine's on
     the same profile (the plant integrates the same ramp base with the same propagator:
     observed bit-identical), and its RMS x1'', a_w (ISO 2631-1 Wk), suspension and tire
-    deflection agree with sqrt(integral |H|^2 G df) within 2 % (the issue's bar; 400 m
-    here; on 2 km by hand: <= 2.7e-4, README)."""
+    deflection agree with sqrt(integral |H|^2 G df): RMS suspension deflection within
+    1 %, the others within 0.3 % (400 m, seed 1: observed 2.4e-3 suspension, 5.8e-4
+    x1'', 5.4e-5 a_w, 1.3e-4 tire; on 2 km by hand: <= 2.7e-4, README)."""
     h, profile = _graph_ride(ros_context, tmp_path, "passive", "iso8608:C", 20.0, 400.0)
     law = LawChoice.of("passive").build(P)
     ideal = ride(P, law, profile, 20.0)
@@ -66,17 +67,18 @@ def test_passive_graph_on_a_class_c_road_is_the_ideal_ride_and_the_closed_form(r
         assert np.max(np.abs(ours - theirs)) <= 1e-12 * np.max(np.abs(theirs)), name
     m = ride_metrics(h, P)
     cf = passive_closed_form(P, law.c_Ns_m, profile, 20.0)
-    assert m.rms_acc_m_s2 == pytest.approx(cf.rms_acc_m_s2, rel=0.02)
-    assert m.rms_acc_wk_m_s2 == pytest.approx(cf.rms_acc_wk_m_s2, rel=0.02)
-    assert m.rms_susp_m == pytest.approx(cf.rms_susp_m, rel=0.02)
-    assert m.rms_tire_force_N / P.k2_N_m == pytest.approx(cf.rms_tire_m, rel=0.02)
+    assert m.rms_acc_m_s2 == pytest.approx(cf.rms_acc_m_s2, rel=3e-3)
+    assert m.rms_acc_wk_m_s2 == pytest.approx(cf.rms_acc_wk_m_s2, rel=3e-3)
+    assert m.rms_susp_m == pytest.approx(cf.rms_susp_m, rel=1e-2)
+    assert m.rms_tire_force_N / P.k2_N_m == pytest.approx(cf.rms_tire_m, rel=3e-3)
 
 
 def test_type4_graph_agrees_with_the_ideal_engine_on_a_road(ros_context, tmp_path):
     """Type 4 (zeta_on 0.707 / zeta_off 0.05) on class D at 10 m/s (two control periods
     per profile sample): the sampled controller with predicted switch timing against
-    the exact engine.  Bar: 0.2 % on every RMS metric and the maxima (observed on class C,
-    20 m/s, 200 m: <= 3e-5 RMS, 8e-5 maxima)."""
+    the exact engine.  Bar: 0.2 % on every RMS metric and the maxima (observed here:
+    <= 2.8e-4, RMS suspension deflection; on class C, 20 m/s, 200 m: <= 3e-5 RMS, 8e-5
+    maxima)."""
     h, profile = _graph_ride(ros_context, tmp_path, "type4", "iso8608:D", 10.0, 100.0, seed=3)
     ideal = ride(P, LawChoice.of("type4").build(P), profile, 10.0)
     assert h.n_events > 20  # it switched
@@ -88,8 +90,8 @@ def test_type4_graph_agrees_with_the_ideal_engine_on_a_road(ros_context, tmp_pat
 
 def test_hybrid_graph_agrees_with_the_ideal_engine_on_a_road(ros_context, tmp_path):
     """The hybrid's force pairs (both parts at once, one per side of vr = 0) on class C at
-    20 m/s, 100 m: bar 1 % on the RMS metrics (the held forces; type 1 is 0.3 % off on
-    x1'' for the same reason)."""
+    20 m/s, 100 m: bar 1 % on the RMS metrics (observed <= 3.1e-3, RMS x1'': the held
+    forces; type 1 is 0.3 % off on x1'' for the same reason)."""
     h, profile = _graph_ride(ros_context, tmp_path, "hybrid", "iso8608:C", 20.0, 100.0, seed=2)
     ideal = ride(P, LawChoice.of("hybrid").build(P), profile, 20.0)
     mg, mi = ride_metrics(h, P).as_dict(), ride_metrics(ideal, P).as_dict()
