@@ -90,7 +90,8 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
 @pytest.mark.timeout(600)
 def test_model_validation_against_synthetic_rig_recording(tmp_path, ros_context) -> None:
     """(b): the recorded base motion drives the plant; with the model that made the
-    (noise-free) recording, the model's transmissibility matches the measured one."""
+    (noise-free) recording, the model's transmissibility matches the measured one within
+    0.3 % (observed <= 6.0e-4, T_susp at the second frequency)."""
     from saq_sweep.graph import GraphOptions
     from saq_sweep.offline.mapping import TopicMapping
     from saq_sweep.offline.rigbag import NoiseLevels, RigRun, generate_rig_bag
@@ -111,7 +112,7 @@ def test_model_validation_against_synthetic_rig_recording(tmp_path, ros_context)
     assert sum(ok) == 2
     for attr in ("T_acc", "T_susp", "T_tire"):
         diff = v.relative_difference(attr)
-        assert np.all(np.abs(diff[ok]) < 0.02), (attr, diff)
+        assert np.all(np.abs(diff[ok]) < 3e-3), (attr, diff)
         print(attr, "model vs measured:", diff[ok])
         png = tmp_path / "val" / f"validation_{attr}.png"
         assert png.stat().st_size > 10_000
