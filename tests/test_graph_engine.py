@@ -49,16 +49,19 @@ def _rel(g, i):
 # --------------------------------------------------------------------- accuracy (§3.2)
 
 @pytest.mark.parametrize("law_name, omegas", [
-    ("passive", (8.16, 30.0)),
+    # passive at 8.16 and 30 rad/s: test_nodes.py::test_graph_sweep_matches_ideal_and_bag_is_complete
     ("type1", (8.16, 30.0)),
-    ("type2", (8.16, 30.0)),      # 30 rad/s: the ideal engine reports chattering
+    ("type2", (8.16, 30.0)),      # 30 rad/s: not_converged in both engines (the no-number branch)
     ("type2star", (8.16, 30.0)),  # with predicted switch timing (the default); see below
-    ("type3", (8.16, 30.0)),
+    # 20 rad/s, not 30: at 30 type 3 does not converge in either engine (573 periods of
+    # graph time for the branch type 2 at 30 already checks)
+    ("type3", (8.16, 20.0)),
     ("type4", (8.16, 30.0)),
 ])
 def test_graph_reproduces_ideal_engine_at_1kHz(ros_context, law_name, omegas):
     """1 kHz, instant actuator: within 0.05 % of the ideal engine where it converges
-    (observed at most 7.4e-5, type 2* at 30 rad/s; passive, type 1-4 <= 3.4e-5); where
+    (observed at most 7.4e-5, type 2* at 30 rad/s, and 7.3e-5, type 3 at 20; types 1-4
+    otherwise <= 3.4e-5); where
     it does not (chattering / not_converged) the graph reports no converged number."""
     from saq_plant.model.params import preset
     from saq_sweep.graph import run_graph

@@ -261,8 +261,41 @@ def test_bad_gains_and_unsupported_combinations_give_one_clear_line():
         QuarterCarSystem(P.with_friction(8.6), build("add"), 10.0, 0.01)
 
 
+def _lockstep_commands(name: str, omega: float, windows: int) -> list[tuple[float, ...]]:
+    """Every command the controller core sends the plant core over ``windows`` windows of
+    the graph's exchange without ROS (1 kHz, predicted timing, from rest)."""
+    from saq_controller.node import ControllerConfig, ControllerCore
+    from saq_plant.core import PlantConfig, PlantCore, command_from_data, switch_from_data
+    from saq_plant.model.engine import V1, V2, X1, X2
+
+    cfg = PlantConfig.from_values({"preset": "chalasani", "control_period_s": 1e-3, "switch_time_s": 0.0})
+    plant, fs = PlantCore(cfg), cfg.failsafe_command()
+    ctl = ControllerCore(ControllerConfig.from_values({"law": name, "preset": "chalasani"}))
+    plant.start_segment(0, omega, 0.01, 0.0)
+    sent = []
+    for _ in range(windows * plant.window_len):
+        y = plant.y
+        zt = float(y[X2] - plant.stepper.x3(y))  # the five channels the plant node sends
+        data = ctl.command(plant.stamp_ns, float(y[X1] - y[X2]), float(y[V1] - y[V2]), float(plant.last_acc),
+                           float(y[V1]), zt)
+        sent.append(tuple(data))
+        plant.advance(command_from_data(data, cfg.damper_model, fs), switch=switch_from_data(data, cfg.damper_model, fs))
+    return sent
+
+
+@pytest.mark.parametrize("omega", [8.16, 30.0])
+def test_pdd_controller_sends_adds_commands(omega):
+    """The controller core computes PDD's three-case rule from the measured signals and
+    sends, sample for sample, ADD's commands (the two coincide: see
+    test_add_and_pdd_coincide_and_shadd_without_crossover_is_add), so ADD's graph run
+    below stands for PDD's (dropped for suite time: it gave the same numbers to the last
+    printed digit)."""
+    add, pdd = _lockstep_commands("add", omega, 8), _lockstep_commands("pdd", omega, 8)
+    assert len(add) > 1000 and pdd == add  # (SH-ADD's differ in 1615 of 1680 at 30 rad/s)
+
+
 @pytest.mark.timeout(900)
-@pytest.mark.parametrize("name", NEW_LAWS)
+@pytest.mark.parametrize("name", [n for n in NEW_LAWS if n != "pdd"])  # pdd: the test above
 def test_graph_matches_the_ideal_engine(name, ros_context):
     """The controller node computes each law from measured signals (z, zt, vr, x1' of
     ``v1_source``); the graph at 1 kHz matches the ideal engine at 8.16 and 30 rad/s:
