@@ -37,3 +37,27 @@ def ros_context():
         yield ctx
     finally:
         rclpy.try_shutdown(context=ctx)
+
+
+@pytest.fixture(scope="session")
+def finding_inputs() -> dict:
+    """Every input of ``saq_sweep.offline.findings`` (name -> computed value), once per
+    session for test_findings.py and test_findings_table.py (they need the same keys;
+    each computed them serially: the slowest setup of the suite).  The ideal-engine keys
+    are spread over the CPUs with ``fork_map``, largest cost first, as ``saq figures``
+    does; the node-graph key (``GraphRigKey``: rclpy, DDS threads) runs here, not in a
+    forked child."""
+    from saq_sweep.forkmap import fork_map
+    from saq_sweep.offline.findings import GraphRigKey, required_inputs
+
+    keys = required_inputs()
+    graph = [n for n, k in keys.items() if isinstance(k, GraphRigKey)]
+    ideal = sorted((n for n in keys if n not in graph), key=lambda n: -keys[n].cost())
+    values = fork_map(_compute_key, [keys[n] for n in ideal], jobs=os.cpu_count() or 1)
+    out = dict(zip(ideal, values))
+    out.update({n: keys[n].compute() for n in graph})
+    return out
+
+
+def _compute_key(key):
+    return key.compute()

@@ -12,56 +12,48 @@ from saq_sweep.offline.figures import Curve, HistoryKey, SweepKey, params_for, p
 
 pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
 
-_cache: dict[str, object] = {}
+@pytest.fixture
+def run(finding_inputs):
+    """``run(F.f_x)``: the finding computed from the session's inputs (conftest.py)."""
+    return lambda fn: fn({n: finding_inputs[n] for n in fn.needs})
 
 
-def _inputs(*names: str) -> dict[str, object]:
-    missing = [n for n in names if n not in _cache]
-    if missing:
-        _cache.update(F.compute_inputs(missing))
-    return {n: _cache[n] for n in names}
-
-
-def _run(fn) -> F.Finding:
-    return fn(_inputs(*fn.needs))
-
-
-def test_lockup_types_1_and_3_at_low_frequency() -> None:
-    f = _run(F.f_lockup)
+def test_lockup_types_1_and_3_at_low_frequency(run) -> None:
+    f = run(F.f_lockup)
     assert f.verdict == "agrees"
     assert f.numbers["t1 lock-up fraction @ω/ω1=0.5"] > 0
     assert f.numbers["t3 lock-up fraction @ω/ω1=0.5"] > 0
     assert f.numbers["t1 lock-up fraction @ω/ω1=5"] == 0  # "at higher frequencies ... does not lock-up"
 
 
-def test_type1_condition_positive_most_of_period_at_high_frequency() -> None:
-    f = _run(F.f_type1_phi)
+def test_type1_condition_positive_most_of_period_at_high_frequency(run) -> None:
+    f = run(F.f_type1_phi)
     assert f.verdict == "agrees"
     assert f.numbers["fraction of period with Φ>0 @ω/ω1=5"] > 0.8
 
 
-def test_type3_switches_every_period_and_zero_acceleration_when_on() -> None:
-    f = _run(F.f_type3_phi)
+def test_type3_switches_every_period_and_zero_acceleration_when_on(run) -> None:
+    f = run(F.f_type3_phi)
     assert f.verdict == "agrees"
 
 
-def test_type1_best_at_sprung_mass_frequency() -> None:
-    assert _run(F.f_type1_best_n1).verdict == "agrees"
+def test_type1_best_at_sprung_mass_frequency(run) -> None:
+    assert run(F.f_type1_best_n1).verdict == "agrees"
 
 
-def test_type1_and_type2star_better_than_passive_at_wn1_worse_at_wn2() -> None:
-    inp = _inputs("probe_p025", "probe_t1", "probe_t2s")
+def test_type1_and_type2star_better_than_passive_at_wn1_worse_at_wn2(finding_inputs) -> None:
+    inp = {n: finding_inputs[n] for n in ("probe_p025", "probe_t1", "probe_t2s")}
     for k in ("probe_t1", "probe_t2s"):
         assert F._band(inp[k], "n1") < F._band(inp["probe_p025"], "n1")
         assert F._band(inp[k], "n2") > F._band(inp["probe_p025"], "n2")
 
 
-def test_type3_best_between_natural_frequencies() -> None:
-    assert _run(F.f_type3_best_mid).verdict == "agrees"
+def test_type3_best_between_natural_frequencies(run) -> None:
+    assert run(F.f_type3_best_mid).verdict == "agrees"
 
 
-def test_tire_deflection_types_1_and_3_inferior_low_and_at_wheel_hop() -> None:
-    f = _run(F.f_tire)
+def test_tire_deflection_types_1_and_3_inferior_low_and_at_wheel_hop(run) -> None:
+    f = run(F.f_tire)
     for name in ("type 1", "type 3"):
         assert f.numbers[f"{name} / passive T_tire below ω_n1"] > 1.0
         assert f.numbers[f"{name} / passive T_tire at ω_n2"] > 1.0

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from saq_sweep.offline.findings import compute_findings, compute_inputs, required_inputs
+from saq_sweep.offline.findings import compute_findings
 
 EXPECTED = {
     "lockup": "agrees",
@@ -38,9 +38,8 @@ EXPECTED = {
 
 
 @pytest.fixture(scope="module")
-def findings():
-    inputs = compute_inputs(list(required_inputs()))
-    return {f.id: f for f in compute_findings(inputs)}
+def findings(finding_inputs):
+    return {f.id: f for f in compute_findings(finding_inputs)}
 
 
 @pytest.mark.timeout(1200)
