@@ -207,7 +207,7 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(serial_run, tmp_path):
     while time.monotonic() < deadline and proc.poll() is None:
         if csv_path.is_file() and csv_path.read_text().count("\n") >= 4:  # header + 3 designs
             break
-        time.sleep(0.02)
+        time.sleep(0.02)  # poll interval of the condition wait above (deadline 120 s)
     assert proc.poll() is None, "the search ended before it could be killed"
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)

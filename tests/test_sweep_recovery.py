@@ -49,7 +49,7 @@ def wait_for(cond, timeout: float, what: str, proc: subprocess.Popen | None = No
             pytest.fail(f"process ended (rc {proc.returncode}) before {what}: {proc.stderr.read()[-2000:]}")
         if time.monotonic() > deadline:
             pytest.fail(f"timed out after {timeout:g} s waiting for {what}")
-        time.sleep(0.005)
+        time.sleep(0.005)  # poll interval of a condition wait (deadline: timeout)
 
 
 def kill_after_rows(args: list[str], out: Path, rows: int, timeout: float = 240.0) -> list[str]:
