@@ -188,14 +188,34 @@ BAD_CASES = {
 }
 
 
+def saq_in_process(*args: str) -> subprocess.CompletedProcess:
+    """``saq`` run by its ``main`` in this process: the exit status and the stdout/stderr
+    the console script would give (``python -m saq_sweep.cli`` is ``SystemExit(main())``),
+    without an interpreter start per case; an exception main does not turn into its one
+    line fails the test here.  The real process' exit status 2 is checked by
+    test_existing_nonempty_out_is_refused_and_untouched."""
+    import contextlib
+    import io
+
+    from saq_sweep.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = main(list(args))
+        except SystemExit as exc:  # argparse's own exit, if any
+            rc = exc.code if isinstance(exc.code, int) else 1
+    return subprocess.CompletedProcess(["saq", *args], rc, out.getvalue(), err.getvalue())
+
+
 @pytest.mark.parametrize("case", list(BAD_CASES))
 def test_bad_input_one_line_error_nothing_written(tmp_path, case):
     """Bad input: one line on stderr naming the parameter, exit status 2 (the contract of
     ``saq <cmd>: error: <param>: <problem>``), no traceback, and nothing written (the
-    --out folder is not created)."""
+    --out folder is not created).  In process (saq_in_process)."""
     build, word = BAD_CASES[case]
     out = tmp_path / "out"
-    proc = saq(*build(tmp_path), "--out", str(out))
+    proc = saq_in_process(*build(tmp_path), "--out", str(out))
     assert proc.returncode == 2, (case, proc.returncode, proc.stderr)
     assert "Traceback" not in proc.stderr, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
