@@ -48,7 +48,8 @@ OMEGAS = [1.0, 3.0, W1, 15.0, 35.0, P.omega2_rad_s, 1.001 * WN[1], 150.0]
 @pytest.mark.parametrize("name", ["type1", "type2star", "type3", "type4"])
 def test_grid_convergence_exact_zero_finder(name):
     """(a) With the exact zero finder the result does not depend on the grid: doubling
-    the number of steps per period changes no T by more than 1e-5 (relative), at eight
+    the number of steps per period changes no T by more than 1e-10 (relative; observed
+    <= 8.6e-12, type 3; types 1, 2*, 4 <= 7.7e-13), at eight
     frequencies from 1 to 150 rad/s including w1 = 8.165 rad/s and the wheel-hop region
     (w2 = sqrt(K2/m2) = 66.7 rad/s and 1.001 x the coupled 69.96 rad/s).  Laws at their
     Fig. 3.25 / Fig. 4.4 default gains."""
@@ -63,7 +64,7 @@ def test_grid_convergence_exact_zero_finder(name):
             continue
         checked += 1
         e = max_rel(a, b)
-        assert e <= 1e-5, f"{name} w={w:.4g}: n={n0} vs {2 * n0} steps change T by {e:.2e}"
+        assert e <= 1e-10, f"{name} w={w:.4g}: n={n0} vs {2 * n0} steps change T by {e:.2e}"
     assert checked == len(OMEGAS), f"{name}: only {checked}/{len(OMEGAS)} frequencies converged"
 
 
@@ -74,7 +75,9 @@ def test_grid_convergence_exact_zero_finder(name):
 def test_positive_homogeneity_in_amplitude(name):
     """(b) Every law with linear dampers is positively homogeneous of degree one
     (Eqs. 2.7-2.12: scaling the input scales every state, the condition functions keep
-    their signs), so T at A = 1 mm and A = 50 mm agree within 1e-6.  Type 2 chatters
+    their signs), so T at A = 1 mm and A = 50 mm agree within 3e-10 (observed <= 3.2e-11,
+    type 3 at 1 rad/s; 1.5e-11 at 3 rad/s) and the lock-up fractions within 1e-11
+    (observed <= 1.6e-12).  Type 2 chatters
     above ~10 rad/s (the on-off law slides on x1' = 0): both amplitudes must then report
     the same status."""
     lw = law(name)
@@ -86,8 +89,8 @@ def test_positive_homogeneity_in_amplitude(name):
         if a.status == "converged":
             n_conv += 1
             e = max_rel(a, b)
-            assert e <= 1e-6, f"{name} w={w:.4g}: A=1 mm vs 50 mm differ by {e:.2e}"
-            assert a.lockup_fraction == pytest.approx(b.lockup_fraction, rel=1e-6, abs=1e-9)
+            assert e <= 3e-10, f"{name} w={w:.4g}: A=1 mm vs 50 mm differ by {e:.2e}"
+            assert a.lockup_fraction == pytest.approx(b.lockup_fraction, rel=1e-10, abs=1e-11)
     assert n_conv >= 3
 
 
@@ -266,9 +269,10 @@ def test_type1_lockup_and_breakaway_force():
     Lock holds while the demanded force F_d** can produce it, and breaks away when
     |H| reaches |F_d**|.  SAQ evaluates F_d** as the CURRENT demanded force c x1' (the
     Filippov limit of the law at vr -> 0; the thesis wording "damper force at the instant
-    of lock-up" is read this way).  Asserted: lock intervals exist; |vr| <= 1e-9 m/s
-    inside them; F_d = -H there; |H| <= |c x1'| inside; at each breakaway -H equals
-    c x1' within 1e-6 relative.
+    of lock-up" is read this way).  Asserted: lock intervals exist; |vr| <= 5e-15 m/s
+    inside them (observed 4.2e-16); F_d = -H there within 3e-14 of the force scale
+    (observed 2.3e-15); |H| <= |c x1'| inside; at each breakaway -H equals c x1' within
+    3e-14 relative (observed 3.1e-15).
     """
     lw = law("type1", zeta=0.707)
     c = lw.c_Ns_m
@@ -278,13 +282,13 @@ def test_type1_lockup_and_breakaway_force():
     L = h.locked
     frac = float(np.mean(L))
     assert 0.0 < frac < 1.0 and r.lockup_fraction > 0.0
-    assert np.max(np.abs(h.vr_m_s[L])) <= 1e-9
+    assert np.max(np.abs(h.vr_m_s[L])) <= 5e-15
     x2dd = P.k2_N_m * (h.x3_m - h.x2_m) / (P.m1_kg + P.m2_kg)
     hold = P.m1_kg * x2dd + P.k1_N_m * (h.x1_m - h.x2_m)
     demand = c * h.x1dot_m_s
     fscale = float(np.max(np.abs(demand)))
     # Inside lock: the damper supplies exactly the holding force, which the law can produce.
-    assert np.max(np.abs(h.fd_N[L] + hold[L])) <= 1e-6 * fscale
+    assert np.max(np.abs(h.fd_N[L] + hold[L])) <= 3e-14 * fscale
     assert np.all(np.abs(hold[L]) <= np.abs(demand[L]) * (1 + 1e-9) + 1e-9 * fscale)
     assert np.all(h.fd_N[L] * demand[L] >= -1e-9 * fscale**2)  # between 0 and c x1'
     # Breakaways: last locked sample before an unlocked one (one-sided limits share t).
@@ -297,7 +301,7 @@ def test_type1_lockup_and_breakaway_force():
         err = abs(-hold[i] - demand[i]) / abs(demand[i])
         print(f"  breakaway t={h.t_s[i]:.6f} s: holding force H={hold[i]:+.6f} N, c x1'={demand[i]:+.6f} N, "
               f"rel err {err:.2e}")
-        assert err <= 1e-6, (h.t_s[i], hold[i], demand[i])
+        assert err <= 3e-14, (h.t_s[i], hold[i], demand[i])
         assert abs(h.t_s[i + 1] - h.t_s[i]) <= 1e-12  # breakaway is an exact event instant
     for i in entries:
         # Lock is entered at vr = 0 with the holding force inside the law's range.

@@ -74,24 +74,24 @@ def test_forty_frequency_sweep_converges_or_says_why():
 
 
 def test_grid_convergence_exact_zero_finder():
-    """Doubling the steps per period changes no T by more than 1e-5."""
+    """Doubling the steps per period changes no T by more than 2e-10 (observed <= 2.1e-11)."""
     lw = groundhook()
     for w in OMEGAS:
         n0 = QuarterCarSystem(P, lw, w, 0.01).n_steps
         a = steady_state(P, lw, w, 0.01)
         b = steady_state(P, lw, w, 0.01, steps_per_period=2 * n0)
         assert a.status == b.status == "converged", (w, a.reason, b.reason)
-        assert max_rel(a, b) <= 1e-5, w
+        assert max_rel(a, b) <= 2e-10, (w, max_rel(a, b))
 
 
 def test_positive_homogeneity_in_amplitude():
-    """Linear in the state: T at A = 1 mm and 50 mm agree within 1e-6."""
+    """Linear in the state: T at A = 1 mm and 50 mm agree within 5e-10 (observed <= 6.4e-11)."""
     lw = groundhook()
     for w in OMEGAS:
         a = steady_state(P, lw, w, 0.001)
         b = steady_state(P, lw, w, 0.05)
         assert a.status == b.status == "converged", w
-        assert max_rel(a, b) <= 1e-6, w
+        assert max_rel(a, b) <= 5e-10, (w, max_rel(a, b))
 
 
 def test_newton_result_is_the_from_rest_steady_state():
@@ -149,7 +149,8 @@ def test_friction_is_refused_on_its_surface():
 @pytest.mark.timeout(600)
 def test_graph_controller_computes_it_from_measured_signals(ros_context):
     """The controller node takes x2' = x1' - vr (the plant's x1' and the LVT) and the
-    graph at 1 kHz matches the ideal engine within 2 % at 15 and 30 rad/s."""
+    graph at 1 kHz matches the ideal engine within 1 % at 15 and 30 rad/s (observed
+    1.7e-3 and 3.0e-3, T_acc: the held force)."""
     from saq_sweep.graph import run_graph
 
     choice = LawChoice.of("groundhook")
@@ -158,7 +159,7 @@ def test_graph_controller_computes_it_from_measured_signals(ros_context):
     for g in run.results:
         ideal = steady_state(P, lw, g.omega_rad_s, 0.01)
         assert ideal.converged and g.converged, (g.omega_rad_s, g.status, g.reason)
-        assert max_rel(g, ideal) < 0.02, (g.omega_rad_s, max_rel(g, ideal))
+        assert max_rel(g, ideal) < 0.01, (g.omega_rad_s, max_rel(g, ideal))
 
 
 def test_no_steady_state_at_the_body_resonance_from_rest():

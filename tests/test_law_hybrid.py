@@ -44,14 +44,14 @@ def test_stages_clip_each_part_by_its_own_condition():
 @pytest.mark.parametrize("w", OMEGAS)
 def test_blend_one_is_type1_and_blend_zero_is_groundhook(w):
     """B = 1 equals sky-hook type 1 (Eq. 2.9) and B = 0 the groundhook, with the same zeta,
-    within 1e-9 (observed <= 5e-14 and <= 5e-12), with the same status where either
+    within 1e-12 (observed <= 3.5e-14 and <= 7.2e-14), with the same status where either
     does not converge."""
     for blend, other in ((1.0, "type1"), (0.0, "groundhook")):
         a = steady_state(P, law("hybrid", blend=blend), w, 0.01)
         b = steady_state(P, law(other), w, 0.01)
         assert a.status == b.status, (blend, w, a.status, b.status)
         if a.converged:
-            assert max_rel(a, b) <= 1e-9, (blend, w, max_rel(a, b))
+            assert max_rel(a, b) <= 1e-12, (blend, w, max_rel(a, b))
 
 
 def test_forty_frequency_sweep_converges_or_says_why():
@@ -74,7 +74,8 @@ def test_grid_convergence_and_homogeneity():
         b = steady_state(P, h, w, 0.01, steps_per_period=2 * n0)
         c = steady_state(P, h, w, 0.05)
         assert a.converged and b.converged and c.converged, w
-        assert max_rel(a, b) <= 1e-5 and max_rel(a, c) <= 1e-6, w
+        # observed: grid 1.3e-14, 10 mm vs 50 mm 1.4e-13 (round-off)
+        assert max_rel(a, b) <= 2e-13 and max_rel(a, c) <= 1e-12, (w, max_rel(a, b), max_rel(a, c))
 
 
 @pytest.mark.parametrize("blend", [0.25, 0.5, 0.75])
@@ -106,8 +107,8 @@ def test_graph_matches_the_ideal_engine(ros_context):
     """Both parts can act at once, one on each side of vr = 0: the controller sends the
     pair (F+, F-) (``Law.side_forces``, mode FORCE_PAIR) and the plant's valve delivers
     F+ while vr > 0, F- while vr < 0 and locks in between.  The graph at 1 kHz matches
-    the ideal engine within 1 % at 8.16 and 30 rad/s (the issue's bar is 2 %; observed
-    at the time of writing 1.6e-4 and 5.0e-3, T_acc at 30 rad/s: the held forces)."""
+    the ideal engine within 2 % at 8.16 and 30 rad/s (observed 1.6e-4 and 5.0e-3, T_acc
+    at 30 rad/s: the held forces; the former 1 % bar was only 2x that)."""
     from saq_sweep.graph import run_graph
 
     choice = LawChoice.of("hybrid")
@@ -117,7 +118,7 @@ def test_graph_matches_the_ideal_engine(ros_context):
         ideal = steady_state(P, law, g.omega_rad_s, 0.01)
         assert ideal.converged and g.converged, (g.omega_rad_s, g.status, g.reason)
         rel = max(abs(getattr(g, k) - getattr(ideal, k)) / getattr(ideal, k) for k in ("T_acc", "T_susp", "T_tire"))
-        assert rel < 0.01, (g.omega_rad_s, rel)
+        assert rel < 0.02, (g.omega_rad_s, rel)
 
 
 def test_side_forces_are_the_two_stages_at_the_sample():
