@@ -95,8 +95,10 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
     from rclpy.parameter import Parameter
     from saq_controller.node import ControllerNode
     from saq_plant.node import PlantNode
-    from saq_plant.protocol import MEASUREMENT_CHANNELS, TOPIC_IMU, TOPIC_MEASUREMENTS
+    from saq_plant.protocol import MEASUREMENT_CHANNELS, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_MEASUREMENTS
+    from saq_plant.ros_support import excitation_qos
     from sensor_msgs.msg import Imu, JointState
+    from std_msgs.msg import Float64MultiArray
 
     plant = PlantNode(context=ros_context, parameter_overrides=[
         Parameter("preset", value="rig"), Parameter("failsafe_timeout_s", value=0.3),
@@ -113,6 +115,10 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
 
     probe = plant.create_subscription(Imu, TOPIC_IMU, lambda m: got.__setitem__("imu", got["imu"] + 1), 10)
     probe2 = plant.create_subscription(JointState, TOPIC_MEASUREMENTS, on_meas, 100)
+    # a schedule (the plant holds without one): segment 0 at 0.1 rad/s, whose first
+    # window (62.8 s of sim time) the test does not reach: no sweep needs to answer
+    shaker = plant.create_publisher(Float64MultiArray, TOPIC_EXCITATION, excitation_qos())
+    shaker.publish(Float64MultiArray(data=[0.1, 1e-4, 0.0, 0.0]))
     ex = EventsExecutor(context=ros_context)
     ex.add_node(plant)
     ex.add_node(ctl)
@@ -145,6 +151,7 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
         ctl.destroy_node()
         plant.destroy_subscription(probe)
         plant.destroy_subscription(probe2)
+        plant.destroy_publisher(shaker)
         plant.destroy_node()
 
 

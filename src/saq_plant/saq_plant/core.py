@@ -42,6 +42,7 @@ class PlantConfig:
     failsafe_timeout_s: float = 0.5
     republish_s: float = 0.05
     publish_every: int = 10
+    real_time_factor: float = 0.0  # 0: lockstep as fast as possible; r > 0: paced (saq_plant.pacing)
 
     def __post_init__(self) -> None:
         if self.damper_model not in DAMPER_MODELS:
@@ -56,6 +57,8 @@ class PlantConfig:
             raise ParameterError(f"switch_time_s: must be >= 0 (got {self.switch_time_s!r})")
         if int(self.publish_every) < 1:
             raise ParameterError(f"publish_every: must be >= 1 (got {self.publish_every!r})")
+        if not (self.real_time_factor >= 0.0 and math.isfinite(self.real_time_factor)):
+            raise ParameterError(f"real_time_factor: must be >= 0 (got {self.real_time_factor!r})")
 
     @property
     def switch_steps(self) -> int:
@@ -77,7 +80,8 @@ class PlantConfig:
                 "integration_step_s": float(self.integration_step_s), "control_period_s": float(self.control_period_s),
                 "switch_time_s": float(self.switch_time_s), "failsafe_mode": self.failsafe_mode,
                 "failsafe_zeta": float(self.failsafe_zeta), "failsafe_timeout_s": float(self.failsafe_timeout_s),
-                "republish_s": float(self.republish_s), "publish_every": int(self.publish_every)}
+                "republish_s": float(self.republish_s), "publish_every": int(self.publish_every),
+                "real_time_factor": float(self.real_time_factor)}
 
     def failsafe_command(self) -> DamperCommand:
         if self.failsafe_mode == "passive":
@@ -109,6 +113,7 @@ class PlantConfig:
             failsafe_timeout_s=float(values.get("failsafe_timeout_s", 0.5)),
             republish_s=float(values.get("republish_s", 0.05)),
             publish_every=int(values.get("publish_every", 10)),
+            real_time_factor=float(values.get("real_time_factor", 0.0)),
         )
 
 

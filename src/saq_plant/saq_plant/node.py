@@ -53,6 +53,24 @@ Fail-safe: once a controller has answered, a command that does not arrive within
 a viscous coefficient 2 zeta m1 w1 with ``failsafe_zeta``), logs it once, and keeps
 advancing sim time on a wall-clock timer (one control period per timer tick, i.e. about
 real time).  A command answering the current step resumes lockstep control (logged once).
+
+No schedule, no motion: while no excitation drives the plant (before the first
+``/saq/excitation`` message, and after the sweep's stop message, segment index -1) it
+holds sim time -- the controller's answer is kept and served when a schedule starts --
+and only re-sends its measurements every ``republish_s``, so an idle plant and
+controller cost almost nothing (measured in benchmarks/check_realtime.py).  Fail-safe
+does not apply while the plant holds.
+
+Real-time pacing (``real_time_factor`` r; ``saq_plant.pacing``): 0, the default, is the
+lockstep as fast as possible.  With r > 0 the plant publishes control period k no
+earlier than its release time on the wall clock, so sim time advances at r times wall
+time (1.0: live viewing, hardware in the loop).  The step is integrated when the
+command arrives; a steady-clock timer ticking every dt / r only releases (publishes)
+the integrated period when it is due.  Late periods (released after the next period's
+release time) are counted, and ``/diagnostics`` (``saq_plant.protocol.TOPIC_DIAGNOSTICS``)
+carries a ``diagnostic_msgs/DiagnosticArray`` about once a second: one status named
+``saq_plant.pacing.DIAGNOSTIC_NAME``, level WARN when periods were late since the last
+report, with the values of ``saq_plant.pacing.DIAGNOSTIC_KEYS``.
 """
 
 from __future__ import annotations
@@ -60,6 +78,9 @@ from __future__ import annotations
 import time
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock as RclClock
+from rclpy.clock import ClockType
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -69,10 +90,12 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from .cdr import FixedLayout, read_float64_array
 from .core import CommandDecoder, PlantConfig, PlantCore
 from .model.engine import V1, V2, X1, X2
+from .core import WindowReport
 from .model.stepper import DamperCommand
+from .pacing import DIAGNOSTIC_NAME, Pacer
 from .protocol import (
     JOINT_NAMES, MEASUREMENT_CHANNELS, PERIOD_PEAKS_FIELDS, PERIOD_PEAKS_LABEL, TOPIC_CLOCK, TOPIC_DAMPER_CMD,
-    TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS, RoadExcitation,
+    TOPIC_DIAGNOSTICS, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS, RoadExcitation,
     decode_road_excitation)
 from .ros_support import RecorderTap, declare_and_read, excitation_qos, lockstep_qos, raw_sender, run_node
 
@@ -100,7 +123,12 @@ PLANT_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
     "publish_every": (int, 10, f"publish {TOPIC_CLOCK}, {TOPIC_IMU}, {TOPIC_JOINT_STATES} every N control periods "
                       f"(1 = every period); {TOPIC_MEASUREMENTS} and {TOPIC_PERIOD_PEAKS} are never decimated",
                       (1, 1000000)),
+    "real_time_factor": (float, 0.0, "sim seconds per wall second: 0 = lockstep as fast as possible; r > 0 = paced "
+                         f"(1.0: wall clock), late periods reported on {TOPIC_DIAGNOSTICS}", (0.0, 100.0)),
 }
+
+#: Seconds between two pacing reports on ``/diagnostics`` (about 1 Hz, as REP 107's updaters).
+DIAGNOSTICS_PERIOD_S = 1.0
 
 
 class PlantNode(Node):
@@ -155,11 +183,26 @@ class PlantNode(Node):
         period = min(self.config.republish_s, self.config.failsafe_timeout_s / 4.0, 0.05)
         self._watchdog = self.create_timer(period, self._on_watchdog)
         self._failsafe_timer = None
+        # Pacing (real_time_factor > 0): the integrated period waits for its release time;
+        # the timer runs on the steady clock (that of time.monotonic) and on the anchor's
+        # phase (reset when pacing restarts), and is cancelled while the plant holds.
+        self._pacer: Pacer | None = None
+        self._release_pending = False
+        self._pending_rep: WindowReport | None = None
+        self._release_timer = None
+        if self.config.real_time_factor > 0.0:
+            self._pacer = Pacer(self.config.real_time_factor, self.config.control_period_s)
+            steady = RclClock(clock_type=ClockType.STEADY_TIME)
+            self._release_timer = self.create_timer(self._pacer.wall_period_s, self._on_release_tick, clock=steady,
+                                                    autostart=False)
+            self._pub_diag = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, 10)
+            self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics, clock=steady)
         self._publish(full=True)
         self.get_logger().info(
             f"plant {self.config.params.name}: dt={self.config.control_period_s:g} s, "
             f"switch time {self.config.switch_time_s:g} s, fail-safe {self.config.failsafe_mode} "
-            f"after {self.config.failsafe_timeout_s:g} s")
+            f"after {self.config.failsafe_timeout_s:g} s"
+            + (f", paced at {self.config.real_time_factor:g} x wall time" if self._pacer is not None else ""))
 
     # -- publishing -------------------------------------------------------------
     def _publish(self, *, full: bool | None = None, lockstep: bool = True) -> None:
@@ -191,17 +234,27 @@ class PlantNode(Node):
         data = read_float64_array(raw)
         if len(data) < 4 or int(data[3]) != self.core.stamp_ns:
             return  # stale or duplicate
-        if self._waiting_sweep:
-            # The sweep holds the plant at a window boundary: keep the answer and step as
-            # soon as the sweep has decided (``_on_excitation``), not at the next re-send.
+        if self._waiting_sweep or self._holding():
+            # The sweep holds the plant at a window boundary (or no schedule drives it):
+            # keep the answer and step as soon as the sweep has decided (a schedule has
+            # started; ``_on_excitation``), not at the next re-send.
             self._held_cmd = data
+            if not self._waiting_sweep and self._pacer is not None and self._pacer.anchored:
+                self._pacer.stop()  # sim time stops: pacing restarts with the schedule
+                self._release_timer.cancel()
             return
         self._on_cmd_data(data)
+
+    def _holding(self) -> bool:
+        """No excitation drives the plant (none yet, or the sweep's stop): sim time holds."""
+        return self.core.segment_index < 0 and self._pending_segment is None and self.core.road is None
 
     def _on_cmd_data(self, data: tuple[float, ...]) -> None:
         cmd, switch = self._decode(data)
         if self.in_failsafe:
             self.in_failsafe = False
+            if self._failsafe_timer is not None:
+                self._failsafe_timer.cancel()  # an idle 1 kHz timer is not free
             self.get_logger().info(f"commands back at t={self.core.stamp_ns * 1e-9:.3f} s: control resumed")
         if not self._controlled:
             self._controlled = True
@@ -217,10 +270,34 @@ class PlantNode(Node):
                 # the state topics again (the last at a stamp is the state there; the
                 # controller's answer does not change, every measurement is a difference).
                 self._publish(full=True, lockstep=False)
+        k0 = self.core.k
         rep = self.core.advance(cmd, failsafe=failsafe, switch=switch)
         self._last_progress = time.monotonic()
         if rep is not None:
             self._waiting_sweep = True
+        pacer = self._pacer
+        if pacer is not None:
+            if not pacer.anchored:  # the first step (after a hold): period k0 is released now
+                self._release_timer.reset()  # ticks from here: the anchor's phase
+                pacer.restart(k0, time.monotonic())
+            if not pacer.due(self.core.k, time.monotonic()):
+                self._release_pending, self._pending_rep = True, rep  # the timer releases it
+                return
+        self._release(rep)
+
+    def _on_release_tick(self) -> None:
+        """The pacing timer: publish the integrated period once it is due (no physics here)."""
+        if self._release_pending and self._pacer is not None and self._pacer.due(self.core.k, time.monotonic()):
+            self._release(self._pending_rep)
+
+    def _release(self, rep: WindowReport | None) -> None:
+        """Publish the period just integrated (and its window report): the controller's
+        (and the sweep's) turn."""
+        self._release_pending, self._pending_rep = False, None
+        if self._pacer is not None:
+            now = time.monotonic()
+            self._pacer.started(self.core.k, now)
+            self._last_progress = now  # the controller's time to answer starts at the release
         try:
             self._publish()
             if rep is not None:
@@ -275,6 +352,8 @@ class PlantNode(Node):
             self._on_cmd_data(held)
 
     def _on_watchdog(self) -> None:
+        if self._release_pending:
+            return  # a paced period waits for its release time: nobody can be late yet
         now = time.monotonic()
         idle = now - self._last_progress
         if self._waiting_sweep:
@@ -294,7 +373,7 @@ class PlantNode(Node):
                 self._last_progress = now
                 self._serve_held()
             return
-        if self._controlled and not self.in_failsafe and idle > self.config.failsafe_timeout_s:
+        if self._controlled and not self.in_failsafe and idle > self.config.failsafe_timeout_s and not self._holding():
             self.in_failsafe = True
             self.failsafe_entries += 1
             if self.failsafe_entries == 1:
@@ -303,6 +382,8 @@ class PlantNode(Node):
                     f"t={self.core.stamp_ns * 1e-9:.3f} s: FAIL-SAFE damper '{self.config.failsafe_mode}', sim time goes on")
             if self._failsafe_timer is None:
                 self._failsafe_timer = self.create_timer(self.config.control_period_s, self._on_failsafe_tick)
+            else:
+                self._failsafe_timer.reset()
         if now - self._last_publish > self.config.republish_s and not self.in_failsafe:
             try:
                 self._publish()  # re-send the unanswered measurements (discovery, lost controller)
@@ -311,8 +392,29 @@ class PlantNode(Node):
                     raise
 
     def _on_failsafe_tick(self) -> None:
-        if self.in_failsafe and not self._waiting_sweep:
+        if self.in_failsafe and not self._waiting_sweep and not self._release_pending and not self._holding():
             self._step(self._failsafe_cmd, failsafe=True)
+
+    def _on_diagnostics(self) -> None:
+        """The pacing report on ``/diagnostics`` (``saq_plant.pacing.DIAGNOSTIC_KEYS``)."""
+        if self._pacer is None:
+            return
+        stamp_ns = self.core.stamp_ns
+        values = self._pacer.status(stamp_ns * 1e-9)
+        late = int(values["late_since_last_report"])
+        st = DiagnosticStatus(name=DIAGNOSTIC_NAME, hardware_id=self.get_name(),
+                              level=DiagnosticStatus.WARN if late else DiagnosticStatus.OK,
+                              message=(f"{late} late periods since the last report (worst "
+                                       f"{values['worst_lateness_s'] * 1e3:.3f} ms so far)") if late else
+                              f"on time at {self._pacer.factor:g} x wall time",
+                              values=[KeyValue(key=k, value=repr(float(v))) for k, v in values.items()])
+        msg = DiagnosticArray(status=[st])
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        try:
+            self._pub_diag.publish(msg)
+        except RCLError:
+            if self.context.ok():
+                raise
 
 
 def main(args: list[str] | None = None) -> int:

@@ -111,7 +111,7 @@ from typing import NamedTuple
 
 __all__ = [
     "TOPIC_CLOCK", "TOPIC_JOINT_STATES", "TOPIC_IMU", "TOPIC_MEASUREMENTS", "TOPIC_DAMPER_CMD",
-    "TOPIC_EXCITATION", "TOPIC_SEGMENT", "TOPIC_PERIOD_PEAKS", "CLOCK", "JOINT_STATE", "IMU",
+    "TOPIC_EXCITATION", "TOPIC_SEGMENT", "TOPIC_PERIOD_PEAKS", "TOPIC_DIAGNOSTICS", "CLOCK", "JOINT_STATE", "IMU",
     "FLOAT64_ARRAY", "STRING", "TOPICS", "GRAPH_TOPICS", "STAMPED_TOPICS", "JOINT_NAMES",
     "MEASUREMENT_CHANNELS", "MEASUREMENT_NAMES", "DAMPER_CMD_FIELDS", "DAMPER_CMD_LABELS",
     "DAMPER_CMD_LABEL", "EXCITATION_FIELDS", "EXCITATION_LABEL", "PERIOD_PEAKS_FIELDS",
@@ -129,6 +129,10 @@ TOPIC_DAMPER_CMD = "/saq/damper_cmd"
 TOPIC_EXCITATION = "/saq/excitation"
 TOPIC_SEGMENT = "/saq/segment"
 TOPIC_PERIOD_PEAKS = "/saq/period_peaks"
+#: The paced plant's late-period report (``real_time_factor`` > 0; ``saq_plant.pacing``):
+#: the standard diagnostics topic of REP 107, so ``rqt_robot_monitor`` and the
+#: diagnostic aggregator show it.  Not recorded in bags (wall-clock facts, not the run).
+TOPIC_DIAGNOSTICS = "/diagnostics"
 
 CLOCK = "rosgraph_msgs/msg/Clock"
 JOINT_STATE = "sensor_msgs/msg/JointState"
