@@ -22,21 +22,21 @@ PREFIX = Path(sys.prefix)
 
 # package -> {lib/<pkg> executable: (module, function)}
 LIB_EXES = {
-    'saq_plant': {'plant': ('saq_plant.node', 'main')},
-    'saq_controller': {'controller': ('saq_controller.node', 'main')},
-    'saq_sweep': {'sweep': ('saq_sweep.node', 'main'),
-                  'road': ('saq_sweep.road_node', 'main'),
-                  'replay': ('saq_sweep.replay_node', 'main'),
-                  'live': ('saq_sweep.live_node', 'main')},
+    'saq_plant': {'plant': ('saq_plant.launch', 'plant')},
+    'saq_controller': {'controller': ('saq_controller.launch', 'controller')},
+    'saq_sweep': {'sweep': ('saq_sweep.launch', 'sweep'),
+                  'road': ('saq_sweep.launch', 'road'),
+                  'replay': ('saq_sweep.launch', 'replay'),
+                  'live': ('saq_sweep.launch', 'live')},
 }
 # package -> {console script: 'module:function'}
 CONSOLE_SCRIPTS = {
-    'saq_plant': {'plant': 'saq_plant.node:main'},
-    'saq_controller': {'controller': 'saq_controller.node:main'},
-    'saq_sweep': {'sweep': 'saq_sweep.node:main',
-                  'road': 'saq_sweep.road_node:main',
-                  'replay': 'saq_sweep.replay_node:main',
-                  'live': 'saq_sweep.live_node:main',
+    'saq_plant': {'plant': 'saq_plant.launch:plant'},
+    'saq_controller': {'controller': 'saq_controller.launch:controller'},
+    'saq_sweep': {'sweep': 'saq_sweep.launch:sweep',
+                  'road': 'saq_sweep.launch:road',
+                  'replay': 'saq_sweep.launch:replay',
+                  'live': 'saq_sweep.launch:live',
                   'saq': 'saq_sweep.cli:main'},
 }
 COMMON_EXEC_DEPENDS = {'rclpy', 'std_msgs', 'sensor_msgs', 'rosgraph_msgs',

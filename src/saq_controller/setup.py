@@ -24,7 +24,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'controller = saq_controller.node:main',
+            'controller = saq_controller.launch:controller',
         ],
     },
 )

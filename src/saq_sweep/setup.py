@@ -41,10 +41,10 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'sweep = saq_sweep.node:main',
-            'road = saq_sweep.road_node:main',
-            'replay = saq_sweep.replay_node:main',
-            'live = saq_sweep.live_node:main',
+            'sweep = saq_sweep.launch:sweep',
+            'road = saq_sweep.launch:road',
+            'replay = saq_sweep.launch:replay',
+            'live = saq_sweep.launch:live',
             'saq = saq_sweep.cli:main',
         ],
     },

@@ -12,7 +12,9 @@ topics: :mod:`saq_plant.protocol`; CDR reading and packing: :mod:`saq_plant.cdr`
 * :data:`RecorderTap`, :func:`raw_sender`: publishers that also hand their CDR bytes
   to an in-process recorder (``saq_sweep.graph``).
 * :func:`spin_events`, :func:`run_node`: the Jazzy run pattern of every node's
-  ``main`` (one clear line on bad parameters, quiet Ctrl-C, shutdown on every path).
+  ``main`` (one clear line on bad parameters, quiet Ctrl-C and SIGTERM, shutdown on
+  every path; a stop signal during start-up is held until the node is built,
+  ``saq_plant.launch``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Any
 
 import rclpy
 
+from saq_plant.launch import defer_stop_signals, release_stop_signals
 from saq_plant.model.params import ParameterError
 
 __all__ = [
@@ -159,6 +162,8 @@ def spin_events(node: Any, until: Any = None) -> None:
     from rclpy.experimental import EventsExecutor
     from rclpy.task import Future
 
+    if not node.context.ok():
+        return  # stopped (SIGTERM) before it spun: the executor would refuse the context
     executor = EventsExecutor(context=node.context)
     executor.add_node(node)
     never = Future() if until is None else until
@@ -176,21 +181,28 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
     ``work(node)`` runs the node (default: spin until shutdown) and may return an exit
     status; ``errors`` are further start-up exceptions reported as one line.  The Jazzy
     pattern: KeyboardInterrupt / ExternalShutdownException end quietly, the node is
-    destroyed and rclpy shut down on every path.
+    destroyed and rclpy shut down on every path.  SIGINT and SIGTERM are deferred
+    (blocked, kept pending) from here -- from the entry point's first line when it comes
+    through ``saq_plant.launch`` -- until the node is built: a stop during ``rclpy.init``
+    or the constructor (which may open a bag) is handled by the shutdown path below,
+    not in the middle of it.
     """
     from rclpy.exceptions import (
         InvalidParameterTypeException, InvalidParameterValueException, ParameterException)
     from rclpy.executors import ExternalShutdownException
 
-    rclpy.init(args=args)
+    defer_stop_signals()
     node = None
     try:
         try:
+            rclpy.init(args=args)
             node = node_factory()
         except (ParameterError, ValueError, ParameterException, InvalidParameterValueException,
                 InvalidParameterTypeException, *errors) as exc:
             print(f"{label}: error: {exc}", file=sys.stderr)
             return 2
+        finally:
+            release_stop_signals()  # a pending stop is delivered here, inside the quiet path
         status = (work or spin_events)(node)
         return int(status) if status is not None else 0
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -1,0 +1,38 @@
+"""SIGINT/SIGTERM at random moments on the three-process graph: the CI-sized version of
+``benchmarks/stress_signals.py`` (issue 15, must-show 4; ``tests/signal_stress.py``).
+
+Four seeded trials (two SIGINTs, two SIGTERMs, each to a random node at a random moment
+of its first 3 s: start-up, discovery or the running lockstep): no ``Traceback`` or
+``[FATAL]`` from any process, the signalled node exits by itself printing at most one
+line, and the sweep's bag is finalized.  About 15 s.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rclpy")
+pytestmark = pytest.mark.timeout(240)
+
+BIN = Path(sys.executable).parent
+
+
+def test_four_random_stop_signals_leave_no_traceback_and_a_finalized_bag(tmp_path):
+    from signal_stress import NODES, plan, run_trial
+
+    for exe in NODES:
+        if not (BIN / exe).exists():
+            pytest.skip(f"console script {exe} not installed")
+    trials = plan(2, 2, seed=4, max_delay_s=3.0)
+    assert sorted(t.signum for t in trials) == sorted([signal.SIGINT] * 2 + [signal.SIGTERM] * 2)
+    domain = int(os.environ["ROS_DOMAIN_ID"])
+    results = [run_trial(t, tmp_path / f"trial{t.index}", domain) for t in trials]
+    bad = [(r.trial, r.exited, r.returncode, r.lines_after, r.markers, r.bag, r.killed) for r in results if not r.ok]
+    assert not bad, bad
+    # a bag was begun in at least one trial (the sweep had started), and every one is finalized
+    assert any(r.bag.startswith("ok") for r in results)
