@@ -4,7 +4,7 @@ Each of the 40 trials starts the plant, controller and sweep console scripts, se
 one signal to a randomly chosen node at a random moment (seeded: start-up, discovery
 or the running lockstep), stops the rest with SIGINT, and checks every process's
 output for ``Traceback`` and ``[FATAL]``, that the signalled node exited by itself and
-printed at most one line, and that the bag is finalized (``tests/signal_stress.py``).
+printed its one stop line, and that the bag is finalized (``tests/signal_stress.py``).
 Bounded: each trial waits at most ``--max-delay`` s before its signal and
 ``--exit-timeout`` s for each exit, so 40 trials take at most about 40 x (6 + 2 x 15) s;
 typically ~6 s each.
@@ -45,14 +45,14 @@ def main(argv: list[str] | None = None) -> int:
     out = a.out or Path(tempfile.mkdtemp(prefix="saq_stress_"))
     trials = plan(a.n_int, a.n_term, a.seed, a.max_delay)
     print(f"# {len(trials)} trials, seed {a.seed}, domain {a.domain}, logs in {out}")
-    print(f"{'#':>3} {'signal':7} {'node':10} {'at_s':>6} {'exit':>5} {'rc':>4} {'lines':>5} {'markers':>7}  bag")
+    print(f"{'#':>3} {'signal':7} {'node':10} {'at_s':>6} {'exit':>5} {'rc':>4} {'lines':>5} {'stop':>4} {'markers':>7}  bag")
     failed = 0
     t_all = time.monotonic()
     for t in trials:
         r = run_trial(t, out / f"trial{t.index:02d}", a.domain, exit_timeout_s=a.exit_timeout)
         failed += not r.ok
         print(f"{t.index:3d} {signal.Signals(t.signum).name:7} {t.node:10} {t.delay_s:6.2f} "
-              f"{'yes' if r.exited else 'NO':>5} {str(r.returncode):>4} {r.lines_after:5d} {len(r.markers):7d}  {r.bag}"
+              f"{'yes' if r.exited else 'NO':>5} {str(r.returncode):>4} {r.lines_after:5d} {r.stop_lines:4d} {len(r.markers):7d}  {r.bag}"
               + ("" if r.ok else "  <-- FAIL") + (f" killed={r.killed}" if r.killed else ""), flush=True)
         for m in r.markers[:3]:
             print(f"      {m}")

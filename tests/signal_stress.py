@@ -7,8 +7,9 @@ and checks:
 
 * no process printed ``Traceback`` or ``[FATAL]`` (stdout and stderr, every process);
 * the signalled node exited within ``exit_timeout_s`` (never killed);
-* the signalled node printed at most one line after the signal (``ros2 run`` users see
-  one line);
+* the signalled node printed one line ``<node>: stopped by <SIGNAL>`` after the signal
+  (``ros2 run`` users see one line) and nothing else but, when the signal came while
+  it started, its own start-up log line;
 * the bag: either none was begun (the sweep was stopped before it opened one) or it is
   finalized -- no ``.<name>.partial`` directory left, ``metadata.yaml`` present, and
   ``rosbags`` (``rosbags.rosbag2.Reader``) opens it and reads every message.
@@ -51,13 +52,14 @@ class TrialResult:
     exited: bool                 # the signalled node exited within the timeout
     returncode: int | None
     lines_after: int             # lines the signalled node printed after the signal
+    stop_lines: int              # of which "<node>: stopped by <SIGNAL>"
     markers: list[str]           # "<node>: <line>" for each Traceback / [FATAL] line
     bag: str                     # "none" (never begun), "ok (<n> msgs)" or the failure
     killed: list[str]            # nodes that had to be SIGKILLed at the end
 
     @property
     def ok(self) -> bool:
-        return (self.exited and not self.markers and self.lines_after <= 1 and not self.killed
+        return (self.exited and not self.markers and self.stop_lines == 1 and self.lines_after <= 2 and not self.killed
                 and (self.bag == "none" or self.bag.startswith("ok")))
 
 
@@ -166,5 +168,7 @@ def run_trial(trial: Trial, work: Path, domain_id: int, exit_timeout_s: float = 
         for line in (work / f"{name}.log").read_text(errors="replace").splitlines():
             if any(m in line for m in _MARKERS):
                 markers.append(f"{name}: {line.strip()}")
-    after = (work / f"{trial.node}.log").read_bytes().count(b"\n") - before
-    return TrialResult(trial, exited, rc, after, markers, _check_bag(bag), killed)
+    lines = (work / f"{trial.node}.log").read_text(errors="replace").splitlines()[before:]
+    stop = f"{trial.node}: stopped by {signal.Signals(trial.signum).name}"
+    return TrialResult(trial, exited, rc, len(lines), sum(ln == stop for ln in lines), markers, _check_bag(bag),
+                       killed)

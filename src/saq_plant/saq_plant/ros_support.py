@@ -19,13 +19,15 @@ topics: :mod:`saq_plant.protocol`; CDR reading and packing: :mod:`saq_plant.cdr`
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable
 from typing import Any
 
 import rclpy
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
-from saq_plant.launch import defer_stop_signals, release_stop_signals
+from saq_plant.launch import STOP_SIGNALS, defer_stop_signals, release_stop_signals
 from saq_plant.model.params import ParameterError
 
 __all__ = [
@@ -170,6 +172,10 @@ def spin_events(node: Any, until: Any = None) -> None:
     try:
         while node.context.ok() and not never.done():
             executor.spin_until_future_complete(never, timeout_sec=0.2)
+    except _rclpy.RCLError:
+        if node.context.ok():
+            raise
+        # SIGINT/SIGTERM shut the context down between the test and the wait
     finally:
         executor.shutdown(timeout_sec=1.0)
 
@@ -185,12 +191,19 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
     (blocked, kept pending) from here -- from the entry point's first line when it comes
     through ``saq_plant.launch`` -- until the node is built: a stop during ``rclpy.init``
     or the constructor (which may open a bag) is handled by the shutdown path below,
-    not in the middle of it.
+    not in the middle of it.  Neither raises anything: rclpy's handler shuts the context
+    down (the executor returns, ``ExternalShutdownException``) and then calls the Python
+    handler installed here, which only notes the signal -- a ``KeyboardInterrupt``
+    raised at any bytecode, inside a callback, would be logged by the executor as
+    ``[FATAL] Exception in '...' callback`` with its stack.  After the node is
+    destroyed (bag finalized) one line, ``<label>: stopped by SIGINT``, goes to stderr.
     """
     from rclpy.exceptions import (
         InvalidParameterTypeException, InvalidParameterValueException, ParameterException)
     from rclpy.executors import ExternalShutdownException
 
+    stops: list[int] = []
+    previous = {s: signal.signal(s, lambda signum, _frame: stops.append(signum)) for s in STOP_SIGNALS}
     defer_stop_signals()
     node = None
     try:
@@ -211,3 +224,7 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if stops:
+            print(f"{label}: stopped by {signal.Signals(stops[0]).name}", file=sys.stderr, flush=True)

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.task import Future
@@ -59,6 +60,7 @@ from saq_plant.model.steady import SteadyState
 __all__ = ["SweepConfig", "RecordingNode", "SweepNode", "SWEEP_PARAMETERS", "main"]
 
 _RULE = WindowCriteria()  # the steady-state rule's defaults (one home: saq_sweep.windows)
+RCLError = _rclpy.RCLError
 
 SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
     "omega_start": (float, 5.0, "first frequency (rad/s)", (1e-3, 1e5)),
@@ -251,10 +253,15 @@ class RecordingNode(Node):
         return cb
 
     def _try_start(self) -> None:
-        if self._started:
+        if self._started or not self.context.ok():
             return
-        if self._pub_exc.get_subscription_count() < 1 or self._sub_peaks.get_publisher_count() < 1:
-            return  # wait for the plant (both directions matched on this side)
+        try:
+            if self._pub_exc.get_subscription_count() < 1 or self._sub_peaks.get_publisher_count() < 1:
+                return  # wait for the plant (both directions matched on this side)
+        except RCLError:
+            if self.context.ok():
+                raise
+            return  # the context was shut down (SIGINT/SIGTERM) under this callback
         self._started = True
         self._start_timer.cancel()
         self.begin()
@@ -275,15 +282,24 @@ class RecordingNode(Node):
         if not dim or dim[0].size != n or dim[0].label != label:
             self._exc.layout.dim = [MultiArrayDimension(label=label, size=n, stride=n)]
         self._exc.data = data
-        self._pub_exc.publish(self._exc)
+        self._publish_own(self._pub_exc, self._exc)
         self._record_own(TOPIC_EXCITATION, self._exc)
 
     def publish_segment(self, text: str) -> None:
         """One ``/saq/segment`` marker (recorded at the current sim time)."""
         msg = String()
         msg.data = text
-        self._pub_seg.publish(msg)
+        self._publish_own(self._pub_seg, msg)
         self._record_own(TOPIC_SEGMENT, msg)
+
+    def _publish_own(self, publisher: Any, msg: Any) -> None:
+        """``publisher.publish(msg)``; nothing once SIGINT/SIGTERM shut the context down
+        under the callback (the bag still gets the message: it was decided)."""
+        try:
+            publisher.publish(msg)
+        except RCLError:
+            if self.context.ok():
+                raise
 
     def _record_own(self, topic: str, msg: Any) -> None:
         """Write a message this node publishes straight into the bag, at the current sim time."""
