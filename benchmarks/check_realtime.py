@@ -3,7 +3,8 @@ periods reported, idle CPU measured.
 
 Starts the three node processes (console scripts: plant with ``real_time_factor``,
 controller, sweep) on one frequency that cannot become steady (``tol`` 0) and ends
-after ``min_segment_s`` = ``--seconds`` of sim time, and listens itself (one more rclpy
+after ``min_segment_s`` = ``--seconds`` + 5 s of sim time (this listener joins after
+discovery: at least ``--seconds`` of it are observed), and listens itself (one more rclpy
 node in this process) to ``/clock`` and ``/diagnostics``:
 
 * drift: sim seconds over wall seconds between the first and the last ``/clock``
@@ -133,7 +134,7 @@ def _paced_run(a: argparse.Namespace, procs: dict[str, subprocess.Popen], sweep_
     ex.add_node(node)
     sweep = subprocess.Popen(
         [str(a.bin / "sweep"), "--ros-args", "-p", f"omegas:={a.omega}", "-p", "max_periods:=2",
-         "-p", f"min_segment_s:={a.seconds}", "-p", "tol:=0.0", "-p", "block_tol:=1e-12"],
+         "-p", f"min_segment_s:={a.seconds + 5.0}", "-p", "tol:=0.0", "-p", "block_tol:=1e-12"],
         stdout=sweep_log, stderr=subprocess.STDOUT, env=env)
     try:
         deadline = time.monotonic() + 60.0

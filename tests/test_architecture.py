@@ -15,11 +15,15 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGES = ("saq_plant", "saq_controller", "saq_sweep")
-ROS_MODULES = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "rosgraph_msgs", "builtin_interfaces")
+ROS_MODULES = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "rosgraph_msgs", "builtin_interfaces",
+               "diagnostic_msgs")
 #: Packages (and their submodules) that are ROS-free by the design card: the model core,
 #: the law registry, the wire protocol and the steady-state rule are plain Python.
 ROS_FREE_PACKAGES = ("saq_plant.model", "saq_plant.core", "saq_controller.laws", "saq_plant.protocol",
-                     "saq_sweep.windows", "saq_sweep.cli.common", "saq_sweep.road_drive")
+                     "saq_sweep.windows", "saq_sweep.cli.common", "saq_sweep.road_drive",
+                     # pacing's bookkeeping; the entry points, which must import nothing heavy
+                     # before the stop signals are deferred
+                     "saq_plant.pacing", "saq_plant.launch", "saq_controller.launch", "saq_sweep.launch")
 
 
 def _modules() -> dict[str, Path]:

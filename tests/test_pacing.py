@@ -41,6 +41,7 @@ def test_release_times_due_slack_and_a_forced_late_period():
     assert p.status(0.013)["late_since_last_report"] == 0  # counted once
     p.stop()
     assert not p.anchored
+    assert p.status(0.013)["measured_factor"] == pytest.approx(3 * 0.001 / 0.011)  # kept while holding
     with pytest.raises(RuntimeError):
         p.release_time(20)
     with pytest.raises(ValueError, match="^real_time_factor"):

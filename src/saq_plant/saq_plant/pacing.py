@@ -33,8 +33,9 @@ DIAGNOSTIC_NAME = "saq_plant: real-time pacing"
 #: the target factor r; the control period on the wall clock (dt / r, s); the periods
 #: released since the node started; those of them that were late; the largest lateness
 #: start - R_k of any released period (s; 0 before the first); the late periods since
-#: the previous report; the plant's sim time (s); sim seconds per wall second since the
-#: anchor (the measured factor; 0 before the first step after an anchor).
+#: the previous report; the plant's sim time (s); sim seconds per wall second from the
+#: latest anchor to the latest release (the measured factor, kept while the plant
+#: holds; 0 before any).
 DIAGNOSTIC_KEYS = ("real_time_factor", "wall_period_s", "released_periods", "late_periods", "worst_lateness_s",
                    "late_since_last_report", "sim_time_s", "measured_factor")
 
@@ -55,6 +56,8 @@ class Pacer:
     late: int = 0
     worst_lateness_s: float = 0.0
     _late_reported: int = 0
+    _from_k: int = 0        # the latest anchor, kept after stop() for measured_factor
+    _from_s: float = 0.0
     _last_k: int = 0
     _last_s: float = 0.0
 
@@ -74,6 +77,7 @@ class Pacer:
     def restart(self, k: int, now_s: float) -> None:
         """Period ``k`` is released now: the release times count from here."""
         self.anchor_k, self.anchor_s = int(k), float(now_s)
+        self._from_k, self._from_s = int(k), float(now_s)
         self._last_k, self._last_s = int(k), float(now_s)
 
     def stop(self) -> None:
@@ -108,8 +112,8 @@ class Pacer:
         since = self.late - self._late_reported
         self._late_reported = self.late
         measured = 0.0
-        if self.anchor_s is not None and self._last_s > self.anchor_s:
-            measured = (self._last_k - self.anchor_k) * self.period_s / (self._last_s - self.anchor_s)
+        if self._last_s > self._from_s:
+            measured = (self._last_k - self._from_k) * self.period_s / (self._last_s - self._from_s)
         values = {"real_time_factor": self.factor, "wall_period_s": self.wall_period_s,
                   "released_periods": float(self.released), "late_periods": float(self.late),
                   "worst_lateness_s": self.worst_lateness_s, "late_since_last_report": float(since),
