@@ -30,7 +30,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["NODES", "Trial", "TrialResult", "plan", "run_trial", "node_env"]
+__all__ = ["NODES", "Trial", "TrialResult", "plan", "run_trial", "node_env", "check_bag"]
 
 NODES = ("plant", "controller", "sweep")
 REPO = Path(__file__).resolve().parents[1]
@@ -93,7 +93,7 @@ def _commands(bag: Path) -> dict[str, list[str]]:
     }
 
 
-def _check_bag(bag: Path) -> str:
+def check_bag(bag: Path) -> str:
     partial = [p.name for p in bag.parent.glob(f".{bag.name}.partial*")]
     if partial:
         return f"FAIL: left unfinalized ({', '.join(partial)})"
@@ -170,5 +170,5 @@ def run_trial(trial: Trial, work: Path, domain_id: int, exit_timeout_s: float = 
                 markers.append(f"{name}: {line.strip()}")
     lines = (work / f"{trial.node}.log").read_text(errors="replace").splitlines()[before:]
     stop = f"{trial.node}: stopped by {signal.Signals(trial.signum).name}"
-    return TrialResult(trial, exited, rc, len(lines), sum(ln == stop for ln in lines), markers, _check_bag(bag),
+    return TrialResult(trial, exited, rc, len(lines), sum(ln == stop for ln in lines), markers, check_bag(bag),
                        killed)

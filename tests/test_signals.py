@@ -36,3 +36,43 @@ def test_four_random_stop_signals_leave_no_traceback_and_a_finalized_bag(tmp_pat
     assert not bad, bad
     # a bag was begun in at least one trial (the sweep had started), and every one is finalized
     assert any(r.bag.startswith("ok") for r in results)
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_one_process_graph_stops_quietly_and_finalizes_its_bag(tmp_path, signum):
+    """``saq sweep --engine graph`` (the three nodes in one process, its own Context: rclpy
+    installs no signal handlers there): a stop while it records ends with "interrupted"
+    and status 130, no ``[FATAL]`` callback exception, and a finalized bag."""
+    import subprocess
+    import time
+
+    from signal_stress import node_env
+
+    exe = BIN / "saq"
+    if not exe.exists():
+        pytest.skip("console script saq not installed")
+    out = tmp_path / "run"
+    proc = subprocess.Popen([str(exe), "sweep", "--engine", "graph", "--law", "type4", "--omega", "5:20:8",
+                             "--max-periods", "100000", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=node_env(int(os.environ["ROS_DOMAIN_ID"])), start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        # recording has begun once the first frequency's row is on disk
+        while time.monotonic() < deadline and proc.poll() is None and not (
+                (out / "transmissibility.csv").exists()
+                and len((out / "transmissibility.csv").read_text().splitlines()) >= 2):
+            time.sleep(0.05)
+        assert proc.poll() is None
+        proc.send_signal(signum)
+        text, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=10)
+    assert proc.returncode == 130, text[-2000:]
+    assert "Traceback" not in text and "[FATAL]" not in text, text[-3000:]
+    assert text.rstrip().splitlines()[-1] == "saq sweep: interrupted"
+    from signal_stress import check_bag
+
+    assert check_bag(out / "bag").startswith("ok"), check_bag(out / "bag")

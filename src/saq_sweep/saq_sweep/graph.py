@@ -21,12 +21,15 @@ converged windows.
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from saq_controller.laws import LawChoice
+from saq_plant.launch import STOP_SIGNALS
 from saq_plant.model.params import QuarterCarParams, hardware_profile, switch_timing_for
 
 from .bagcompression import DEFAULT_BAG_COMPRESSION
@@ -183,7 +186,15 @@ def run_graph(
 def _spin_graph(values: dict[str, dict[str, Any]], schedule: Any, *, context: Any, timeout_s: float,
                 on_result: Callable[[Any], None] | None = None) -> GraphRun:
     """Build the graph (``build_graph``), spin it until the schedule node's ``done``, and
-    count; a fresh Context (loopback DDS) unless ``context`` is given."""
+    count; a fresh Context (loopback DDS) unless ``context`` is given.
+
+    With its own Context (``saq sweep --engine graph``, ``saq demo``) in the main thread,
+    SIGINT and SIGTERM stop the run quietly: rclpy installs no signal handlers for a
+    Context of its own, so SIGINT would raise ``KeyboardInterrupt`` inside a callback
+    (logged by the executor as ``[FATAL] Exception in '...' callback``) and SIGTERM would
+    kill the process with its bag unfinalized.  Here both only cancel the schedule's
+    Future; the executor returns, the nodes are destroyed (the bag finalized) and
+    ``KeyboardInterrupt`` is raised from here (``saq``: "interrupted", status 130)."""
     import rclpy
     from rclpy.context import Context
     from rclpy.experimental import EventsExecutor
@@ -194,9 +205,25 @@ def _spin_graph(values: dict[str, dict[str, Any]], schedule: Any, *, context: An
         ensure_loopback_dds()  # before the DDS participant exists
         rclpy.init(context=ctx)
     nodes: tuple[Any, ...] = ()
+    stops: list[int] = []
+    schedule_done: list[Any] = []  # the Future a stop signal cancels, once built
+
+    def on_stop(signum: int, _frame: Any) -> None:
+        stops.append(signum)
+        for fut in schedule_done:
+            if not fut.done():
+                fut.cancel()
+
+    quiet = own and threading.current_thread() is threading.main_thread()
+    # (a signal ignored here stays ignored: forkmap's workers leave Ctrl-C to the parent)
+    previous = {sig: signal.signal(sig, on_stop) for sig in STOP_SIGNALS
+                if quiet and signal.getsignal(sig) is not signal.SIG_IGN}
     try:
         nodes = build_graph(ctx, values, schedule)
         sweep, plant, _ = nodes
+        schedule_done.append(sweep.done)
+        if stops:
+            raise KeyboardInterrupt
         if on_result is not None:
             sweep.on_result = on_result
         ex = EventsExecutor(context=ctx)
@@ -209,6 +236,8 @@ def _spin_graph(values: dict[str, dict[str, Any]], schedule: Any, *, context: An
         t_end = time.perf_counter()
         sweep.close_bag()
         ex.shutdown(timeout_sec=1.0)
+        if stops:
+            raise KeyboardInterrupt  # the bag is finalized; the nodes go below
         if not sweep.done.done():
             raise TimeoutError(f"graph run did not finish within {timeout_s:g} s")
         t_first = plant.first_step_perf if plant.first_step_perf is not None else t0
@@ -219,6 +248,8 @@ def _spin_graph(values: dict[str, dict[str, Any]], schedule: Any, *, context: An
             n.destroy_node()
         if own:
             rclpy.try_shutdown(context=ctx)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def graph_sweep(params: QuarterCarParams, law: LawChoice, omegas: Sequence[float], amplitude_m: float, *,
