@@ -130,6 +130,12 @@ def test_paced_plant_reports_late_periods_and_keeps_the_lockstep_result(ros_cont
         assert _spin_until(ex, lambda: sweep.done.done(), timeout_s=120)
         wall, sim = time.monotonic() - t0, (plant.core.k - k0) * 1e-3
         assert _spin_until(ex, lambda: len(reports) >= 2, timeout_s=10)
+        # the schedule's stop: the plant holds, pacing pauses (its 1 kHz timer cancelled)
+        assert _spin_until(ex, lambda: not plant._pacer.anchored, timeout_s=10)
+        assert plant._release_timer.is_canceled()
+        k_end = plant.core.k
+        assert _spin_until(ex, lambda: ctl.commands_sent > 0 and plant._held_cmd is not None, timeout_s=10)
+        assert plant.core.k == k_end
     finally:
         ex.shutdown(timeout_sec=1.0)
         ctl.destroy_timer(stall_timer)

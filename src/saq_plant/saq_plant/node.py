@@ -88,15 +88,14 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from .cdr import FixedLayout, read_float64_array
-from .core import CommandDecoder, PlantConfig, PlantCore
+from .core import CommandDecoder, PlantConfig, PlantCore, WindowReport
 from .model.engine import V1, V2, X1, X2
-from .core import WindowReport
 from .model.stepper import DamperCommand
 from .pacing import DIAGNOSTIC_NAME, Pacer
 from .protocol import (
     JOINT_NAMES, MEASUREMENT_CHANNELS, PERIOD_PEAKS_FIELDS, PERIOD_PEAKS_LABEL, TOPIC_CLOCK, TOPIC_DAMPER_CMD,
-    TOPIC_DIAGNOSTICS, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS, RoadExcitation,
-    decode_road_excitation)
+    TOPIC_DIAGNOSTICS, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS,
+    RoadExcitation, decode_road_excitation)
 from .ros_support import RecorderTap, declare_and_read, excitation_qos, lockstep_qos, raw_sender, run_node
 
 __all__ = ["PLANT_PARAMETERS", "PlantNode", "main"]
@@ -239,11 +238,17 @@ class PlantNode(Node):
             # keep the answer and step as soon as the sweep has decided (a schedule has
             # started; ``_on_excitation``), not at the next re-send.
             self._held_cmd = data
-            if not self._waiting_sweep and self._pacer is not None and self._pacer.anchored:
-                self._pacer.stop()  # sim time stops: pacing restarts with the schedule
-                self._release_timer.cancel()
+            if not self._waiting_sweep:
+                self._pause_pacing()
             return
         self._on_cmd_data(data)
+
+    def _pause_pacing(self) -> None:
+        """The plant holds: sim time stops, so does the release timer; pacing restarts
+        (re-anchored) with the schedule's first step."""
+        if self._pacer is not None and self._pacer.anchored and not self._release_pending:
+            self._pacer.stop()
+            self._release_timer.cancel()
 
     def _holding(self) -> bool:
         """No excitation drives the plant (none yet, or the sweep's stop): sim time holds."""
@@ -354,6 +359,8 @@ class PlantNode(Node):
     def _on_watchdog(self) -> None:
         if self._release_pending:
             return  # a paced period waits for its release time: nobody can be late yet
+        if self._holding():
+            self._pause_pacing()  # (also without a controller to answer)
         now = time.monotonic()
         idle = now - self._last_progress
         if self._waiting_sweep:
