@@ -217,7 +217,11 @@ def test_three_processes_write_the_same_csv_as_one(ros_context, tmp_path):
     assert all(r.converged for r in one.results)
 
     logs = [open(tmp_path / f"{n}.log", "w") for n in ("plant", "controller")]
-    procs = [_start([_exe("plant")], logs[0]),
+    # Lockstep determinism is the claim, not the wall-clock watchdogs: with the 0.5 s
+    # default a process stalled by a loaded machine makes the plant go on without the
+    # sweep's answer (once seen on 2 shared cores) and the rows differ.  30 s keeps the
+    # watchdog out of it; test_nodes checks the watchdog itself.
+    procs = [_start([_exe("plant"), "--ros-args", "-p", "failsafe_timeout_s:=30.0"], logs[0]),
              _start([_exe("controller"), "--ros-args", "-p", "law:=type3"], logs[1])]
     try:
         rc, out = _run_sweep(["omegas:=" + ",".join(map(str, omegas)), f"bag_path:={tmp_path / 'bag'}",
