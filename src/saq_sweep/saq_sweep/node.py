@@ -20,7 +20,9 @@ and at least ``min_segment_s`` of simulated time it is ``not_converged``.
 Transmissibilities (§3.2) are T = peak / (A omega), as in ``saq_plant.model.steady``.
 
 The sweep starts once it sees both directions to the plant matched (its
-``/saq/excitation`` reader, its ``/saq/period_peaks`` writer); ``/saq/excitation`` is
+``/saq/excitation`` reader, its ``/saq/period_peaks`` writer) and, when it records a bag,
+a publisher matched on every recorded topic (after ``UNMATCHED_REPORT_S`` it says, in one
+warning line, which ones it still waits for); ``/saq/excitation`` is
 transient-local (``saq_plant.ros_support.excitation_qos``), so a start sent before the plant's
 side of discovery completes is still delivered.
 
@@ -158,6 +160,8 @@ class _Segment:
 
 #: Topics this node publishes itself: written to the bag at publication.
 _OWN_TOPICS = frozenset({TOPIC_SEGMENT, TOPIC_EXCITATION})
+#: Seconds the recorder waits for a recorded topic's publisher before saying which one.
+UNMATCHED_REPORT_S = 5.0
 
 
 class RecordingNode(Node):
@@ -175,6 +179,9 @@ class RecordingNode(Node):
         self.recorded = 0
         self._last_clock_ns = 0
         self._started = False
+        self._recording_subs: dict[str, Any] = {}  # topic -> raw subscription feeding the bag
+        self._waiting_since = time.monotonic()
+        self._unmatched_logged = False
 
     def open_graph_io(self, bag_path: str, in_process_topics: frozenset[str],
                       compression: str = DEFAULT_BAG_COMPRESSION) -> None:
@@ -206,10 +213,13 @@ class RecordingNode(Node):
             sub = self.create_subscription(cls, topic, self._recorder(topic), q, raw=True)
             if topic == TOPIC_PERIOD_PEAKS:
                 self._sub_peaks = sub
+            if self._bag is not None:
+                self._recording_subs[topic] = sub
         self._pub_exc = self.create_publisher(Float64MultiArray, TOPIC_EXCITATION, excitation_qos())
         self._pub_seg = self.create_publisher(String, TOPIC_SEGMENT, q)
         self._exc = Float64MultiArray()
         self._start_timer = self.create_timer(0.05, self._try_start)
+        self._waiting_since = time.monotonic()
 
     # -- recording ---------------------------------------------------------------------
     def tap(self, topic: str) -> Any:
@@ -258,10 +268,19 @@ class RecordingNode(Node):
         try:
             if self._pub_exc.get_subscription_count() < 1 or self._sub_peaks.get_publisher_count() < 1:
                 return  # wait for the plant (both directions matched on this side)
+            # The bag records every topic from the start: the schedule begins only when each
+            # recording subscription has matched its publisher (a reliable reader gets every
+            # message published after the match; before it, messages would be lost).
+            unmatched = [t for t, sub in self._recording_subs.items() if sub.get_publisher_count() < 1]
         except RCLError:
             if self.context.ok():
                 raise
             return  # the context was shut down (SIGINT/SIGTERM) under this callback
+        if unmatched:
+            if not self._unmatched_logged and time.monotonic() - self._waiting_since > UNMATCHED_REPORT_S:
+                self.get_logger().warning(f"recorder waiting for a publisher of {', '.join(unmatched)}")
+                self._unmatched_logged = True
+            return
         self._started = True
         self._start_timer.cancel()
         self.begin()
