@@ -3,7 +3,7 @@ with scipy's ``solve_ivp``, written apart from ``saq_plant.model`` and sharing n
 with it (only scipy and numpy).
 
 The 4-state quarter car of Eqs. 2.7-2.8 (m1 x1'' = -K1 z - F_d, m2 x2'' = K1 z -
-K2 (x2 - x3) + F_d, z = x1 - x2, x3 = A sin wt) under the laws of Table 2.1 (and the groundhook
+K2 (x2 - x3) + F_d, z = x1 - x2, x3 = A sin wt) under the passive damper and the laws of Table 2.1 (and the groundhook
 mirror of type 1, F* = -c x2') with their gains in SI units.  Between events every force is smooth; each factor of the condition
 function (x1', z, vr = x1' - x2') is a terminal event, and the integration restarts in
 the new stage (a stage is the sign pattern of the factors).  A continuous law (types
@@ -11,9 +11,18 @@ the new stage (a stage is the sign pattern of the factors).  A continuous law (t
 force F_h = -(K1 z + m1 v') with v' = K2 (x3 - x2) / (m1 + m2) (Eq. 2.16) lies between
 the law's forces just above and just below vr = 0 (for type 1: between 0 and c x1');
 the locked system is integrated until F_h reaches either end.  Periods are
-integrated until two successive ones agree (end state and peaks, ``tol``); the peaks
-of the last period come from the dense output, sampled and refined by a bounded
-scalar minimisation.
+integrated until the state at two successive period boundaries agrees (``tol``,
+relative to A and A w -- ``Reference.steady``): what a competent solve_ivp user
+would test; the peaks (§3.2: max|x1''|, max|x1 - x2|, max|x2 - x3|) are computed once, on
+that final period, from the dense output, sampled and refined by a bounded scalar
+minimisation.  ``rtol`` is DOP853's relative tolerance (atol is ``rtol`` times 1e-3
+of the state's scale, A and A w); ``benchmarks/bench_sweep.py`` times this reference
+against ``saq sweep`` and chooses its rtol for the 1e-6 acceptance test.
+
+A frequency that does not settle within ``max_periods``, or whose period needs more
+than ``max_events`` restarts (an on-off law sliding on a switching surface -- type 2 on
+x1' = 0 -- restarts without end: this reference has no sliding mode), is reported with
+``settled = False`` and NaN transmissibilities and the reason, not raised.
 """
 
 from __future__ import annotations
@@ -25,10 +34,27 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
-LAW_FACTORS = {"type1": ("v1", "vr"), "type2star": ("v1", "vr"), "type2": ("v1", "vr"), "type3": ("z", "vr"),
+LAW_FACTORS = {"passive": (), "type1": ("v1", "vr"), "type2star": ("v1", "vr"), "type2": ("v1", "vr"), "type3": ("z", "vr"),
                "type4": ("z", "vr"), "groundhook": ("v2", "vr"), "hybrid": ("v1", "v2", "vr")}
 LAW_SIGN = {"type1": 1.0, "type2star": 1.0, "type2": 1.0, "type3": -1.0, "type4": -1.0, "groundhook": -1.0}
 CONTINUOUS = {"type1", "type3", "groundhook", "hybrid"}
+
+
+#: DOP853's relative tolerance unless told otherwise (the tests' tight default).
+DEFAULT_RTOL = 1e-12
+#: Restarts (events) one period may take before the frequency is given up: the thesis
+#: laws switch a handful of times per period; a sliding on-off law restarts endlessly.
+DEFAULT_MAX_EVENTS = 400
+
+
+#: The law registry's SI gain fields under this reference's names.
+GAIN_NAMES = {"c_Ns_m": "c", "c0_Ns_m": "c0", "alpha_k1_N_m": "alpha_k1", "c_on_Ns_m": "c_on",
+              "c_off_Ns_m": "c_off", "blend": "blend"}
+
+
+def si_gains(law: object) -> dict[str, float]:
+    """A registry law's SI gains (``law.gains()``) under this reference's names."""
+    return {GAIN_NAMES[k]: v for k, v in law.gains().items()}  # type: ignore[attr-defined]
 
 
 @dataclass
@@ -37,15 +63,21 @@ class Result:
     T_susp: float
     T_tire: float
     periods: int
+    settled: bool = True
+    reason: str = ""
 
 
 class Reference:
     def __init__(self, law: str, gains: dict[str, float], m1: float, m2: float, k1: float, k2: float,
-                 omega: float, amp: float) -> None:
+                 omega: float, amp: float, *, rtol: float = DEFAULT_RTOL,
+                 max_events: int = DEFAULT_MAX_EVENTS) -> None:
         self.law, self.g = law, gains
         self.m1, self.m2, self.k1, self.k2 = m1, m2, k1, k2
         self.w, self.a = omega, amp
         self.T = 2.0 * math.pi / omega
+        self.rtol = rtol
+        self.atol = 1e-3 * rtol * amp * np.array([1.0, omega, 1.0, omega])
+        self.max_events = max_events
 
     # -- the law ---------------------------------------------------------------------
     def factor(self, name: str, y: np.ndarray) -> float:
@@ -57,6 +89,8 @@ class Reference:
     def force(self, y: np.ndarray, stage: tuple[int, ...]) -> float:
         """F_d in the stage whose factors have the signs ``stage``."""
         vr = y[1] - y[3]
+        if self.law == "passive":
+            return self.g["c"] * vr
         if self.law == "hybrid":
             s1, s2, sr = stage
             c, b = self.g["c"], self.g["blend"]
@@ -109,8 +143,10 @@ class Reference:
         t, y, (kind, on) = t0, y0.copy(), state
         t_end = t0 + self.T
         segs = []
-        opts = dict(method="DOP853", rtol=1e-12, atol=1e-15, dense_output=True)
+        opts = dict(method="DOP853", rtol=self.rtol, atol=self.atol, dense_output=True)
         while t < t_end - 1e-15:
+            if len(segs) >= self.max_events:
+                raise _TooManyEvents(f"more than {self.max_events} restarts in one period at t = {t:.6g} s")
             if kind == "locked":
                 def ev_plus(tt, yy):
                     return self.holding(tt, yy) - self.side_forces(yy)[0]
@@ -166,39 +202,61 @@ class Reference:
 
     # -- steady state ------------------------------------------------------------------
     def peaks(self, segs: list) -> np.ndarray:
+        """max|x1''|, max|x1 - x2|, max|x2 - x3| over the period's segments: each
+        segment's dense output sampled at 200 points (vectorised: the forces are linear in
+        the state within a stage), the largest sample refined by a bounded scalar
+        minimisation between its neighbours (scipy's ``minimize_scalar``)."""
         best = np.zeros(3)
         for kind, on, dense, ta, tb in segs:
             if tb <= ta:
                 continue
 
-            def quantities(tt: float) -> np.ndarray:
+            def quantities(tt: np.ndarray | float, kind: str = kind, on: tuple = on, dense=dense) -> np.ndarray:
                 yy = dense(tt)
-                acc = self.locked_accel(tt, yy) if kind == "locked" else self.rhs(tt, yy, on)[1]
-                return np.array([abs(acc), abs(yy[0] - yy[2]), abs(yy[2] - self.a * math.sin(self.w * tt))])
+                x3 = self.a * np.sin(self.w * np.asarray(tt))
+                if kind == "locked":
+                    acc = self.k2 * (x3 - yy[2]) / (self.m1 + self.m2)
+                else:
+                    acc = (-self.k1 * (yy[0] - yy[2]) - self.force(yy, on)) / self.m1
+                return np.array([np.abs(acc), np.abs(yy[0] - yy[2]), np.abs(yy[2] - x3)])
 
             ts = np.linspace(ta, tb, 200)
-            vals = np.array([quantities(tt) for tt in ts])
+            vals = quantities(ts)  # (3, 200)
             for q in range(3):
-                i = int(np.argmax(vals[:, q]))
+                i = int(np.argmax(vals[q]))
                 lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, len(ts) - 1)]
-                v = vals[i, q]
+                v = float(vals[q, i])
                 if hi > lo:
-                    r = minimize_scalar(lambda tt: -quantities(tt)[q], bounds=(lo, hi), method="bounded",
-                                        options={"xatol": 1e-13 * self.T})
+                    r = minimize_scalar(lambda tt, q=q: -float(quantities(tt)[q]), bounds=(lo, hi),
+                                        method="bounded", options={"xatol": 1e-13 * self.T})
                     v = max(v, -float(r.fun))
                 best[q] = max(best[q], v)
         return best
 
     def steady(self, tol: float = 1e-9, max_periods: int = 3000) -> Result:
+        """Periods from rest until two successive period-boundary states agree:
+        max|y_k - y_{k-1}| / (A, A w, A, A w) <= ``tol`` (each component against its own
+        scale: at 150 rad/s the body's displacement is a thousandth of the wheel's
+        velocity).  On a slow transient the remaining distance to the orbit is a multiple
+        of that step (1 / (1 - rho) for a per-period decay rho), so ``tol`` must be below
+        the accuracy wanted (``benchmarks/bench_sweep.py`` prints the agreement).  Then
+        the peaks of that last period, once."""
         y = np.zeros(4)
         state = ("free", self.stage_just_after(0.0, y))
-        prev_y, prev_p = None, None
+        nan = math.nan
+        scale = np.array([self.a, self.a * self.w, self.a, self.a * self.w])  # each component's own size
         for k in range(1, max_periods + 1):
-            y, state, segs = self.period((k - 1) * self.T, y, state)
-            p = self.peaks(segs)
-            if prev_y is not None and np.max(np.abs(y - prev_y)) <= tol * np.max(np.abs(y)) \
-                    and np.max(np.abs(p - prev_p) / p) <= tol:
-                s = self.a * self.w
-                return Result(p[0] / s, p[1] / s, p[2] / s, k)
-            prev_y, prev_p = y, p
-        raise RuntimeError(f"{self.law} at {self.w} rad/s: no steady state in {max_periods} periods")
+            try:
+                y_new, state, segs = self.period((k - 1) * self.T, y, state)
+            except _TooManyEvents as exc:
+                return Result(nan, nan, nan, k, settled=False, reason=str(exc))
+            if k > 1 and float(np.max(np.abs(y_new - y) / scale)) <= tol:
+                p = self.peaks(segs) / (self.a * self.w)
+                return Result(float(p[0]), float(p[1]), float(p[2]), k)
+            y = y_new
+        return Result(nan, nan, nan, max_periods, settled=False,
+                      reason=f"no steady state in {max_periods} periods (tol {tol:g})")
+
+
+class _TooManyEvents(Exception):
+    """One period needed more restarts than ``Reference.max_events``."""

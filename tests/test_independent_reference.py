@@ -6,7 +6,7 @@ A = 10 mm.
 
 Observed at the time of writing (max relative difference over T_acc, T_susp, T_tire):
 1e-12 .. 3e-9, and 3.8e-7 for type 4 at 30 rad/s (the reference's own stopping rule,
-successive periods within 1e-9, on a slowly decaying transient).  Asserted: 1e-6, the
+successive period-boundary states within 1e-9, on a slowly decaying transient).  Asserted: 1e-6, the
 engine's acceptance tolerance.  Frequencies are where the reference settles within a
 few hundred periods: type 3's undamped "off" stage makes its transient from rest decay
 slowly elsewhere (e.g. 15 rad/s: more than 3 000 periods to agree within 1e-9).
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import pytest
 
-from reference_ivp import Reference
+from reference_ivp import Reference, si_gains
 from saq_controller.laws import make_law
 from saq_plant.model.params import preset
 from saq_plant.model.steady import steady_state
@@ -34,19 +34,13 @@ CASES = [
 ]
 
 
-def _si_gains(law) -> dict[str, float]:
-    """The law's SI gains under the reference's names."""
-    names = {"c_Ns_m": "c", "c0_Ns_m": "c0", "alpha_k1_N_m": "alpha_k1", "c_on_Ns_m": "c_on", "c_off_Ns_m": "c_off",
-             "blend": "blend"}
-    return {names[k]: v for k, v in law.gains().items()}
-
-
 @pytest.mark.parametrize("name,omega", CASES, ids=[f"{n}-{w:g}" for n, w in CASES])
 def test_engine_matches_an_independent_event_driven_integration(name, omega):
     law = make_law(name, {}, omega1_rad_s=P.omega1_rad_s, m1_kg=P.m1_kg)
     engine = steady_state(P, law, omega, A)
     assert engine.converged, engine.reason
-    ref = Reference(name, _si_gains(law), P.m1_kg, P.m2_kg, P.k1_N_m, P.k2_N_m, omega, A).steady(max_periods=600)
+    ref = Reference(name, si_gains(law), P.m1_kg, P.m2_kg, P.k1_N_m, P.k2_N_m, omega, A).steady(max_periods=600)
+    assert ref.settled, (name, omega, ref.reason)
     for attr in ("T_acc", "T_susp", "T_tire"):
         got, want = getattr(engine, attr), getattr(ref, attr)
         assert abs(got / want - 1.0) <= 1e-6, (name, omega, attr, got, want)
