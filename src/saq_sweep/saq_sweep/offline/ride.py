@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["G_M_S2", "wk_response", "wk_weight", "RideMetrics", "ride_metrics", "METRICS_HEADER",
-           "passive_closed_form", "passive_acc_psd", "ClosedForm", "PSD_SEGMENT_S"]
+           "passive_closed_form", "passive_acc_psd", "passive_transmissibility", "ClosedForm", "PSD_SEGMENT_S"]
 
 #: Welch segment length of the x1'' PSD plots (s): 0.05 Hz resolution.
 PSD_SEGMENT_S = 20.0
@@ -158,6 +158,16 @@ def passive_closed_form(params: Any, c_Ns_m: float, profile: Any, speed_m_s: flo
 
     return ClosedForm(rms(np.abs(h["acc"]) ** 2), rms(wk * np.abs(h["acc"]) ** 2), rms(np.abs(h["susp"]) ** 2),
                       rms(np.abs(h["tire"]) ** 2))
+
+
+def passive_transmissibility(params: Any, c_Ns_m: float, omega_rad_s: np.ndarray) -> np.ndarray:
+    """(n, 3): T_acc, T_susp, T_tire (§3.2, ratios to the input velocity A w) of the
+    passive linear car at each frequency, in closed form: the steady response to
+    x3 = A sin wt is sinusoidal, so each maximum is A |H(j w)| and T = |H(j w)| / w for
+    H from x3 to x1'', z and x2 - x3 (the transfer functions of :func:`passive_closed_form`)."""
+    w = np.asarray(omega_rad_s, dtype=float)
+    h = _passive_h(params, c_Ns_m, w / (2.0 * math.pi))
+    return np.stack([np.abs(h["acc"]), np.abs(h["susp"]), np.abs(h["tire"])], axis=1) / w[:, None]
 
 
 def passive_acc_psd(params: Any, c_Ns_m: float, profile: Any, speed_m_s: float, n_points: int = 2000
