@@ -1,29 +1,44 @@
 #!/usr/bin/env python3
-"""Speed benchmark: ``saq sweep --engine ideal`` against a straightforward reference.
+"""Like-for-like sweep benchmark: ``saq sweep --engine ideal`` against a competent
+``solve_ivp`` reference, one core each, every frequency timed.
 
-For passive (zeta = 0.25) and SA type 1 (zeta = 0.707) on the chalasani preset
-(Table 3.1) with 40 log-spaced frequencies 1-150 rad/s and A = 10 mm:
+For each thesis law (passive, type 1, 2, 2*, 3, 4 at their registry defaults, the
+Fig. 3.25 gains) on the chalasani preset (Table 3.1), A = 10 mm, 40 log-spaced
+frequencies 1-150 rad/s (``--quick``: 10):
 
-* SAQ: the WHOLE command ``saq sweep --engine ideal --law L --preset chalasani
-  --omega 1:150:40 --out TMP`` in a subprocess (interpreter start-up, imports and
-  writing the outputs included), best of 3.
-* Reference: what one would write with scipy (the thesis' method with a modern
-  integrator): ``solve_ivp`` (DOP853, rtol 1e-10, atol scaled to A) on the 4-state ODE
-  Eqs. 2.7-2.8, integrated from rest; the condition-function factors x1' and
-  x1' - x2' (Eq. 2.15) are event functions, the integration is restarted at every event
-  with the new mode; lock-up (§2.5) is entered when vr = 0 and the holding force of
-  Eq. 2.16 is within the law's range [0, c x1'], and the locked two-mass system is then
-  integrated until a breakaway event (holding force reaches c x1' or 0).  Each
-  frequency is integrated period after period until two successive periods' peaks
-  (max |x1''|, |x1 - x2|, |x2 - x3|, from the dense output, refined) and the boundary
-  states agree to 1e-6 (cap 3000 periods).
+* **SAQ command**: the whole ``saq sweep --engine ideal --law L --preset chalasani
+  --omega 1:150:40 --jobs 1 --out TMP`` in a subprocess (interpreter start-up, imports,
+  outputs included), best of ``--repeat``; the parallel case ``--jobs 2`` separately.
+* **SAQ Newton**: ``saq_plant.model.steady.steady_state`` in this process, summed over
+  the frequencies (what the command spends solving).
+* **SAQ plain**: the same with ``newton=False`` -- plain integration from rest, the
+  engine's exact piecewise-linear periods without Newton shooting (the algorithmic
+  split), stopping at ``--tol`` (its own test: successive periods' state and peaks).
+* **Reference** (``tests/reference_ivp.py``, the one home of the independent reference
+  the tests use): ``solve_ivp`` (DOP853, ``--rtol``) from rest, restarted at every
+  event of the condition function's factors, Filippov lock-up at vr = 0 (§2.5), stopped
+  when two successive period-boundary states agree within ``--tol`` (relative to A and
+  A w), peaks computed once on that final period.  Timed on every frequency.
+* **Passive closed form**: ``saq_sweep.offline.ride.passive_transmissibility`` (the
+  linear car's |H(jw)| / w), the competent baseline for a linear damper.
 
-If the reference would take long for all 40 frequencies, it is timed on a subset (every
-k-th frequency, ``--ref-every``) and extrapolated per frequency; the output says so.
+Ratios: total = reference / SAQ command; algorithmic = SAQ plain / SAQ Newton;
+integrator = reference / SAQ plain.  Agreement: max |dT| / T over T_acc, T_susp,
+T_tire and the compared frequencies.  A frequency where any of the four does not give
+numbers (reference not settled within ``--max-periods`` or more than 400 restarts in a
+period; SAQ ``chattering``/``not_converged``), and one where SAQ's Filippov solution
+slides on x1' = 0 (type 2: the reference has no sliding mode, its restarts there are
+no solution of it), is left out of both sides of every ratio and
+counted; the command's time on the compared frequencies is its wall time less the
+in-process Newton time of the left-out ones (said so in the output).
 
-Usage: python benchmarks/bench_sweep.py [--repeat 3] [--ref-every 1] [--saq CMD]
-(run from the repository root; set PYTHONPATH=src/saq_plant:src/saq_controller:src/saq_sweep
-to benchmark the working tree instead of the installed packages).
+``--rtol`` is justified in the run: at ``--rtol-check`` frequencies the reference at
+``--rtol`` against itself at rtol 1e-11 (same ``--tol``) is printed.
+
+Usage (repository root): python benchmarks/bench_sweep.py [--laws passive,type1]
+[--quick] [--repeat 3] [--rtol 1e-9] [--tol 1e-8] [--max-periods 1000]
+(set PYTHONPATH=src/saq_plant:src/saq_controller:src/saq_sweep:tests to benchmark the
+working tree; ``tests`` must be on the path for ``reference_ivp``).
 """
 
 from __future__ import annotations
@@ -37,20 +52,23 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import minimize_scalar
 
-M1, M2, K1, K2 = 240.0, 36.0, 16000.0, 160000.0  # Table 3.1
-W1 = math.sqrt(K1 / M1)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from reference_ivp import Reference, si_gains  # noqa: E402
+from saq_controller.laws import make_law  # noqa: E402
+from saq_plant.model.params import preset  # noqa: E402
+from saq_plant.model.steady import log_omegas, steady_state  # noqa: E402
+from saq_sweep.offline.ride import passive_transmissibility  # noqa: E402
+
+THESIS_LAWS = ("passive", "type1", "type2", "type2star", "type3", "type4")
+PRESET = "chalasani"
 AMP = 0.01
-OMEGA = (1.0, 150.0, 40)
-CASES = {"passive": 0.25, "type1": 0.707}
-
-
-# ----------------------------------------------------------------------------- SAQ
+T_NAMES = ("T_acc", "T_susp", "T_tire")
 
 
 def saq_command() -> list[str]:
@@ -61,14 +79,14 @@ def saq_command() -> list[str]:
     return [found] if found else [sys.executable, "-m", "saq_sweep.cli"]
 
 
-def time_saq(cmd: list[str], law: str, repeat: int) -> tuple[float, list[dict[str, str]]]:
-    best = math.inf
-    rows: list[dict[str, str]] = []
+def time_command(cmd: list[str], law: str, spec: str, jobs: int, repeat: int) -> tuple[float, list[dict[str, str]]]:
+    """Best wall time of ``repeat`` runs of the whole command, and its CSV rows."""
+    best, rows = math.inf, []
     for _ in range(repeat):
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "out"
-            args = cmd + ["sweep", "--engine", "ideal", "--law", law, "--preset", "chalasani",
-                          "--omega", f"{OMEGA[0]:g}:{OMEGA[1]:g}:{OMEGA[2]}", "--out", str(out)]
+            args = cmd + ["sweep", "--engine", "ideal", "--law", law, "--preset", PRESET, "--omega", spec,
+                          "--jobs", str(jobs), "--out", str(out)]
             t0 = time.perf_counter()
             proc = subprocess.run(args, capture_output=True, text=True)
             dt = time.perf_counter() - t0
@@ -80,248 +98,184 @@ def time_saq(cmd: list[str], law: str, repeat: int) -> tuple[float, list[dict[st
     return best, rows
 
 
-# ----------------------------------------------------------------------------- reference
+@dataclass
+class Run:
+    """One frequency: wall time, the three T values (NaN when none) and periods."""
+
+    seconds: float
+    T: np.ndarray
+    periods: int
+    ok: bool
+    note: str = ""
+    sliding: float = 0.0  # SAQ: share of the period on a Filippov sliding surface
 
 
-class Reference:
-    """Event-restart solve_ivp integration of Eqs. 2.7-2.8 with type 1 / passive damping."""
-
-    def __init__(self, law: str, zeta: float, omega: float, amp: float = AMP) -> None:
-        self.law = law
-        self.c = 2.0 * zeta * W1 * M1
-        self.w = omega
-        self.A = amp
-        self.T = 2.0 * math.pi / omega
-        self.atol = 1e-12 * amp * np.array([1.0, omega, 1.0, omega])
-        self.rtol = 1e-10
-
-    # forces and right-hand sides --------------------------------------------------
-    def x3(self, t):
-        return self.A * np.sin(self.w * t)
-
-    def fd(self, y, mode):
-        if self.law == "passive":
-            return self.c * (y[1] - y[3])
-        return self.c * y[1] if mode == "on" else 0.0
-
-    def rhs(self, t, y, mode):
-        x1, v1, x2, v2 = y
-        f = self.fd(y, mode)
-        a1 = (-K1 * (x1 - x2) - f) / M1
-        a2 = (-K2 * (x2 - self.x3(t)) + K1 * (x1 - x2) + f) / M2
-        return np.array([v1, a1, v2, a2])
-
-    def rhs_locked(self, t, y):
-        # Masses move together (vr = 0, z frozen): x2'' = K2 (x3 - x2) / (m1 + m2).
-        x1, v1, x2, v2 = y
-        a = K2 * (self.x3(t) - x2) / (M1 + M2)
-        return np.array([v1, a, v2, a])
-
-    def holding_force(self, t, y):
-        """F_d needed to keep vr = 0 (Eq. 2.16 with Eq. 2.7's sign: F_d = -H)."""
-        a = K2 * (self.x3(t) - y[2]) / (M1 + M2)
-        return -(M1 * a + K1 * (y[0] - y[2]))
-
-    def accel1(self, t, y, mode):
-        if mode == "locked":
-            return self.rhs_locked(t, y)[1]
-        return self.rhs(t, y, mode)[1]
-
-    # mode selection ---------------------------------------------------------------
-    def phi(self, y):
-        return y[1] * (y[1] - y[3])
-
-    def choose_mode(self, t, y):
-        if self.law == "passive":
-            return "on"
-        vr = y[1] - y[3]
-        if abs(vr) <= 1e-12 * self.A * self.w:
-            feq = self.holding_force(t, y)
-            lo, hi = sorted((0.0, self.c * y[1]))
-            if lo < feq < hi:
-                return "locked"
-        # Sign of Phi just after t under each candidate mode (first-order look-ahead).
-        dt = 1e-7 * self.T
-        for mode in ("on", "off"):
-            yn = y + dt * self.rhs(t, y, mode)
-            if (self.phi(yn) > 0) == (mode == "on"):
-                return mode
-        return "on" if self.phi(y) > 0 else "off"
-
-    def events(self, mode):
-        if self.law == "passive":
-            return []
-        if mode == "locked":
-            def ev_hi(t, y):
-                return self.holding_force(t, y) - self.c * y[1]
-
-            def ev_lo(t, y):
-                return self.holding_force(t, y)
-            ev_hi.bound = "on"  # the law cannot produce more than c x1': it saturates there
-            ev_lo.bound = "off"  # the holding force would need the wrong sign: damper off
-            evs = [ev_hi, ev_lo]
-        else:
-            def ev_v1(t, y):
-                return y[1]
-
-            def ev_vr(t, y):
-                return y[1] - y[3]
-            evs = [ev_v1, ev_vr]
-        for e in evs:
-            e.terminal = True
-        return evs
-
-    # one period -------------------------------------------------------------------
-    def period(self, t0, y0, mode):
-        """Integrate [t0, t0 + T]; returns end state, end mode and dense segments."""
-        t, y = t0, np.array(y0, float)
-        t_end = t0 + self.T
-        segs = []
-        guard = 0
-        while t < t_end - 1e-15 * self.T:
-            guard += 1
-            if guard > 2000:
-                raise RuntimeError("too many events in one period")
-            fun = self.rhs_locked if mode == "locked" else (lambda tt, yy, m=mode: self.rhs(tt, yy, m))
-            sol = solve_ivp(fun, (t, t_end), y, method="DOP853", rtol=self.rtol, atol=self.atol,
-                            events=self.events(mode), dense_output=True)
-            t_stop = sol.t[-1]
-            # Skip an event found at the very start (we are sitting on the surface).
-            if sol.status == 1 and t_stop - t <= 1e-12 * self.T:
-                # Nudge: take a tiny step in the current mode, then retry.
-                h = 1e-9 * self.T
-                y = y + h * fun(t, y)
-                t = t + h
-                continue
-            segs.append((t, t_stop, sol.sol, mode))
-            y = sol.y[:, -1].copy()
-            t = t_stop
-            if sol.status == 1:
-                if mode == "locked":
-                    y[3] = y[1]  # leave exactly on vr = 0
-                    # Breakaway (Filippov): the damper force saturates at the bound reached.
-                    hit = [k for k, te in enumerate(sol.t_events) if len(te)]
-                    mode = self.events("locked")[hit[0]].bound if hit else "on"
-                else:
-                    mode = self.choose_mode(t, y)
-        return y, mode, segs
-
-    def peaks(self, segs):
-        out = np.zeros(3)
-        for (a, b, dense, mode) in segs:
-            if b <= a:
-                continue
-            n = 64
-            ts = np.linspace(a, b, n)
-            Y = dense(ts)
-            q = [
-                np.array([abs(self.accel1(tt, Y[:, i], mode)) for i, tt in enumerate(ts)]),
-                np.abs(Y[0] - Y[2]),
-                np.abs(Y[2] - self.x3(ts)),
-            ]
-            funcs = [
-                lambda tt: -abs(self.accel1(tt, dense(tt), mode)),
-                lambda tt: -abs(dense(tt)[0] - dense(tt)[2]),
-                lambda tt: -abs(dense(tt)[2] - self.x3(tt)),
-            ]
-            for k in range(3):
-                best = float(np.max(q[k]))
-                # Refine around the three largest samples (a peak near a segment end can
-                # show its largest sample at the other end of a periodic segment).
-                for i in np.argsort(q[k])[-3:]:
-                    lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, n - 1)]
-                    r = minimize_scalar(funcs[k], bounds=(lo, hi), method="bounded",
-                                        options={"xatol": 1e-12 * self.T})
-                    best = max(best, -r.fun)
-                out[k] = max(out[k], best)
-        return out
-
-    def steady(self, tol=1e-6, max_periods=3000):
-        y = np.zeros(4)
-        mode = self.choose_mode(0.0, y) if self.law != "passive" else "on"
-        if self.law != "passive" and mode == "locked":
-            mode = "on"
-        prev = None
-        t = 0.0
-        for k in range(1, max_periods + 1):
-            y_new, mode, segs = self.period(t, y, mode)
-            pk = self.peaks(segs)
-            scale = np.max(np.abs(y_new)) + 1e-300
-            if prev is not None:
-                dp = np.max(np.abs(pk - prev) / prev)
-                dy = np.max(np.abs(y_new - y)) / scale
-                if dp < tol and dy < tol:
-                    v = self.A * self.w
-                    return pk / v, k
-            prev = pk
-            y = y_new
-            t += self.T
-        return np.full(3, np.nan), max_periods
-
-
-def time_reference(law: str, zeta: float, omegas: np.ndarray) -> tuple[float, dict[float, tuple[np.ndarray, int]]]:
-    res = {}
-    t0 = time.perf_counter()
+def saq_runs(params, law, omegas: np.ndarray, *, newton: bool, tol: float, max_periods: int) -> list[Run]:
+    out = []
     for w in omegas:
-        res[float(w)] = Reference(law, zeta, float(w)).steady()
-    return time.perf_counter() - t0, res
+        t0 = time.perf_counter()
+        r = steady_state(params, law, float(w), AMP, newton=newton, tol=tol, max_periods=max_periods)
+        dt = time.perf_counter() - t0
+        out.append(Run(dt, np.array([r.T_acc, r.T_susp, r.T_tire]), r.periods, r.converged, r.status,
+                       r.sliding_fraction))
+    return out
 
 
-# ----------------------------------------------------------------------------- main
+def reference_runs(name: str, gains: dict[str, float], params, omegas: np.ndarray, *, rtol: float, tol: float,
+                   max_periods: int) -> list[Run]:
+    out = []
+    for w in omegas:
+        t0 = time.perf_counter()
+        r = Reference(name, gains, params.m1_kg, params.m2_kg, params.k1_N_m, params.k2_N_m, float(w), AMP,
+                      rtol=rtol).steady(tol=tol, max_periods=max_periods)
+        dt = time.perf_counter() - t0
+        out.append(Run(dt, np.array([r.T_acc, r.T_susp, r.T_tire]), r.periods, r.settled, r.reason))
+    return out
+
+
+def rel_diff(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a / b - 1.0)))
+
+
+@dataclass
+class Row:
+    law: str
+    n: int
+    n_cmp: int
+    settled: dict[str, int]
+    cmd1: float
+    cmd1_cmp: float
+    cmd2: float
+    newton: float
+    plain: float
+    ref: float
+    agree_ref: float
+    agree_plain: float
+    periods_plain: int
+    periods_ref: int
+    closed_s: float = math.nan
+    agree_closed: float = math.nan
+
+
+def bench_law(name: str, args: argparse.Namespace, cmd: list[str], params, omegas: np.ndarray, spec: str) -> Row:
+    law = make_law(name, {}, omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
+    gains = si_gains(law)
+    cmd1, rows = time_command(cmd, name, spec, 1, args.repeat)
+    cmd2, rows2 = time_command(cmd, name, spec, 2, args.repeat)
+    saq_T = [np.array([float(r[k]) if r["status"] == "converged" else math.nan for k in T_NAMES]) for r in rows]
+    saq_ok = [r["status"] == "converged" for r in rows]
+    if [r["status"] for r in rows] != [r["status"] for r in rows2]:
+        print(f"  {name}: --jobs 1 and --jobs 2 statuses differ")
+    newton = saq_runs(params, law, omegas, newton=True, tol=1e-6, max_periods=400)
+    plain = saq_runs(params, law, omegas, newton=False, tol=args.tol, max_periods=args.max_periods)
+    ref = reference_runs(name, gains, params, omegas, rtol=args.rtol, tol=args.tol, max_periods=args.max_periods)
+    # The reference has no sliding mode: where SAQ's Filippov solution slides (type 2 on
+    # x1' = 0) the reference's restarts are no solution of it, so those are left out too.
+    cmp = [i for i in range(len(omegas))
+           if saq_ok[i] and newton[i].ok and plain[i].ok and ref[i].ok and newton[i].sliding == 0.0]
+    left = [i for i in range(len(omegas)) if i not in cmp]
+    for i in left:
+        why = [f"SAQ {rows[i]['status']}" if not saq_ok[i] else "",
+               f"plain {plain[i].note}" if not plain[i].ok else "",
+               f"reference: {ref[i].note}" if not ref[i].ok else "",
+               f"SAQ slides on x1' = 0 for {newton[i].sliding:.0%} of the period (the reference has no sliding mode)"
+               if newton[i].sliding > 0.0 else ""]
+        print(f"  {name} w = {omegas[i]:.4g} rad/s left out: " + "; ".join(w for w in why if w))
+    s = lambda runs: sum(runs[i].seconds for i in cmp)  # noqa: E731
+    cmd1_cmp = cmd1 - sum(newton[i].seconds for i in left)
+    row = Row(
+        law=name, n=len(omegas), n_cmp=len(cmp),
+        settled={"saq": sum(saq_ok), "plain": sum(r.ok for r in plain), "ref": sum(r.ok for r in ref)},
+        cmd1=cmd1, cmd1_cmp=cmd1_cmp, cmd2=cmd2 * cmd1_cmp / cmd1,
+        newton=s(newton), plain=s(plain), ref=s(ref),
+        agree_ref=max((rel_diff(ref[i].T, saq_T[i]) for i in cmp), default=math.nan),
+        agree_plain=max((rel_diff(plain[i].T, saq_T[i]) for i in cmp), default=math.nan),
+        periods_plain=sum(plain[i].periods for i in cmp), periods_ref=sum(ref[i].periods for i in cmp),
+    )
+    if name == "passive":
+        c = law.gains()["c_Ns_m"]
+        t0 = time.perf_counter()
+        cf = passive_transmissibility(params, c, omegas)
+        row.closed_s = time.perf_counter() - t0
+        row.agree_closed = max(rel_diff(saq_T[i], cf[i]) for i in range(len(omegas)) if saq_ok[i])
+        print(f"  passive: reference vs closed form max |dT|/T = "
+              f"{max(rel_diff(ref[i].T, cf[i]) for i in cmp):.2e}")
+    worst = max(cmp, key=lambda i: rel_diff(ref[i].T, saq_T[i])) if cmp else None
+    if worst is not None:
+        print(f"  {name}: worst reference agreement at w = {omegas[worst]:.4g} rad/s "
+              f"({ref[worst].periods} reference periods, {plain[worst].periods} plain, {newton[worst].periods} Newton)")
+    return row
+
+
+def rtol_check(names: list[str], params, omegas: list[float], rtol: float, tol: float, max_periods: int) -> None:
+    print(f"Reference rtol {rtol:g} against rtol 1e-11 (state tol {tol:g}), max |dT|/T:")
+    for name in names:
+        law = make_law(name, {}, omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
+        gains = si_gains(law)
+        parts = []
+        for w in omegas:
+            a, b = (reference_runs(name, gains, params, np.array([w]), rtol=r, tol=tol, max_periods=max_periods)[0]
+                    for r in (rtol, 1e-11))
+            parts.append(f"w {w:g}: {rel_diff(a.T, b.T):.1e}" if a.ok and b.ok else f"w {w:g}: not settled")
+        print(f"  {name:9s} " + "  ".join(parts))
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeat", type=int, default=3, help="SAQ runs per case (best is reported)")
-    ap.add_argument("--ref-every", type=int, default=0,
-                    help="time the reference on every k-th frequency and extrapolate (0: choose automatically)")
+    ap.add_argument("--laws", default=",".join(THESIS_LAWS), help="comma-separated subset of the thesis laws")
+    ap.add_argument("--quick", action="store_true", help="10 frequencies, one repeat, one rtol-check frequency")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each command (best reported)")
+    ap.add_argument("--rtol", type=float, default=1e-9,
+                    help="the reference's DOP853 rtol (1e-8 leaves a period-to-period noise near --tol: "
+                         "type 1 at 47 rad/s does not settle in 3000 periods)")
+    ap.add_argument("--tol", type=float, default=1e-8,
+                    help="state agreement of successive periods for the reference and SAQ plain")
+    ap.add_argument("--max-periods", type=int, default=1000, help="cap of the reference and SAQ plain")
+    ap.add_argument("--rtol-check", default="2,8.16,30", help="frequencies (rad/s) of the rtol check")
     ap.add_argument("--saq", default=None, help="command that runs saq (default: the console script next to python)")
     args = ap.parse_args()
+    names = [n.strip() for n in args.laws.split(",") if n.strip()]
+    bad = [n for n in names if n not in THESIS_LAWS]
+    if bad:
+        ap.error(f"--laws: not thesis laws: {', '.join(bad)} (choose from {', '.join(THESIS_LAWS)})")
+    n = 10 if args.quick else 40
+    repeat = 1 if args.quick else args.repeat
+    args.repeat = repeat
+    spec = f"1:150:{n}"
+    omegas = log_omegas(1.0, 150.0, n)
+    params = preset(PRESET)
     cmd = args.saq.split() if args.saq else saq_command()
-    omegas = np.geomspace(*OMEGA[:2], OMEGA[2])
-    print(f"SAQ command: {' '.join(cmd)} sweep --engine ideal --law L --preset chalasani "
-          f"--omega {OMEGA[0]:g}:{OMEGA[1]:g}:{OMEGA[2]} --out TMP   (best of {args.repeat})")
-    print(f"PYTHONPATH={os.environ.get('PYTHONPATH', '')!r}  python {sys.version.split()[0]}  cpus {os.cpu_count()}")
-    table = []
-    for law, zeta in CASES.items():
-        saq_s, rows = time_saq(cmd, law, args.repeat)
-        every = args.ref_every
-        if every <= 0:
-            # Probe the cost on three frequencies; use every 4th if the whole set looks slow.
-            probe_t, _ = time_reference(law, zeta, omegas[[0, 20, 39]])
-            every = 1 if probe_t / 3 * len(omegas) < 60.0 else 4
-        idx = np.arange(0, len(omegas), every)
-        ref_t, ref = time_reference(law, zeta, omegas[idx])
-        extrapolated = every > 1
-        ref_total = ref_t / len(idx) * len(omegas)
-        # Accuracy: T values of the reference against SAQ's CSV.
-        worst = 0.0
-        worst_at = None
-        n_cmp = 0
-        for i in idx:
-            r = rows[i]
-            if r["status"] != "converged":
-                continue
-            T_ref, _ = ref[float(omegas[i])]
-            for k, name in enumerate(("T_acc", "T_susp", "T_tire")):
-                d = abs(float(r[name]) - T_ref[k]) / abs(float(r[name]))
-                n_cmp += 1
-                if not d <= worst:
-                    worst, worst_at = d, (float(omegas[i]), name)
-        periods = [ref[float(omegas[i])][1] for i in idx]
-        ratio = ref_total / saq_s
-        table.append((law, saq_s, ref_total, ratio, extrapolated, len(idx), worst, worst_at, n_cmp, periods))
-    print()
-    print(f"{'case':8s} {'SAQ wall s':>10s} {'ref wall s':>11s} {'ratio':>8s} {'SAQ<=1s':>8s} {'ratio>=100':>10s}  notes")
-    for law, saq_s, ref_s, ratio, extrap, n_ref, worst, worst_at, n_cmp, periods in table:
-        note = (f"reference timed on {n_ref}/40 frequencies, extrapolated per frequency" if extrap
-                else "reference timed on all 40 frequencies")
-        print(f"{law:8s} {saq_s:10.3f} {ref_s:11.2f} {ratio:8.0f} {str(saq_s <= 1.0):>8s} {str(ratio >= 100):>10s}  {note}")
-    print()
-    for law, saq_s, ref_s, ratio, extrap, n_ref, worst, worst_at, n_cmp, periods in table:
-        where = f" (at w = {worst_at[0]:.4g} rad/s, {worst_at[1]})" if worst_at else ""
-        print(f"{law}: max relative difference reference vs SAQ over {n_cmp} T values = {worst:.2e}{where}; "
-              f"reference periods to 1e-6: min {min(periods)}, median {int(np.median(periods))}, max {max(periods)}")
+    print(f"SAQ: {' '.join(cmd)} sweep --engine ideal --law L --preset {PRESET} --omega {spec} --jobs 1|2 "
+          f"--out TMP (best of {repeat})")
+    print(f"python {sys.version.split()[0]}, cpus {os.cpu_count()}, load {os.getloadavg()[0]:.2f}, "
+          f"PYTHONPATH={os.environ.get('PYTHONPATH', '')!r}")
+    checks = [float(w) for w in args.rtol_check.split(",")][: 1 if args.quick else None]
+    rtol_check(names, params, checks, args.rtol, args.tol, args.max_periods)
+    rows = []
+    for name in names:
+        print(f"{name}:", flush=True)
+        rows.append(bench_law(name, args, cmd, params, omegas, spec))
+    print(f"\nload at the end {os.getloadavg()[0]:.2f}. Times in s over the compared frequencies; "
+          f"reference DOP853 rtol {args.rtol:g}, state tol {args.tol:g} (plain too), cap {args.max_periods} periods.")
+    print("| law | compared / settled (SAQ, plain, ref) | SAQ command --jobs 1 | SAQ Newton | SAQ plain | reference "
+          "| total ref/cmd | algorithmic plain/Newton | integrator ref/plain | max dT/T ref vs SAQ | plain vs SAQ "
+          "| --jobs 2 | ref/cmd --jobs 2 |")
+    print("|" + "---|" * 13)
+    for r in rows:
+        st = r.settled
+        print(f"| {r.law} | {r.n_cmp}/{r.n} ({st['saq']}, {st['plain']}, {st['ref']}) | {r.cmd1_cmp:.3f}"
+              f"{'*' if r.n_cmp < r.n else ''} | {r.newton:.3f} | {r.plain:.3f} | {r.ref:.2f} | "
+              f"{r.ref / r.cmd1_cmp:.0f}× | {r.plain / r.newton:.1f}× | {r.ref / r.plain:.1f}× | "
+              f"{r.agree_ref:.1e} | {r.agree_plain:.1e} | {r.cmd2:.3f} | {r.ref / r.cmd2:.0f}× |")
+    if any(r.n_cmp < r.n for r in rows):
+        print("* command wall time less the in-process Newton time of the left-out frequencies (--jobs 2: scaled by the same factor)")
+    print(f"Periods summed over the compared frequencies (plain / reference): "
+          + ", ".join(f"{r.law} {r.periods_plain}/{r.periods_ref}" for r in rows))
+    for r in rows:
+        if r.law == "passive":
+            print(f"passive closed form (saq_sweep.offline.ride.passive_transmissibility): {r.closed_s * 1e3:.2f} ms "
+                  f"for {r.n} frequencies, SAQ vs closed form max |dT|/T {r.agree_closed:.1e}; "
+                  f"SAQ command / closed form {r.cmd1 / r.closed_s:.0f}×")
     return 0
 
 
