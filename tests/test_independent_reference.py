@@ -19,11 +19,13 @@ import pytest
 from reference_ivp import Reference, si_gains
 from saq_controller.laws import make_law
 from saq_plant.model.params import preset
-from saq_plant.model.steady import steady_state
+from saq_plant.model.steady import log_omegas, steady_state
+from saq_sweep.offline.ride import passive_transmissibility
 
 P = preset("chalasani")
 A = 0.01
 CASES = [
+    ("passive", 8.16), ("passive", 100.0),  # the reference's linear case (its closed form: below)
     ("type1", 4.08), ("type1", 8.16), ("type1", 30.0),  # 4.08 rad/s = w1/2: lock-up (§2.5)
     ("type2", 3.0), ("type2", 6.0),  # below the chattering band (sliding on x1' = 0)
     ("type2star", 8.16), ("type2star", 30.0),
@@ -44,3 +46,17 @@ def test_engine_matches_an_independent_event_driven_integration(name, omega):
     for attr in ("T_acc", "T_susp", "T_tire"):
         got, want = getattr(engine, attr), getattr(ref, attr)
         assert abs(got / want - 1.0) <= 1e-6, (name, omega, attr, got, want)
+
+
+def test_passive_closed_form_is_the_engine_steady_state():
+    """``passive_transmissibility`` (|H(jw)| / w, the baseline of ``benchmarks/bench_sweep.py``)
+    against the engine from rest on the benchmark's 1-150 rad/s grid: within 1e-6, the
+    engine's acceptance tolerance (observed at the time of writing: 2e-13 on 10 frequencies)."""
+    law = make_law("passive", {}, omega1_rad_s=P.omega1_rad_s, m1_kg=P.m1_kg)
+    omegas = log_omegas(1.0, 150.0, 10)
+    closed = passive_transmissibility(P, law.gains()["c_Ns_m"], omegas)
+    for w, want in zip(omegas, closed):
+        r = steady_state(P, law, float(w), A)
+        assert r.converged, r.reason
+        for got, exp in zip((r.T_acc, r.T_susp, r.T_tire), want):
+            assert abs(got / exp - 1.0) <= 1e-6, (w, got, exp)
