@@ -28,7 +28,7 @@ T_tire and the compared frequencies.  A frequency where any of the four does not
 numbers (reference not settled within ``--max-periods`` or more than 400 restarts in a
 period; SAQ ``chattering``/``not_converged``), and one where SAQ's Filippov solution
 slides on x1' = 0 (type 2: the reference has no sliding mode, its restarts there are
-no solution of it), is left out of both sides of every ratio and
+no solution of it; it is not run there), is left out of both sides of every ratio and
 counted; the command's time on the compared frequencies is its wall time less the
 in-process Newton time of the left-out ones (said so in the output).
 
@@ -168,18 +168,24 @@ def bench_law(name: str, args: argparse.Namespace, cmd: list[str], params, omega
         print(f"  {name}: --jobs 1 and --jobs 2 statuses differ")
     newton = saq_runs(params, law, omegas, newton=True, tol=1e-6, max_periods=400)
     plain = saq_runs(params, law, omegas, newton=False, tol=args.tol, max_periods=args.max_periods)
-    ref = reference_runs(name, gains, params, omegas, rtol=args.rtol, tol=args.tol, max_periods=args.max_periods)
     # The reference has no sliding mode: where SAQ's Filippov solution slides (type 2 on
-    # x1' = 0) the reference's restarts are no solution of it, so those are left out too.
-    cmp = [i for i in range(len(omegas))
-           if saq_ok[i] and newton[i].ok and plain[i].ok and ref[i].ok and newton[i].sliding == 0.0]
+    # x1' = 0) its restarts are no solution of it (and run into the period cap at hundreds
+    # of restarts a period), so it is not run there; those frequencies are left out.
+    slides = [r.sliding > 0.0 for r in newton]
+    ref_at = [i for i in range(len(omegas)) if not slides[i]]
+    ref_some = reference_runs(name, gains, params, omegas[ref_at], rtol=args.rtol, tol=args.tol,
+                              max_periods=args.max_periods)
+    ref = [Run(0.0, np.full(3, math.nan), 0, False, "not run") for _ in omegas]
+    for i, r in zip(ref_at, ref_some):
+        ref[i] = r
+    cmp = [i for i in range(len(omegas)) if saq_ok[i] and newton[i].ok and plain[i].ok and ref[i].ok]
     left = [i for i in range(len(omegas)) if i not in cmp]
     for i in left:
         why = [f"SAQ {rows[i]['status']}" if not saq_ok[i] else "",
                f"plain {plain[i].note}" if not plain[i].ok else "",
-               f"reference: {ref[i].note}" if not ref[i].ok else "",
-               f"SAQ slides on x1' = 0 for {newton[i].sliding:.0%} of the period (the reference has no sliding mode)"
-               if newton[i].sliding > 0.0 else ""]
+               f"reference: {ref[i].note}" if not ref[i].ok and not slides[i] else "",
+               f"SAQ slides on x1' = 0 for {newton[i].sliding:.0%} of the period (reference not run: it has no "
+               "sliding mode)" if slides[i] else ""]
         print(f"  {name} w = {omegas[i]:.4g} rad/s left out: " + "; ".join(w for w in why if w))
     s = lambda runs: sum(runs[i].seconds for i in cmp)  # noqa: E731
     cmd1_cmp = cmd1 - sum(newton[i].seconds for i in left)
@@ -207,6 +213,14 @@ def bench_law(name: str, args: argparse.Namespace, cmd: list[str], params, omega
     return row
 
 
+def table_row(r: Row) -> str:
+    st = r.settled
+    return (f"| {r.law} | {r.n_cmp}/{r.n} ({st['saq']}, {st['plain']}, {st['ref']}) | {r.cmd1_cmp:.3f}"
+            f"{'*' if r.n_cmp < r.n else ''} | {r.newton:.3f} | {r.plain:.3f} | {r.ref:.2f} | "
+            f"{r.ref / r.cmd1_cmp:.0f}× | {r.plain / r.newton:.1f}× | {r.ref / r.plain:.1f}× | "
+            f"{r.agree_ref:.1e} | {r.agree_plain:.1e} | {r.cmd2:.3f} | {r.ref / r.cmd2:.0f}× |")
+
+
 def rtol_check(names: list[str], params, omegas: list[float], rtol: float, tol: float, max_periods: int) -> None:
     print(f"Reference rtol {rtol:g} against rtol 1e-11 (state tol {tol:g}), max |dT|/T:")
     for name in names:
@@ -231,7 +245,7 @@ def main() -> int:
     ap.add_argument("--tol", type=float, default=1e-8,
                     help="state agreement of successive periods for the reference and SAQ plain")
     ap.add_argument("--max-periods", type=int, default=1000, help="cap of the reference and SAQ plain")
-    ap.add_argument("--rtol-check", default="2,8.16,30", help="frequencies (rad/s) of the rtol check")
+    ap.add_argument("--rtol-check", default="2,5,8.16", help="frequencies (rad/s) of the rtol check")
     ap.add_argument("--saq", default=None, help="command that runs saq (default: the console script next to python)")
     args = ap.parse_args()
     names = [n.strip() for n in args.laws.split(",") if n.strip()]
@@ -255,6 +269,7 @@ def main() -> int:
     for name in names:
         print(f"{name}:", flush=True)
         rows.append(bench_law(name, args, cmd, params, omegas, spec))
+        print("  " + table_row(rows[-1]), flush=True)
     print(f"\nload at the end {os.getloadavg()[0]:.2f}. Times in s over the compared frequencies; "
           f"reference DOP853 rtol {args.rtol:g}, state tol {args.tol:g} (plain too), cap {args.max_periods} periods.")
     print("| law | compared / settled (SAQ, plain, ref) | SAQ command --jobs 1 | SAQ Newton | SAQ plain | reference "
@@ -262,11 +277,7 @@ def main() -> int:
           "| --jobs 2 | ref/cmd --jobs 2 |")
     print("|" + "---|" * 13)
     for r in rows:
-        st = r.settled
-        print(f"| {r.law} | {r.n_cmp}/{r.n} ({st['saq']}, {st['plain']}, {st['ref']}) | {r.cmd1_cmp:.3f}"
-              f"{'*' if r.n_cmp < r.n else ''} | {r.newton:.3f} | {r.plain:.3f} | {r.ref:.2f} | "
-              f"{r.ref / r.cmd1_cmp:.0f}× | {r.plain / r.newton:.1f}× | {r.ref / r.plain:.1f}× | "
-              f"{r.agree_ref:.1e} | {r.agree_plain:.1e} | {r.cmd2:.3f} | {r.ref / r.cmd2:.0f}× |")
+        print(table_row(r))
     if any(r.n_cmp < r.n for r in rows):
         print("* command wall time less the in-process Newton time of the left-out frequencies (--jobs 2: scaled by the same factor)")
     print(f"Periods summed over the compared frequencies (plain / reference): "
