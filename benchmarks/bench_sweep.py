@@ -29,8 +29,8 @@ numbers (reference not settled within ``--max-periods`` or more than 400 restart
 period; SAQ ``chattering``/``not_converged``), and one where SAQ's Filippov solution
 slides on x1' = 0 (type 2: the reference has no sliding mode, its restarts there are
 no solution of it; it is not run there), is left out of both sides of every ratio and
-counted; the command's time on the compared frequencies is its wall time less the
-in-process Newton time of the left-out ones (said so in the output).
+counted; the command's time on the compared frequencies is its wall time times their
+share of the in-process Newton time (said so in the output).
 
 ``--rtol`` is justified in the run: at ``--rtol-check`` frequencies the reference at
 ``--rtol`` against itself at rtol 1e-11 (same ``--tol``) is printed.
@@ -188,7 +188,15 @@ def bench_law(name: str, args: argparse.Namespace, cmd: list[str], params, omega
                "sliding mode)" if slides[i] else ""]
         print(f"  {name} w = {omegas[i]:.4g} rad/s left out: " + "; ".join(w for w in why if w))
     s = lambda runs: sum(runs[i].seconds for i in cmp)  # noqa: E731
-    cmd1_cmp = cmd1 - sum(newton[i].seconds for i in left)
+    # The command cannot be told to skip frequencies: its time on the compared ones is its
+    # wall time times their share of the in-process Newton time (a share, so a load that
+    # slows both alike cancels; subtracting the left-out ones' time did not).
+    newton_all = sum(r.seconds for r in newton)
+    share = sum(newton[i].seconds for i in cmp) / newton_all if newton_all > 0.0 else 1.0
+    cmd1_cmp = cmd1 * share
+    if left:
+        print(f"  {name}: {len(left)} of {len(omegas)} frequencies left out; command --jobs 1 {cmd1:.3f} s, "
+              f"--jobs 2 {cmd2:.3f} s over all, compared share of the Newton time {share:.3f}")
     row = Row(
         law=name, n=len(omegas), n_cmp=len(cmp),
         settled={"saq": sum(saq_ok), "plain": sum(r.ok for r in plain), "ref": sum(r.ok for r in ref)},
@@ -279,7 +287,7 @@ def main() -> int:
     for r in rows:
         print(table_row(r))
     if any(r.n_cmp < r.n for r in rows):
-        print("* command wall time less the in-process Newton time of the left-out frequencies (--jobs 2: scaled by the same factor)")
+        print("* command wall time times the compared frequencies' share of the in-process Newton time (--jobs 2 too)")
     print(f"Periods summed over the compared frequencies (plain / reference): "
           + ", ".join(f"{r.law} {r.periods_plain}/{r.periods_ref}" for r in rows))
     for r in rows:
