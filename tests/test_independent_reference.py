@@ -5,8 +5,9 @@ gains, and groundhook and hybrid at their defaults, on the chalasani preset (Tab
 A = 10 mm.
 
 Observed at the time of writing (max relative difference over T_acc, T_susp, T_tire):
-1e-12 .. 3e-9, and 3.8e-7 for type 4 at 30 rad/s (the reference's own stopping rule,
-successive period-boundary states within 1e-9, on a slowly decaying transient).  Asserted: 1e-6, the
+2e-12 .. 1.6e-8 (the largest for passive at 100 rad/s: the reference's own stopping
+rule, successive period-boundary states within 1e-9 of A and A w, on a slowly decaying
+transient).  Asserted: 1e-6, the
 engine's acceptance tolerance.  Frequencies are where the reference settles within a
 few hundred periods: type 3's undamped "off" stage makes its transient from rest decay
 slowly elsewhere (e.g. 15 rad/s: more than 3 000 periods to agree within 1e-9).
