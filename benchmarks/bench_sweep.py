@@ -61,7 +61,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from reference_ivp import Reference, si_gains  # noqa: E402
 from saq_controller.laws import make_law  # noqa: E402
-from saq_plant.model.params import preset  # noqa: E402
+from saq_plant.model.params import QuarterCarParams, preset  # noqa: E402
 from saq_plant.model.steady import log_omegas, steady_state  # noqa: E402
 from saq_sweep.offline.ride import passive_transmissibility  # noqa: E402
 
@@ -110,7 +110,8 @@ class Run:
     sliding: float = 0.0  # SAQ: share of the period on a Filippov sliding surface
 
 
-def saq_runs(params, law, omegas: np.ndarray, *, newton: bool, tol: float, max_periods: int) -> list[Run]:
+def saq_runs(params: QuarterCarParams, law: object, omegas: np.ndarray, *, newton: bool, tol: float,
+             max_periods: int) -> list[Run]:
     out = []
     for w in omegas:
         t0 = time.perf_counter()
@@ -121,8 +122,8 @@ def saq_runs(params, law, omegas: np.ndarray, *, newton: bool, tol: float, max_p
     return out
 
 
-def reference_runs(name: str, gains: dict[str, float], params, omegas: np.ndarray, *, rtol: float, tol: float,
-                   max_periods: int) -> list[Run]:
+def reference_runs(name: str, gains: dict[str, float], params: QuarterCarParams, omegas: np.ndarray, *,
+                   rtol: float, tol: float, max_periods: int) -> list[Run]:
     out = []
     for w in omegas:
         t0 = time.perf_counter()
@@ -157,7 +158,8 @@ class Row:
     agree_closed: float = math.nan
 
 
-def bench_law(name: str, args: argparse.Namespace, cmd: list[str], params, omegas: np.ndarray, spec: str) -> Row:
+def bench_law(name: str, args: argparse.Namespace, cmd: list[str], params: QuarterCarParams, omegas: np.ndarray,
+              spec: str) -> Row:
     law = make_law(name, {}, omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
     gains = si_gains(law)
     cmd1, rows = time_command(cmd, name, spec, 1, args.repeat)
@@ -229,7 +231,8 @@ def table_row(r: Row) -> str:
             f"{r.agree_ref:.1e} | {r.agree_plain:.1e} | {r.cmd2:.3f} | {r.ref / r.cmd2:.0f}× |")
 
 
-def rtol_check(names: list[str], params, omegas: list[float], rtol: float, tol: float, max_periods: int) -> None:
+def rtol_check(names: list[str], params: QuarterCarParams, omegas: list[float], rtol: float, tol: float,
+               max_periods: int) -> None:
     print(f"Reference rtol {rtol:g} against rtol 1e-11 (state tol {tol:g}), max |dT|/T:")
     for name in names:
         law = make_law(name, {}, omega1_rad_s=params.omega1_rad_s, m1_kg=params.m1_kg)
