@@ -7,10 +7,14 @@ plant and the controller executables, then the sweep executable with a bag (two
 frequencies, passive); the order the processes start in is rotated from run to run so
 that the sweep sometimes comes first.  From the finalized bag: the log time (sim time) of
 the first message of each recorded topic against that of the first ``/saq/segment``
-marker.  A run passes when every topic of ``saq_plant.protocol.GRAPH_TOPICS`` is in the
-bag and none starts later than the first marker (sim time; the plant holds t = 0 until
-the first segment, so ties at t = 0 are the normal case).  Before the recorder waited for
-its publishers, one bag had no ``/saq/damper_cmd`` for the first 7 s of sim time.
+marker.  The plant holds sim time at t = 0 until the first segment arrives, so a topic's
+first message cannot come before the marker; what must not happen is a topic starting
+late, its first messages lost (before the recorder waited for its publishers, one bag had
+no ``/saq/damper_cmd`` for the first 7 s of sim time).  A run passes when every topic of
+``saq_plant.protocol.GRAPH_TOPICS`` is in the bag and each starts within its own
+publishing interval of the marker: one excitation period for ``/saq/period_peaks`` (the
+first window), ``FIXED_RATE_ALLOWANCE_S`` for the rest (the plant's slowest fixed-rate
+topics, joint states and IMU, come every 10 ms of sim time).
 
     FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/dds/loopback.xml ROS_DOMAIN_ID=190 \\
         .venv/bin/python benchmarks/check_recorder_start.py [--runs 10] [--hogs 2]
@@ -21,6 +25,7 @@ Prints one line per run and a summary; exit status 1 if any run fails.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import subprocess
@@ -30,6 +35,9 @@ import time
 from pathlib import Path
 
 BIN = Path(sys.executable).parent
+OMEGAS = (8.0, 30.0)
+#: Sim time within which every fixed-rate topic must have its first message (2 x 10 ms).
+FIXED_RATE_ALLOWANCE_S = 0.02
 HOG = "import time\nwhile True:\n    pass\n"
 
 
@@ -45,7 +53,7 @@ def first_times(bag_dir: Path) -> dict[str, int]:
 
 
 def one_run(k: int, tmp: Path, hogs: int, timeout_s: float) -> tuple[bool, str]:
-    from saq_plant.protocol import GRAPH_TOPICS, TOPIC_SEGMENT
+    from saq_plant.protocol import GRAPH_TOPICS, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT
 
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     logs = {n: open(tmp / f"{k}_{n}.log", "w") for n in ("plant", "controller", "sweep")}
@@ -53,7 +61,7 @@ def one_run(k: int, tmp: Path, hogs: int, timeout_s: float) -> tuple[bool, str]:
     cmds = {
         "plant": [str(BIN / "plant")],
         "controller": [str(BIN / "controller"), "--ros-args", "-p", "law:=passive"],
-        "sweep": [str(BIN / "sweep"), "--ros-args", "-p", "omegas:=8.0,30.0", "-p", f"bag_path:={bag}",
+        "sweep": [str(BIN / "sweep"), "--ros-args", "-p", "omegas:=" + ",".join(map(str, OMEGAS)), "-p", f"bag_path:={bag}",
                   "-p", f"csv_path:={tmp / f't{k}.csv'}"],
     }
     order = [("plant", "controller", "sweep"), ("sweep", "plant", "controller"), ("controller", "sweep", "plant")][k % 3]
@@ -89,11 +97,16 @@ def one_run(k: int, tmp: Path, hogs: int, timeout_s: float) -> tuple[bool, str]:
         return False, f"run {k}: no segment marker in the bag"
     t_seg = first[TOPIC_SEGMENT]
     missing = sorted(set(GRAPH_TOPICS) - set(first))
-    late = {t: (v - t_seg) * 1e-9 for t, v in first.items() if v > t_seg}
+    allowance = {t: FIXED_RATE_ALLOWANCE_S for t in GRAPH_TOPICS}
+    allowance[TOPIC_PERIOD_PEAKS] = 1.01 * 2.0 * math.pi / OMEGAS[0]
+    starts = {t: (v - t_seg) * 1e-9 for t, v in first.items() if t in allowance}
+    late = {t: d for t, d in starts.items() if d > allowance[t]}
     ok = not missing and not late
     waited = "recorder waiting" in (tmp / f"{k}_sweep.log").read_text()
+    latest = max(starts, key=lambda t: starts[t] / allowance[t])
     detail = (f"order {'/'.join(order)}; first segment at {t_seg * 1e-9:.3f} s sim; "
-              f"missing {missing or 'none'}; late {', '.join(f'{t} +{d:.3f} s' for t, d in late.items()) or 'none'}"
+              f"missing {missing or 'none'}; late {', '.join(f'{t} +{d:.3f} s' for t, d in late.items()) or 'none'}; "
+              f"closest to its allowance: {latest} +{starts[latest]:.3f} s of {allowance[latest]:.3f} s"
               f"{'; the recorder reported waiting' if waited else ''}")
     return ok, f"run {k}: {'ok' if ok else 'FAIL'} ({detail})"
 
