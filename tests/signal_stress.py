@@ -73,6 +73,13 @@ def plan(n_int: int, n_term: int, seed: int, max_delay_s: float) -> list[Trial]:
             for i, s in enumerate(sigs)]
 
 
+def interruptible() -> None:
+    """``preexec_fn`` of a child that is to be stopped with SIGINT: SIGINT back to its
+    default disposition.  A shell starts background jobs with SIGINT ignored, a child
+    inherits that, and ``saq sweep`` rightly leaves an ignored SIGINT ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def node_env(domain_id: int) -> dict[str, str]:
     """The DDS environment of every SAQ process (loopback profile, the given domain)."""
     env = dict(os.environ)

@@ -174,6 +174,7 @@ def test_the_watchdog_enters_failsafe_once_the_timeout_has_passed(ros_context, m
     plant = PlantNode(context=ros_context, parameter_overrides=[Parameter("failsafe_timeout_s", value=timeout)])
     try:
         assert plant._watchdog.timer_period_ns <= timeout / 4 * 1e9
+        plant.core.start_segment(0, 5.0, 0.01, 0.0)  # an excitation drives it (a holding plant has no fail-safe)
         plant._controlled = True  # a controller has answered before
         assert not plant._waiting_sweep
         plant._last_progress = now[0]

@@ -46,7 +46,7 @@ def test_one_process_graph_stops_quietly_and_finalizes_its_bag(tmp_path, signum)
     import subprocess
     import time
 
-    from signal_stress import node_env
+    from signal_stress import interruptible, node_env
 
     exe = BIN / "saq"
     if not exe.exists():
@@ -55,7 +55,8 @@ def test_one_process_graph_stops_quietly_and_finalizes_its_bag(tmp_path, signum)
     proc = subprocess.Popen([str(exe), "sweep", "--engine", "graph", "--law", "type4", "--omega", "5:20:8",
                              "--max-periods", "100000", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=node_env(int(os.environ["ROS_DOMAIN_ID"])), start_new_session=True)
+                            env=node_env(int(os.environ["ROS_DOMAIN_ID"])), start_new_session=True,
+                            preexec_fn=interruptible)
     try:
         deadline = time.monotonic() + 120
         # recording has begun once the first frequency's row is on disk
