@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"bench_bag: error: --repeat: must be >= 1 (got {a.repeat})", file=sys.stderr)
         return 2
     from saq_plant.model.steady import log_omegas
-    from saq_sweep.graph import ensure_loopback_dds
+    from saq_sweep.dds import ensure_loopback_dds
 
     ensure_loopback_dds()
     omegas = [float(w) for w in log_omegas(start, stop, int(n))]

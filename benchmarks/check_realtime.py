@@ -36,7 +36,7 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+from saq_sweep.dds import ensure_loopback_dds
 
 
 def _cpu_s(pid: int) -> float:
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--idle-only", action="store_true", help="only the idle phase (plant + controller, no sweep)")
     a = ap.parse_args(argv)
 
-    os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(REPO / "config" / "dds" / "loopback.xml"))
+    ensure_loopback_dds()
     os.environ.setdefault("ROS_DOMAIN_ID", "231")
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     work = Path(tempfile.mkdtemp(prefix="saq_rt_"))

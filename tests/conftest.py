@@ -1,7 +1,8 @@
 """Shared pytest setup for SAQ.
 
 At import time (before any test imports rclpy) this points Fast DDS at the project's
-loopback-only profile and picks a per-run ROS_DOMAIN_ID, unless the caller (e.g.
+default loopback-only profile (``saq_sweep.dds``: shared memory for data, UDPv4 on
+127.0.0.1 for discovery) and picks a per-run ROS_DOMAIN_ID, unless the caller (e.g.
 scripts/test.sh) already set them.
 """
 import os
@@ -10,7 +11,7 @@ from pathlib import Path
 import pytest
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
-DDS_PROFILE = REPO_ROOT / 'config' / 'dds' / 'loopback.xml'
+DDS_PROFILE = REPO_ROOT / 'config' / 'dds' / 'shm_loopback.xml'  # saq_sweep.dds.PROFILES[DEFAULT_DDS]
 
 os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(DDS_PROFILE))
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')

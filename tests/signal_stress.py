@@ -33,7 +33,6 @@ from pathlib import Path
 __all__ = ["NODES", "Trial", "TrialResult", "plan", "run_trial", "node_env", "check_bag"]
 
 NODES = ("plant", "controller", "sweep")
-REPO = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 _MARKERS = ("Traceback", "[FATAL]")
 
@@ -81,9 +80,12 @@ def interruptible() -> None:
 
 
 def node_env(domain_id: int) -> dict[str, str]:
-    """The DDS environment of every SAQ process (loopback profile, the given domain)."""
+    """The DDS environment of every SAQ process (SAQ's default loopback-only profile
+    unless one is set, the given domain)."""
+    from saq_sweep.dds import ensure_loopback_dds
+
     env = dict(os.environ)
-    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(REPO / "config" / "dds" / "loopback.xml")
+    ensure_loopback_dds(env)
     env["RMW_IMPLEMENTATION"] = env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["PYTHONUNBUFFERED"] = "1"

@@ -323,6 +323,54 @@ def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_comp
     assert len(fs) == 100 and fs[0] == 0 and fs[-1] > 0  # the last windows ran on the fail-safe damper
 
 
+def _inet_sockets(pid: int) -> list:
+    """Every IPv4/IPv6 socket of ``pid`` (``psutil``: local and remote address)."""
+    import psutil
+
+    return psutil.Process(pid).net_connections(kind="inet")
+
+
+def _maps_fastdds_shm(pid: int) -> bool:
+    """Whether ``pid`` has a Fast DDS shared-memory segment (``/dev/shm/fastrtps_*``) mapped."""
+    import psutil
+
+    return any("/dev/shm/fastrtps_" in m.path for m in psutil.Process(pid).memory_maps(grouped=True))
+
+
+@pytest.mark.parametrize("choice", ["shm", "udp"])
+def test_three_processes_bind_only_loopback_sockets(tmp_path, ros_context, choice):
+    """Issue 16, must-show 4: with either shipped profile, while the three processes are
+    in lockstep (data flowing between them), every IP socket each of them holds is bound
+    to 127.0.0.1 with no remote address off it -- a socket bound to 127.0.0.1 cannot
+    send to another host -- and the shared-memory profile maps Fast DDS's segments
+    (data over shared memory), the UDP-only one none."""
+    from saq_sweep.dds import profile_path
+
+    env = dict(_env(), FASTRTPS_DEFAULT_PROFILES_FILE=str(profile_path(choice)))
+    logs = [open(tmp_path / f"{n}.log", "w") for n in ("plant", "controller")]
+    start = [[_exe("plant")], [_exe("controller"), "--ros-args", "-p", "law:=type4"]]
+    procs = [subprocess.Popen(a, stdout=f, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+             for a, f in zip(start, logs)]
+    try:
+        sweep = subprocess.Popen([_exe("sweep"), "--ros-args", "-p", "omegas:=8,9,10", "-p", "max_periods:=100000",
+                                  "-p", "tol:=1e-12", "-p", "block_tol:=1e-12", "-p", f"bag_path:={tmp_path / 'bag'}"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+        procs.append(sweep)
+        assert _wait_for_windows(ros_context, 5) >= 5  # discovered, matched and in lockstep
+        for pr in procs:
+            assert pr.poll() is None
+            socks = _inet_sockets(pr.pid)
+            assert socks  # discovery is UDP in both profiles
+            for s in socks:
+                assert s.laddr.ip == "127.0.0.1", (pr.args[0], s)
+                assert not s.raddr or s.raddr.ip == "127.0.0.1", (pr.args[0], s)
+            assert _maps_fastdds_shm(pr.pid) == (choice == "shm"), pr.args[0]
+    finally:
+        _stop(procs)
+        for f in logs:
+            f.close()
+
+
 def test_controller_and_sweep_declare_their_saq_plant_dependency():
     import xml.etree.ElementTree as ET
 

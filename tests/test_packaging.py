@@ -146,36 +146,65 @@ def test_lib_executable_runs_entry_in_prefix_interpreter(pkg, exe, tmp_path):
     assert out['argv'] == [str(path), '--ros-args', '-p', 'x:=1', 'a b']
 
 
-def test_dds_profile_is_loopback_only():
+@pytest.mark.parametrize("choice", ["shm", "udp"])
+def test_dds_profile_is_loopback_only(choice: str) -> None:
+    """Each shipped profile: no builtin transports; every UDP transport and every
+    initial peer on 127.0.0.1 only; no other network transport (TCP) at all; shared
+    memory (which never leaves the host) the only other kind allowed."""
+    from saq_sweep.dds import PROFILES
+
     ns = {'d': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
-    root = ET.parse(REPO_ROOT / 'config' / 'dds' / 'loopback.xml').getroot()
+    root = ET.parse(REPO_ROOT / 'config' / 'dds' / PROFILES[choice]).getroot()
     descriptors = root.findall('.//d:transport_descriptor', ns)
-    assert descriptors
+    kinds = {d.findtext('d:transport_id', namespaces=ns).strip(): d.findtext('d:type', namespaces=ns).strip()
+             for d in descriptors}
+    assert set(kinds.values()) <= {'UDPv4', 'SHM'}, kinds
+    assert 'UDPv4' in kinds.values()  # discovery
+    assert ('SHM' in kinds.values()) == (choice == 'shm')
     for desc in descriptors:
-        addrs = [a.text.strip() for a in desc.findall('d:interfaceWhiteList/d:address', ns)]
-        assert addrs == ['127.0.0.1'], addrs
+        if desc.findtext('d:type', namespaces=ns).strip() == 'UDPv4':
+            addrs = [a.text.strip() for a in desc.findall('d:interfaceWhiteList/d:address', ns)]
+            assert addrs == ['127.0.0.1'], addrs
     participants = root.findall('d:participant', ns)
     assert any(p.get('is_default_profile') == 'true' for p in participants)
     for p in participants:
         assert p.findtext('d:rtps/d:useBuiltinTransports', namespaces=ns).strip() == 'false'
         ids = {t.text.strip() for t in p.findall('d:rtps/d:userTransports/d:transport_id', ns)}
-        known = {d.findtext('d:transport_id', namespaces=ns).strip() for d in descriptors}
-        assert ids and ids <= known
+        assert ids and ids <= set(kinds)
         peers = [a.text.strip() for a in p.findall('.//d:initialPeersList//d:address', ns)]
         assert all(a == '127.0.0.1' for a in peers), peers
-    # whatever the tests run with must be this loopback profile
-    assert Path(os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']).resolve().read_bytes() == \
-        (REPO_ROOT / 'config' / 'dds' / 'loopback.xml').read_bytes()
 
 
-def test_packaged_dds_profile_is_the_project_profile() -> None:
-    """The in-process graph's default profile (shipped in saq_sweep) is config/dds/loopback.xml."""
-    from importlib import resources
-    from pathlib import Path
+def test_tests_run_with_a_shipped_profile() -> None:
+    """Whatever the tests run with is one of SAQ's loopback-only profiles (the default
+    one unless ``SAQ_DDS=udp`` chose the UDP-only one)."""
+    from saq_sweep.dds import PROFILES
 
-    shipped = (resources.files("saq_sweep") / "dds" / "loopback.xml").read_text()
-    project = (Path(__file__).resolve().parents[1] / "config" / "dds" / "loopback.xml").read_text()
-    assert shipped == project
+    used = Path(os.environ['FASTRTPS_DEFAULT_PROFILES_FILE']).resolve().read_bytes()
+    assert used in {(REPO_ROOT / 'config' / 'dds' / f).read_bytes() for f in PROFILES.values()}
+
+
+@pytest.mark.parametrize("choice", ["shm", "udp"])
+def test_packaged_dds_profile_is_the_project_profile(choice: str) -> None:
+    """The in-process graph's profiles (shipped in saq_sweep) are config/dds/'s."""
+    from saq_sweep.dds import PROFILES, profile_path
+
+    assert profile_path(choice).read_bytes() == (REPO_ROOT / 'config' / 'dds' / PROFILES[choice]).read_bytes()
+
+
+def test_default_profile_and_bad_choice(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The graph's default is shared memory; a profile the caller set is kept; an
+    unknown choice names itself."""
+    from saq_sweep.dds import ensure_loopback_dds, profile_path
+
+    env: dict[str, str] = {}
+    ensure_loopback_dds(env)
+    assert Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).name == 'shm_loopback.xml'
+    env = {'FASTRTPS_DEFAULT_PROFILES_FILE': '/x/mine.xml'}
+    ensure_loopback_dds(env)
+    assert env['FASTRTPS_DEFAULT_PROFILES_FILE'] == '/x/mine.xml'
+    with pytest.raises(ValueError, match="'tcp' is not one of shm, udp"):
+        profile_path('tcp')
 
 
 @pytest.mark.parametrize(
@@ -202,3 +231,23 @@ def test_ros2_run_resolution_and_real_launch(pkg: str, exe: str, bad: str) -> No
     assert proc.returncode == 2, proc.stderr[-1500:]
     errors = [ln for ln in proc.stderr.splitlines() if "error" in ln.lower()]
     assert len(errors) == 1 and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("choice, profile", [("", "shm_loopback.xml"), ("shm", "shm_loopback.xml"),
+                                             ("udp", "loopback.xml")])
+def test_ros_env_profile_choice(choice: str, profile: str) -> None:
+    """scripts/ros_env.sh: SAQ_DDS picks the profile (shared memory when unset)."""
+    env = {k: v for k, v in os.environ.items() if k != 'SAQ_DDS'}
+    if choice:
+        env['SAQ_DDS'] = choice
+    proc = subprocess.run(['bash', '-c', f'ROOT={REPO_ROOT}; source scripts/ros_env.sh; echo $FASTRTPS_DEFAULT_PROFILES_FILE'],
+                          cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=30, check=True)
+    assert Path(proc.stdout.strip()) == REPO_ROOT / 'config' / 'dds' / profile
+
+
+def test_ros_env_bad_choice_is_one_line() -> None:
+    env = dict(os.environ, SAQ_DDS='tcp')
+    proc = subprocess.run(['bash', '-c', f'set -e; ROOT={REPO_ROOT}; source scripts/ros_env.sh; echo reached'],
+                          cwd=REPO_ROOT, env=env, capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 2 and 'reached' not in proc.stdout
+    assert proc.stderr.strip().splitlines() == ["ros_env: error: SAQ_DDS: 'tcp' is not one of shm, udp"]

@@ -33,12 +33,13 @@ from saq_plant.launch import STOP_SIGNALS
 from saq_plant.model.params import QuarterCarParams, hardware_profile, switch_timing_for
 
 from .bagcompression import DEFAULT_BAG_COMPRESSION
+from .dds import ensure_loopback_dds
 from .encoding import TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS
 from saq_plant.model.steady import SteadyState, Transmissibility
 from .windows import WindowCriteria
 
 __all__ = ["GraphRun", "GraphOptions", "IN_PROCESS_TOPICS", "graph_parameters", "build_graph", "run_graph", "graph_sweep",
-           "graph_sweep_record", "ensure_loopback_dds", "road_graph_parameters", "run_road_graph"]
+           "graph_sweep_record", "road_graph_parameters", "run_road_graph"]
 
 #: Recorded from the publishers in one process (``saq_plant.ros_support.raw_sender``).
 IN_PROCESS_TOPICS = frozenset({TOPIC_CLOCK, TOPIC_DAMPER_CMD, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS})
@@ -334,17 +335,3 @@ def run_road_graph(params: QuarterCarParams, law: LawChoice, drive: Any, *, opti
 
     values = road_graph_parameters(params, law, drive, options or GraphOptions(), bag_dir)
     return _spin_graph(values, RoadNode, context=context, timeout_s=timeout_s)
-
-
-def ensure_loopback_dds() -> None:
-    """Use SAQ's loopback-only Fast DDS profile unless the caller chose one.
-
-    The in-process graph needs no network; keeping discovery on 127.0.0.1 by default
-    makes ``saq sweep --engine graph``, ``saq demo`` and ``saq figures`` safe on any host.
-    """
-    import os
-    from importlib import resources
-
-    if not os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
-        profile = resources.files("saq_sweep") / "dds" / "loopback.xml"
-        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(profile)

@@ -29,7 +29,7 @@ def run_controller_on(meas: Any, values: dict[str, Any], *, match_timeout_s: flo
     from saq_plant.cdr import read_float64_array
     from saq_plant.protocol import TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS
 
-    from .graph import ensure_loopback_dds
+    from .dds import ensure_loopback_dds
     from .replay_node import ReplayConfig, ReplayNode
 
     ensure_loopback_dds()

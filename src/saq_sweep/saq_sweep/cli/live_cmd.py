@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.parameter import Parameter
     from rclpy.task import Future
 
-    from ..graph import ensure_loopback_dds
+    from ..dds import ensure_loopback_dds
     from ..live import CHANNELS
     from ..live_node import LiveNode
     from saq_plant.ros_support import spin_events
