@@ -235,18 +235,17 @@ def test_three_processes_write_the_same_csv_as_one(ros_context, tmp_path):
     _check_bag(tmp_path / "bag")
 
 
-def _wait_for_windows(context, n: int, timeout_s: float = 120.0) -> int:
-    """Block until the plant has reported ``n`` windows on /saq/period_peaks (the graph
-    is past discovery and in lockstep), or the timeout; returns how many were seen."""
+def _wait_for_messages(context, topic: str, cls, n: int, accept=lambda msg: True, timeout_s: float = 120.0) -> int:
+    """Block until ``n`` messages of ``topic`` that ``accept`` have arrived, or the
+    timeout; returns how many were seen."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from std_msgs.msg import Float64MultiArray
-
-    from saq_plant.protocol import TOPIC_PERIOD_PEAKS
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     seen = []
-    probe = rclpy.create_node("window_probe", context=context)
-    probe.create_subscription(Float64MultiArray, TOPIC_PERIOD_PEAKS, seen.append, 100)
+    probe = rclpy.create_node("graph_probe", context=context)
+    probe.create_subscription(cls, topic, lambda m: seen.append(m) if accept(m) else None,
+                              QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     ex = SingleThreadedExecutor(context=context)
     ex.add_node(probe)
     try:
@@ -257,6 +256,16 @@ def _wait_for_windows(context, n: int, timeout_s: float = 120.0) -> int:
         ex.shutdown(timeout_sec=1.0)
         probe.destroy_node()
     return len(seen)
+
+
+def _wait_for_windows(context, n: int, timeout_s: float = 120.0) -> int:
+    """Block until the plant has reported ``n`` windows on /saq/period_peaks (the graph
+    is past discovery and in lockstep), or the timeout; returns how many were seen."""
+    from std_msgs.msg import Float64MultiArray
+
+    from saq_plant.protocol import TOPIC_PERIOD_PEAKS
+
+    return _wait_for_messages(context, TOPIC_PERIOD_PEAKS, Float64MultiArray, n, timeout_s=timeout_s)
 
 
 def test_sigint_on_the_sweep_leaves_a_finalized_bag(tmp_path, ros_context):
@@ -321,6 +330,56 @@ def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_comp
         i_fs = PERIOD_PEAKS_FIELDS.index("failsafe_steps")
         fs = [msg.data[i_fs] for topic, _t, msg in rd.messages() if topic == TOPIC_PERIOD_PEAKS]
     assert len(fs) == 100 and fs[0] == 0 and fs[-1] > 0  # the last windows ran on the fail-safe damper
+
+
+def test_losing_the_plant_mid_sweep_is_reported_and_keeps_the_finished_rows(tmp_path, ros_context):
+    """Issue 15: the sweep says which node was lost.  The controller stopped, the sweep
+    warns once and goes on (the plant's fail-safe damper); the plant stopped after two
+    frequencies have finished, the sweep says so in one line, exits 1, writes the CSV of
+    the finished frequencies and leaves a finalized bag.  (A ``kill -9``'d node is found
+    the same way once DDS drops its participant: Fast DDS's 20 s lease.)"""
+    import json
+
+    from std_msgs.msg import String
+
+    from saq_plant.model.steady import Transmissibility
+    from saq_plant.protocol import TOPIC_SEGMENT
+
+    logs = [open(tmp_path / f"{n}.log", "w") for n in ("plant", "controller")]
+    plant = _start([_exe("plant"), "--ros-args", "-p", "failsafe_timeout_s:=0.3"], logs[0])
+    ctl = _start([_exe("controller"), "--ros-args", "-p", "law:=type4"], logs[1])
+    omegas = [30.0, 40.0] + [8.0 + 0.25 * k for k in range(12)]
+    csv = tmp_path / "t.csv"
+    try:
+        sweep = subprocess.Popen([_exe("sweep"), "--ros-args", "-p", "omegas:=" + ",".join(map(str, omegas)),
+                                  "-p", f"bag_path:={tmp_path / 'bag'}", "-p", f"csv_path:={csv}"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
+
+        def is_end(m) -> bool:
+            return json.loads(m.data)["event"] == "end"
+
+        assert _wait_for_messages(ros_context, TOPIC_SEGMENT, String, 1, is_end) >= 1
+        ctl.send_signal(signal.SIGTERM)
+        ctl.wait(timeout=30)
+        assert _wait_for_messages(ros_context, TOPIC_SEGMENT, String, 1, is_end) >= 1  # goes on
+        plant.send_signal(signal.SIGTERM)
+        plant.wait(timeout=30)
+        out, err = sweep.communicate(timeout=120)
+    finally:
+        _stop([plant, ctl])
+        for f in logs:
+            f.close()
+    assert sweep.returncode == 1, err[-2000:]
+    assert "Traceback" not in out + err and "[FATAL]" not in err
+    assert sum("lost the controller" in ln for ln in err.splitlines()) == 1, err[-2000:]
+    assert sum("lost the plant (" in ln for ln in err.splitlines()) == 1, err[-2000:]
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("sweep: error: lost the plant after "), last
+    done = int(last.split(" after ")[1].split()[0])
+    tr = Transmissibility.from_csv(csv.read_text())
+    assert 2 <= done < len(omegas) and len(tr.status) == done
+    assert [round(w, 9) for w in tr.omega_rad_s] == [round(w, 9) for w in omegas[:done]]
+    _check_bag(tmp_path / "bag")
 
 
 def _inet_sockets(pid: int) -> list:

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 import struct
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -162,6 +163,12 @@ class _Segment:
 _OWN_TOPICS = frozenset({TOPIC_SEGMENT, TOPIC_EXCITATION})
 #: Seconds the recorder waits for a recorded topic's publisher before saying which one.
 UNMATCHED_REPORT_S = 5.0
+#: Wall seconds between the checks that the plant and the controller are still there
+#: (three processes).  A node that exits unmatches at once; one killed (``kill -9``)
+#: is dropped by DDS when its participant's lease runs out (Fast DDS: 20 s by default).
+PEER_CHECK_S = 0.5
+#: Which node publishes the topic whose publisher count tells that it is there.
+PEER_TOPICS = {"plant": TOPIC_PERIOD_PEAKS, "controller": TOPIC_DAMPER_CMD}
 
 
 class RecordingNode(Node):
@@ -182,6 +189,10 @@ class RecordingNode(Node):
         self._recording_subs: dict[str, Any] = {}  # topic -> raw subscription feeding the bag
         self._waiting_since = time.monotonic()
         self._unmatched_logged = False
+        self._watch_peers = True  # False in the one-process graph (no peer can be lost)
+        self._peers_seen: set[str] = set()
+        #: The nodes found gone while the schedule ran, in order ("controller", "plant").
+        self.lost: list[str] = []
 
     def open_graph_io(self, bag_path: str, in_process_topics: frozenset[str],
                       compression: str = DEFAULT_BAG_COMPRESSION) -> None:
@@ -220,6 +231,7 @@ class RecordingNode(Node):
         self._exc = Float64MultiArray()
         self._start_timer = self.create_timer(0.05, self._try_start)
         self._waiting_since = time.monotonic()
+        self._watch_peers = not in_process_topics
 
     # -- recording ---------------------------------------------------------------------
     def tap(self, topic: str) -> Any:
@@ -283,7 +295,38 @@ class RecordingNode(Node):
             return
         self._started = True
         self._start_timer.cancel()
+        if self._watch_peers:
+            self._peer_timer = self.create_timer(PEER_CHECK_S, self._check_peers)
         self.begin()
+
+    def _check_peers(self) -> None:
+        """Three processes: say which node was lost.  The controller gone, the plant
+        goes on with its fail-safe damper (``saq_plant.node``) and so does the schedule;
+        the plant gone, the schedule cannot go on: ``done`` completes with None
+        (``lost`` says why; rclpy's ``Future.done`` is False for a cancelled Future) and
+        the caller finalizes the bag and keeps every finished frequency."""
+        if self.done.done() or not self.context.ok():
+            self._peer_timer.cancel()
+            return
+        try:
+            counts = {peer: self.count_publishers(topic) for peer, topic in PEER_TOPICS.items()}
+        except RCLError:
+            if self.context.ok():
+                raise
+            return
+        for peer, n in counts.items():
+            if n > 0:
+                self._peers_seen.add(peer)
+            elif peer in self._peers_seen and peer not in self.lost:
+                self.lost.append(peer)
+                if peer == "controller":
+                    self.get_logger().warning(f"lost the controller (no publisher of {PEER_TOPICS[peer]}): "
+                                              "the plant runs on its fail-safe damper")
+                else:
+                    self.get_logger().error(f"lost the plant (no publisher of {PEER_TOPICS[peer]}): "
+                                            "stopping; the bag keeps what was recorded")
+                    self._peer_timer.cancel()
+                    self.done.set_result(None)
 
     def begin(self) -> None:
         """The plant is matched: start the schedule (subclass)."""
@@ -435,8 +478,11 @@ class SweepNode(RecordingNode):
 
 
 def _run_schedule(node: SweepNode) -> int:
-    """Spin until the schedule is done; write the CSV and print the results."""
+    """Spin until the schedule is done; write the CSV and print the results.  When the
+    plant was lost the finished frequencies are written and printed all the same, and
+    the exit status is 1."""
     spin_events(node, until=node.done)
+    lost_plant = "plant" in node.lost
     if not node.done.done():
         return 1  # shut down (SIGINT/SIGTERM) before the schedule was done; bag finalized on destroy
     node.close_bag()
@@ -455,6 +501,10 @@ def _run_schedule(node: SweepNode) -> int:
               f"switches_per_period={r.switches_per_period:g}")
     sim_s, wall_s = node.lockstep_rate()
     print(f"# lockstep sim_s={sim_s:.6f} wall_s={wall_s:.6f}")
+    if lost_plant:
+        print(f"sweep: error: lost the plant after {len(node.results)} of {len(node.config.omegas)} frequencies",
+              file=sys.stderr)
+        return 1
     return 0
 
 

@@ -23,6 +23,8 @@ Every topic of ``saq_plant.protocol.GRAPH_TOPICS`` is recorded into the MCAP bag
 
 from __future__ import annotations
 
+import sys
+
 from typing import Any
 
 from std_msgs.msg import Float64MultiArray
@@ -97,7 +99,9 @@ class RoadNode(RecordingNode):
 
 def _run_road(node: RoadNode) -> int:
     spin_events(node, until=node.done)
-    if not node.done.done():
+    if not node.done.done() or "plant" in node.lost:
+        if "plant" in node.lost:
+            print("road: error: lost the plant before the ride was over", file=sys.stderr)
         return 1  # shut down before the ride was over; the bag is finalized on destroy
     node.close_bag()
     print(f"# road ride complete: {node.results[-1]}")
