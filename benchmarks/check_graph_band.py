@@ -85,6 +85,14 @@ def compare(graph: Transmissibility, ideal: Transmissibility) -> tuple[float, in
     return worst, len(diffs), [(w, d) for w, d in diffs if d > BAR]
 
 
+def multiples(graph: Transmissibility, ideal: Transmissibility, omega: float) -> str:
+    """' (period multiple m ideal vs graph)' at ``omega`` where they differ: the two
+    engines then settled on different orbits, which the bar cannot excuse."""
+    k = round(omega, 9)
+    mi, mg = rows(ideal)[k].period_multiple, rows(graph)[k].period_multiple
+    return "" if mi == mg else f" (m {mi} ideal, {mg} graph)"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--laws", default=",".join(THESIS_LAWS))
@@ -116,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
             failed |= bool(over)
             print(f"| {law} | {n} of {len(ideal_at)} | "
                   f"{', '.join(f'{w:.3g}' for w in g_miss) or '-'} | {worst:.2e} | "
-                  f"{', '.join(f'{w:.3g}: {d:.1%}' for w, d in over) or '-'} |", flush=True)
+                  f"{', '.join(f'{w:.3g}: {d:.1%}{multiples(graph, ideal, w)}' for w, d in over) or '-'} |", flush=True)
     return 1 if failed else 0
 
 

@@ -350,6 +350,7 @@ def test_losing_the_plant_mid_sweep_is_reported_and_keeps_the_finished_rows(tmp_
     ctl = _start([_exe("controller"), "--ros-args", "-p", "law:=type4"], logs[1])
     omegas = [30.0, 40.0] + [8.0 + 0.25 * k for k in range(12)]
     csv = tmp_path / "t.csv"
+    sweep = None
     try:
         sweep = subprocess.Popen([_exe("sweep"), "--ros-args", "-p", "omegas:=" + ",".join(map(str, omegas)),
                                   "-p", f"bag_path:={tmp_path / 'bag'}", "-p", f"csv_path:={csv}"],
@@ -366,7 +367,7 @@ def test_losing_the_plant_mid_sweep_is_reported_and_keeps_the_finished_rows(tmp_
         plant.wait(timeout=30)
         out, err = sweep.communicate(timeout=120)
     finally:
-        _stop([plant, ctl])
+        _stop([plant, ctl] + ([sweep] if sweep is not None else []))  # a sweep that hung is stopped too
         for f in logs:
             f.close()
     assert sweep.returncode == 1, err[-2000:]
