@@ -13,7 +13,7 @@ in the same invocation).  Printed per compression:
 * the recorder alone: every message of the ``none`` bags written again through
   ``saq_sweep.bagio.BagWriter`` with that compression (messages per second, best run).
 
-    FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/dds/loopback.xml ROS_DOMAIN_ID=226 \\
+    FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/dds/shm_loopback.xml ROS_DOMAIN_ID=226 \\
         .venv/bin/python benchmarks/bench_bag.py [--omega 10:60:3] [--max-periods 60] [--repeat 3]
 """
 from __future__ import annotations

@@ -12,6 +12,11 @@ benchmark near 3 minutes on 2 cores; ``--omega 1:150:40`` is the full band).
   (default 2 single-threaded worker processes of a ``distributed.LocalCluster`` on
   127.0.0.1, its ``LOCAL_CONFIG``), chunks sized by ``execute.chunk_size``;
   the cluster's start is timed apart and reported (it is paid once per command).
+* Interleaved (``--rounds``, default 4): the designs are dealt into that many shares
+  and each share is run by every case in turn (serial, local, ceiling), the order
+  flipped each round, so that the machine's drift over the minutes of a run falls on
+  every case alike (a serial run first and the cluster after it once gave a
+  "ceiling" of 2.34x on 2 cores: the serial run had been slowed).
 * The rows of both must be equal (the benchmark checks it).
 * Per-task cost: ``--noop`` (default 2000) no-op tasks through the same cluster
   (``client.map`` + ``gather``), wall time / tasks: what a task costs the scheduler and
@@ -34,6 +39,8 @@ import contextlib
 import math
 import os
 import statistics
+import subprocess
+import sys
 import time
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -52,7 +59,11 @@ def main() -> int:
     ap.add_argument("--noop", type=int, default=2000)
     ap.add_argument("--cores", type=int, default=1000)
     ap.add_argument("--no-ceiling", action="store_true", help="skip the plain-processes ceiling")
+    ap.add_argument("--rounds", type=int, default=4,
+                    help="interleaved rounds: the designs dealt into this many shares, each share run by every "
+                         "case in turn, the order flipped each round (the machine's speed drifts)")
     ap.add_argument("--share", type=int, default=None, help=argparse.SUPPRESS)  # a ceiling process
+    ap.add_argument("--round", type=int, default=0, help=argparse.SUPPRESS)  # the ceiling process's round
     args = ap.parse_args()
 
     from saq_plant.model.params import preset
@@ -67,29 +78,61 @@ def main() -> int:
                             (parse_metric("acc_peak"), parse_metric("tire_peak")),
                             omegas_rad_s=tuple(float(w) for w in log_omegas(float(start), float(stop), int(n))))
     items = list(enumerate(space.designs()))
-    if args.share is not None:  # one of the ceiling's plain processes: every workers-th design
+    if args.rounds < 1:
+        print("bench_design: error: --rounds: must be >= 1", file=sys.stderr)
+        return 2
+    if args.share is not None:  # one of the ceiling's plain processes: every workers-th design of a round
         t0 = time.perf_counter()
-        run_designs(problem, items[args.share::args.workers], Executor("none", 1), lambda r: None)
+        run_designs(problem, items[args.round::args.rounds][args.share::args.workers], Executor("none", 1),
+                    lambda r: None)
         print(f"# share {args.share} {time.perf_counter() - t0:.3f}")
         return 0
     print(f"bench_design: type4 on chalasani, {len(items)} designs, objectives acc_peak,tire_peak, "
-          f"omega {args.omega}; {args.workers} workers")
+          f"omega {args.omega}; {args.workers} workers; {args.rounds} interleaved rounds")
+
+    def ceiling_round(r: int) -> float:
+        """The round's designs split over ``--workers`` plain processes started at once."""
+        cmd = [sys.executable, os.path.abspath(__file__), "--workers", str(args.workers), "--omega", args.omega,
+               "--n", str(args.n), "--rounds", str(args.rounds), "--round", str(r)]
+        procs = [subprocess.Popen([*cmd, "--share", str(k)], stdout=subprocess.PIPE, text=True)
+                 for k in range(args.workers)]
+        # each process times its own share (its interpreter start and imports left out)
+        return max(float(p.communicate()[0].split()[-1]) for p in procs)
 
     serial_rows: list = []
-    t0 = time.perf_counter()
-    run_designs(problem, items, Executor("none", 1), serial_rows.append)
-    serial_s = time.perf_counter() - t0
-    per_design_s = serial_s / len(items)
-
+    local_rows: list = []
+    serial_s = local_s = 0.0
+    ceiling_s = 0.0 if not args.no_ceiling else math.nan
+    tasks = chunk = 0
     with contextlib.ExitStack() as stack:
         t0 = time.perf_counter()
         executor = stack.enter_context(open_executor("local", args.workers))  # saq design --scheduler local
         client = executor.client
         start_s = time.perf_counter() - t0
-        local_rows: list = []
-        t0 = time.perf_counter()
-        stats = run_designs(problem, items, executor, local_rows.append)
-        local_s = time.perf_counter() - t0
+        # The machine's speed drifts over minutes (a serial run first and the cluster
+        # after it compare two different machines): the designs are dealt into rounds,
+        # each round runs every case on its share, and the order flips each round.
+        for r in range(args.rounds):
+            share = items[r::args.rounds]
+            cases = ["serial", "local"] + ([] if args.no_ceiling else ["ceiling"])
+            line = []
+            for case in (cases if r % 2 == 0 else cases[::-1]):
+                t0 = time.perf_counter()
+                if case == "serial":
+                    run_designs(problem, share, Executor("none", 1), serial_rows.append)
+                    dt = time.perf_counter() - t0
+                    serial_s += dt
+                elif case == "local":
+                    stats = run_designs(problem, share, executor, local_rows.append)
+                    dt = time.perf_counter() - t0
+                    local_s += dt
+                    tasks += stats["tasks"]
+                    chunk = stats["chunk_designs"]
+                else:
+                    dt = ceiling_round(r)
+                    ceiling_s += dt
+                line.append(f"{case} {dt:.1f} s")
+            print(f"# round {r + 1}/{args.rounds} ({len(share)} designs): {', '.join(line)}", flush=True)
         same = sorted(serial_rows, key=lambda r: r.index) == sorted(local_rows, key=lambda r: r.index)
 
         client.gather(client.map(_noop, range(100), pure=False))  # warm
@@ -102,18 +145,9 @@ def main() -> int:
             client.submit(_noop, k, pure=False).result()
             trips.append(time.perf_counter() - t0)
         trip_s = statistics.median(trips)
+    per_design_s = serial_s / len(items)
+    stats = {"tasks": tasks, "chunk_designs": chunk}
 
-    ceiling_s = math.nan
-    if not args.no_ceiling:
-        import subprocess
-        import sys
-
-        cmd = [sys.executable, os.path.abspath(__file__), "--workers", str(args.workers), "--omega", args.omega,
-               "--n", str(args.n)]
-        procs = [subprocess.Popen([*cmd, "--share", str(k)], stdout=subprocess.PIPE, text=True)
-                 for k in range(args.workers)]
-        # each process times its own share (its interpreter start and imports left out)
-        ceiling_s = max(float(p.communicate()[0].split()[-1]) for p in procs)
     speedup = serial_s / local_s
     overhead_task_s = max(0.0, local_s * args.workers - serial_s) / max(1, stats["tasks"])
     print()

@@ -10,11 +10,14 @@ Wall time runs from the first lockstep step (one process) or the first window re
 A bare two-process rclpy ping-pong (same transport, QoS, executor and message, no
 work) is printed beside the three-process rate: its round trips per second bound any
 multi-process lockstep at 1 kHz on the machine.
+The transport is the profile's (``FASTRTPS_DEFAULT_PROFILES_FILE``): run it once with
+``config/dds/shm_loopback.xml`` (shared memory, SAQ's default) and once with
+``config/dds/loopback.xml`` (UDP only) for the README's table of both.
 
 Accuracy (``--table``): the graph's transmissibilities vs the ideal engine's per law,
 frequency and control rate (no actuator delay), with both statuses.
 
-    FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/loopback.xml ROS_DOMAIN_ID=190 \\
+    FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/shm_loopback.xml ROS_DOMAIN_ID=190 \\
         .venv/bin/python benchmarks/bench_graph.py [--windows 100] [--repeat 3] [--no-three] [--publish-every 10]
     ... benchmarks/bench_graph.py --table [--rates 250,1000,4000] [--laws passive,type1,...]
         [--switch-timing predicted|sampled] [--v1-source state|accelerometer] [--block-spread 1.0]

@@ -15,7 +15,7 @@ Each frequency runs ``--min-s`` simulated seconds and at least ``--windows`` per
 (no steady-state exit); the plant, controller and sweep nodes are in lockstep in one
 process (``saq_sweep.graph.run_graph``), default options otherwise.
 
-    FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/dds/loopback.xml ROS_DOMAIN_ID=<id> \\
+    FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/dds/shm_loopback.xml ROS_DOMAIN_ID=<id> \\
         .venv/bin/python benchmarks/bench_graph_sliding.py [--omegas 15,40,90] [--rates 250,1000,4000]
 """
 

@@ -10,7 +10,7 @@ difference |graph/ideal - 1| of T_acc, T_susp, T_tire over the frequencies where
 converge, how many those are, and the frequencies where any of the three exceeds the
 2 % bar (``BAR``).  The CSVs stay in ``--keep DIR`` if given.
 
-    FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/loopback.xml ROS_DOMAIN_ID=<id> \\
+    FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/shm_loopback.xml ROS_DOMAIN_ID=<id> \\
         .venv/bin/python benchmarks/check_graph_band.py [--laws passive,type1,...] [--omega 1:150:40] [--keep DIR]
 
 Exit status 1 if any frequency where both converge exceeds the bar, 2 on bad input.

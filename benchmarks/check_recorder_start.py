@@ -16,7 +16,7 @@ publishing interval of the marker: one excitation period for ``/saq/period_peaks
 first window), ``FIXED_RATE_ALLOWANCE_S`` for the rest (the plant's slowest fixed-rate
 topics, joint states and IMU, come every 10 ms of sim time).
 
-    FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/dds/loopback.xml ROS_DOMAIN_ID=190 \\
+    FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/dds/shm_loopback.xml ROS_DOMAIN_ID=190 \\
         .venv/bin/python benchmarks/check_recorder_start.py [--runs 10] [--hogs 2]
 
 Prints one line per run and a summary; exit status 1 if any run fails.
