@@ -397,13 +397,22 @@ def _maps_fastdds_shm(pid: int) -> bool:
     return any("/dev/shm/fastrtps_" in m.path for m in psutil.Process(pid).memory_maps(grouped=True))
 
 
+def _udp_datagrams_received() -> int:
+    """The host's UDP ``InDatagrams`` counter (``/proc/net/snmp``)."""
+    lines = [ln.split() for ln in Path("/proc/net/snmp").read_text().splitlines() if ln.startswith("Udp:")]
+    return int(lines[1][lines[0].index("InDatagrams")])
+
+
 @pytest.mark.parametrize("choice", ["shm", "udp"])
 def test_three_processes_bind_only_loopback_sockets(tmp_path, ros_context, choice):
     """Issue 16, must-show 4: with either shipped profile, while the three processes are
     in lockstep (data flowing between them), every IP socket each of them holds is bound
     to 127.0.0.1 with no remote address off it -- a socket bound to 127.0.0.1 cannot
-    send to another host -- and the shared-memory profile maps Fast DDS's segments
-    (data over shared memory), the UDP-only one none."""
+    send to another host -- and the shared-memory profile maps Fast DDS's segments,
+    the UDP-only one none.  Where the data goes: over 10 windows of lockstep (8 rad/s:
+    about 7 800 periods, each at least two messages between the processes) the host
+    receives fewer UDP datagrams than a tenth of the periods with shared memory
+    (discovery only), more than the periods with UDP."""
     from saq_sweep.dds import profile_path
 
     env = dict(_env(), FASTRTPS_DEFAULT_PROFILES_FILE=str(profile_path(choice)))
@@ -425,6 +434,14 @@ def test_three_processes_bind_only_loopback_sockets(tmp_path, ros_context, choic
                 assert s.laddr.ip == "127.0.0.1", (pr.args[0], s)
                 assert not s.raddr or s.raddr.ip == "127.0.0.1", (pr.args[0], s)
             assert _maps_fastdds_shm(pr.pid) == (choice == "shm"), pr.args[0]
+        before = _udp_datagrams_received()
+        assert _wait_for_windows(ros_context, 10) >= 10
+        datagrams = _udp_datagrams_received() - before
+        periods = 10 * round(2 * math.pi / 8.0 / 1e-3)
+        if choice == "shm":
+            assert datagrams < periods / 10, (datagrams, periods)
+        else:
+            assert datagrams > periods, (datagrams, periods)
     finally:
         _stop(procs)
         for f in logs:

@@ -114,3 +114,36 @@ def test_a_frequency_gets_max_periods_and_min_segment_s_before_not_converged():
     assert used == math.ceil(120.0 * 150.0 / (2 * math.pi)) and res.status == "not_converged"
     used, res = _first_decision(values, LEGACY, omega=150.0)
     assert used == 400
+
+
+def test_a_period_four_response_is_a_converged_subharmonic_with_its_maxima():
+    """Issue 14: windows that repeat after 4 (type 3 at 3.61 rad/s, the ideal engine's
+    orbit: per-period T_acc 11.560, 11.371, 11.558, 11.357), approached geometrically:
+    converged with period_multiple 4 and the maxima over the four phases; the old
+    criteria (no subharmonic rule recorded) leave it to the block rule as before."""
+    phases = np.array([11.560, 11.371, 11.558, 11.357])
+    n = np.arange(200)
+    values = phases[n % 4] * (1.0 + 0.05 * 0.6 ** n)
+    used, res = _first_decision(values, NEW)
+    assert res is not None and res.status == "converged" and res.period_multiple == 4, res
+    assert used < 60  # well before the block rule could decide (5 blocks of 10)
+    assert abs(res.T_acc * AMP * OMEGA / 11.560 - 1.0) < 1e-3
+    _, old = _first_decision(values, LEGACY)
+    assert old is None or old.period_multiple == 1
+
+
+def test_period_one_with_alternating_decay_is_not_called_a_subharmonic():
+    """A period-1 response approached with an alternating transient (r = -0.9 per
+    window) has two phases that converge to the same value: period 1, never 2."""
+    n = np.arange(400)
+    values = 1.0 + 0.05 * (-0.9) ** n
+    _, res = _first_decision(values, NEW)
+    assert res is not None and res.status == "converged" and res.period_multiple == 1, res
+    assert _error(res) < 2e-3
+
+
+def test_noisy_non_periodic_windows_are_no_subharmonic():
+    rng = np.random.default_rng(7)
+    values = 1.0 + rng.uniform(-0.3, 0.3, 3000)
+    _, res = _first_decision(values, NEW, omega=1.0)
+    assert res.status == "not_converged"

@@ -35,6 +35,16 @@ seconds (10 s: over that span a 7 s transient moves the envelope by 3/4 of its d
 to go, so ``block_tol`` holds it to ~0.3 %); a truly quasi-periodic envelope does not
 drift at all.
 
+Subharmonics (issue 14): a response that repeats after m > 1 windows (a period-m orbit:
+type 3 at 3.61 rad/s on ``chalasani`` is period 4) never passes the rule above, whose
+windows differ by a few per cent from one to the next.  It is converged, with
+``period_multiple`` m, when for each of the m phases the windows m apart pass that
+same rule (``periodic_windows`` repeats within ``tol``, the distance to go extrapolated
+along the phase below ``extrapolated_tol``) and the m phases are not all equal within
+``tol`` (that would be period 1); the smallest such m <= ``max_multiple`` is taken and
+the peaks are the maxima over the last m windows -- as the ideal engine reports them
+(``saq_plant.model.steady``, ``MAX_MULTIPLE``).
+
 Why a time floor: transients decay in time, not in excitation periods (type 3 at
 150 rad/s is steady after ~1 200 periods, 52 s), while 400 periods at 1 rad/s are
 42 minutes.
@@ -49,7 +59,7 @@ from typing import Any
 
 import numpy as np
 
-from saq_plant.model.steady import DEFAULT_MAX_PERIODS, SteadyState
+from saq_plant.model.steady import DEFAULT_MAX_PERIODS, MAX_MULTIPLE, SteadyState
 
 __all__ = ["WindowCriteria", "judge_windows"]
 
@@ -67,6 +77,7 @@ class WindowCriteria:
     periodic_windows: int = 3
     min_segment_s: float = 120.0
     drift_s: float = 10.0
+    max_multiple: int = MAX_MULTIPLE
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -81,6 +92,7 @@ class WindowCriteria:
         values.setdefault("periodic_windows", 2)
         values.setdefault("min_segment_s", 0.0)
         values.setdefault("drift_s", 0.0)
+        values.setdefault("max_multiple", 1)  # no subharmonic rule before it was recorded
         return cls(**values)
 
 
@@ -112,6 +124,36 @@ def _periodic(P: Sequence[np.ndarray], c: WindowCriteria) -> bool:
     return math.isinf(c.extrapolated_tol) or _to_go(P, c.tol) < c.extrapolated_tol
 
 
+def _limit(seq: Sequence[np.ndarray]) -> np.ndarray:
+    """The limit of a geometrically converging sequence from its last three terms
+    (Aitken's Delta^2; the last term where the last two changes are equal)."""
+    x0, x1, x2 = seq[-3], seq[-2], seq[-1]
+    d1, d2 = x2 - x1, x1 - x0
+    den = d1 - d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den != 0.0, x2 - d1 * d1 / den, x2)
+
+
+def _period_multiple(P: Sequence[np.ndarray], c: WindowCriteria) -> int:
+    """The smallest m in 2..``max_multiple`` for which every one of the m phases (the
+    windows m apart) passes :func:`_periodic` and the phases' limits are not all equal
+    (within ``extrapolated_tol``, or ``tol`` without it): a period-1 response approached
+    by an alternating transient has two phases that pass but share one limit.  1 if
+    there is none."""
+    need = max(3, c.periodic_windows)  # windows per phase (the extrapolation needs 3)
+    same = c.tol if math.isinf(c.extrapolated_tol) else max(c.tol, c.extrapolated_tol)
+    for m in range(2, c.max_multiple + 1):
+        if len(P) < m * need + c.settle_periods:
+            break
+        phases = [P[len(P) - 1 - j::-m][::-1] for j in range(m)]
+        if all(_periodic(ph, c) for ph in phases):
+            limits = [_limit(ph) for ph in phases]
+            if any(np.max(np.abs(lim - limits[0]) / np.maximum(np.abs(limits[0]), 1e-300)) >= same
+                   for lim in limits[1:]):
+                return m
+    return 1
+
+
 def _drift_blocks(c: WindowCriteria, omega_rad_s: float) -> int:
     """Blocks whose maxima must agree: ``drift_blocks``, or more to span ``drift_s``."""
     windows = c.drift_s * omega_rad_s / (2.0 * math.pi)
@@ -132,10 +174,16 @@ def judge_windows(
     vin = amplitude_m * omega_rad_s
     best = None
     reason = ""
+    multiple = 1
     if n >= max(2, c.settle_periods + 1):
         if _periodic(P, c):
             best = P[-1]
             reason = f"periodic: {max(2, c.periodic_windows)} successive windows within {c.tol:g}"
+        elif (m := _period_multiple(P, c)) > 1:
+            best = np.max(np.array(P[-m:]), axis=0)
+            multiple = m
+            reason = (f"periodic with period {m} windows (a subharmonic of order {m}): each phase "
+                      f"{max(2, c.periodic_windows)} repeats within {c.tol:g}")
         elif c.block > 1 and n >= (blocks := _drift_blocks(c, omega_rad_s)) * c.block + c.settle_periods:
             last = np.array(P[-c.block:])
             a = np.max(last, axis=0)
@@ -151,7 +199,7 @@ def judge_windows(
     if best is not None:
         return SteadyState(omega_rad_s, amplitude_m, "converged", n, float(best[0] / vin),
                            float(best[1] / vin), float(best[2] / vin), reason=reason, switches_per_period=sw,
-                           peaks=(float(best[0]), float(best[1]), float(best[2])))
+                           peaks=(float(best[0]), float(best[1]), float(best[2])), period_multiple=multiple)
     if P and not np.all(np.isfinite(P[-1])):
         return SteadyState(omega_rad_s, amplitude_m, "diverged", n, math.nan, math.nan, math.nan,
                            reason="non-finite response")

@@ -35,9 +35,6 @@
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </initialPeersList>
       </builtin>
-      <defaultUnicastLocatorList>
-        <locator><udpv4><address>127.0.0.1</address><port>0</port></udpv4></locator>
-      </defaultUnicastLocatorList>
     </rtps>
   </participant>
 </profiles>
