@@ -39,5 +39,9 @@ def test_exact_and_hermite_refinements_agree(law_name: str) -> None:
     exact = continuous_peaks(system, res.segments)
     hermite = np.array(hermite_peaks([(s.mode, s.times, s.states) for s in res.segments], forms))
     sampled = sample_peaks(system, res.segments)
-    assert np.all(exact >= sampled) and np.all(hermite >= sampled)
+    # not below the sampled maxima, to round-off: where the maximum is at a sample point
+    # the refinement evaluates it by another product (observed 1 ulp below: -1.1e-16 of
+    # 0.94 for type 4, numpy 2.4.6)
+    floor = sampled * (1.0 - 8.0 * np.finfo(float).eps)
+    assert np.all(exact >= floor) and np.all(hermite >= floor)
     np.testing.assert_allclose(hermite, exact, rtol=1e-5)  # observed: <= 3.5e-6 (x2 - x3)
