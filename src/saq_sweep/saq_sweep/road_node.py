@@ -99,9 +99,10 @@ class RoadNode(RecordingNode):
 
 def _run_road(node: RoadNode) -> int:
     spin_events(node, until=node.done)
-    if not node.done.done() or "plant" in node.lost:
-        if "plant" in node.lost:
-            print("road: error: lost the plant before the ride was over", file=sys.stderr)
+    if "plant" in node.lost:
+        print("road: error: lost the plant before the ride was over", file=sys.stderr)
+        return 1  # the bag is finalized on destroy
+    if not node.done.done():
         return 1  # shut down before the ride was over; the bag is finalized on destroy
     node.close_bag()
     print(f"# road ride complete: {node.results[-1]}")
