@@ -10,8 +10,10 @@ from pathlib import Path
 
 import pytest
 
+from saq_sweep.dds import DEFAULT_DDS, PROFILES
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
-DDS_PROFILE = REPO_ROOT / 'config' / 'dds' / 'shm_loopback.xml'  # saq_sweep.dds.PROFILES[DEFAULT_DDS]
+DDS_PROFILE = REPO_ROOT / 'config' / 'dds' / PROFILES[DEFAULT_DDS]  # the repository's copy
 
 os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(DDS_PROFILE))
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')

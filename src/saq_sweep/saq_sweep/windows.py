@@ -40,8 +40,9 @@ type 3 at 3.61 rad/s on ``chalasani`` is period 4) never passes the rule above, 
 windows differ by a few per cent from one to the next.  It is converged, with
 ``period_multiple`` m, when for each of the m phases the windows m apart pass that
 same rule (``periodic_windows`` repeats within ``tol``, the distance to go extrapolated
-along the phase below ``extrapolated_tol``) and the m phases are not all equal within
-``tol`` (that would be period 1); the smallest such m <= ``max_multiple`` is taken and
+along the phase below ``extrapolated_tol``) and the phases' extrapolated limits are not
+all equal within ``extrapolated_tol`` (an alternating period-1 transient has two phases
+with one limit); the smallest such m <= ``max_multiple`` is taken and
 the peaks are the maxima over the last m windows -- as the ideal engine reports them
 (``saq_plant.model.steady``, ``MAX_MULTIPLE``).
 
