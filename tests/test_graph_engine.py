@@ -296,7 +296,9 @@ def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_comp
     from saq_plant.protocol import PERIOD_PEAKS_FIELDS, TOPIC_PERIOD_PEAKS
     from saq_sweep.bagio import BagReader
 
-    timeout_s = 0.3
+    # long enough that a loaded 2-core CI machine never stalls the controller past it in
+    # lockstep (0.3 s once tripped there at t = 4.4 s and resumed 27 ms later)
+    timeout_s = 2.0
     plant_log = tmp_path / "plant.log"
     logs = [open(plant_log, "w"), open(tmp_path / "controller.log", "w")]
     plant = _start([_exe("plant"), "--ros-args", "-p", f"failsafe_timeout_s:={timeout_s}"], logs[0])
