@@ -183,7 +183,8 @@ BAD_CASES = {
     "unknown-switch-timing": (lambda t: BASE + ["--switch-timing", "late"], "switch-timing"),
     "probe-negative": (lambda t: BASE + ["--probe", "-1"], "--probe"),
     "unknown-start": (lambda t: BASE + ["--start", "sideways"], "start"),
-    "start-with-graph": (lambda t: _replace(BASE, "--engine", "graph") + ["--start", "up"], "--start"),
+    "resume-graph-stepped-sine": (lambda t: _replace(BASE, "--engine", "graph") + ["--start", "up", "--resume"],
+                                  "--resume"),
     "probe-with-graph": (lambda t: _replace(BASE, "--engine", "graph") + ["--probe", "2"], "--probe"),
 }
 

@@ -82,6 +82,53 @@ def test_graph_reproduces_ideal_engine_at_1kHz(ros_context, law_name, omegas):
             assert math.isnan(g.T_acc)
 
 
+@pytest.mark.parametrize("law_name, v1_source, steady_bar", [
+    ("passive", None, 1e-4),  # the window rule's tol 1e-4 between windows: observed 1.0e-5
+    # the integrated accelerometer never forgets its offset (pure integration), and the
+    # offset depends on the history: observed 1.1e-4
+    ("type1", "accelerometer", 5e-4),
+])
+def test_start_rest_repeats_a_lone_frequency_and_continuous_carries_the_state(ros_context, law_name, v1_source,
+                                                                              steady_bar):
+    """Issue 14: with ``start`` "rest" (the default) the plant starts every frequency at
+    x = x' = 0 (``/saq/excitation``'s ``from_rest``), and the first command there answers
+    that state (the window's last measurement goes out after the sweep's decision), with
+    the controller's estimates restarted (``/saq/measurements``' ``from_rest``: type 1
+    with x1' integrated from the accelerometer would otherwise carry the last
+    frequency's x1' on, and its finite-difference rates).  So the second frequency of a
+    sweep gives the row of a sweep of it alone, to the bit (the lockstep is
+    deterministic); "continuous" starts it from the state the first one left: another
+    transient, so not the same bits, the same steady state."""
+    from saq_plant.model.params import preset
+    from saq_sweep.graph import GraphOptions, run_graph
+
+    p = preset("chalasani")
+    law = _law(law_name)
+    rest_opts, carry_opts = GraphOptions(v1_source=v1_source), GraphOptions(v1_source=v1_source, start="continuous")
+
+    def row(r):
+        return (r.status, r.periods, r.T_acc, r.T_susp, r.T_tire)
+
+    lone = run_graph(p, law, [30.0], 0.01, options=rest_opts, context=ros_context, timeout_s=300).results[0]
+    rest = run_graph(p, law, [8.16, 30.0], 0.01, options=rest_opts, context=ros_context, timeout_s=300).results[1]
+    carried = run_graph(p, law, [8.16, 30.0], 0.01, options=carry_opts, context=ros_context, timeout_s=300).results[1]
+    assert lone.converged and row(rest) == row(lone)
+    assert carried.converged and row(carried) != row(lone)
+    assert _rel(carried.T_acc, lone.T_acc) < steady_bar
+
+
+def test_sweep_start_parameter_is_checked_and_says_which_segments_start_from_rest():
+    from saq_sweep.node import SWEEP_STARTS, SweepConfig
+
+    with pytest.raises(ValueError, match=r"^start: must be one of rest, continuous \(got 'sideways'\)$"):
+        SweepConfig.from_values({"omegas": "8,9", "start": "sideways"})
+    assert list(SWEEP_STARTS) == ["rest", "continuous"]
+    rest, carried = (SweepConfig.from_values({"omegas": "8,9,10", "start": v}) for v in SWEEP_STARTS)
+    assert [rest.from_rest(i) for i in range(3)] == [True, True, True]
+    assert [carried.from_rest(i) for i in range(3)] == [True, False, False]  # a reused plant starts at rest too
+    assert SweepConfig.from_values(carried.ros_parameters()) == carried
+
+
 def test_sampling_error_shrinks_with_control_rate_and_predicted_switching_removes_it(ros_context):
     """Type 2* at 30 rad/s.  ``sampled`` switch timing (zero-order hold): the difference
     to the ideal engine is the delay of the sampled on-off law, O(dt) -- at 4 kHz less

@@ -84,7 +84,10 @@ def test_one_process_recording_keeps_every_lockstep_exchange(ros_context, tmp_pa
         cmds = [m.data for _topic, _t, m in bag.messages(TOPIC_DAMPER_CMD)]
         js = {int(t) for _topic, t, _m in bag.messages(TOPIC_JOINT_STATES)}
         assert IN_PROCESS_TOPICS <= set(bag.topics())
-    assert meas == {k * dt_ns for k in range(run.steps + 1)}
+    # every answered one; the last (the final window's end) goes out after the sweep's
+    # stop, when the recording has ended (the plant sends a window's last measurement
+    # once the sweep has decided: saq_plant.node)
+    assert {k * dt_ns for k in range(run.steps)} <= meas <= {k * dt_ns for k in range(run.steps + 1)}
     assert {int(c[3]) for c in cmds} >= {k * dt_ns for k in range(run.steps)}
     assert len({c[0] for c in cmds}) == 2  # on and off: the commands are the law's
     assert js >= {k * dt_ns for k in range(0, run.steps + 1, 10)}
@@ -128,8 +131,9 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
         # one lockstep message per period carries the four sensor channels of §4.2 and x1';
         # /saq/imu is decimated (publish_every, default 10)
         last = got["last"]
-        assert tuple(last.name) == MEASUREMENT_CHANNELS and len(last.position) == len(MEASUREMENT_CHANNELS) == 5
-        assert len(last.velocity) == 5 and len(last.effort) == 5  # kept filled
+        assert tuple(last.name) == (*MEASUREMENT_CHANNELS, "from_rest") and len(last.position) == 6
+        assert last.position[5] == 0.0  # the car left rest at the first step
+        assert len(last.velocity) == 6 and len(last.effort) == 6  # kept filled
         assert got["meas"] >= 5 * got["imu"]
         # the controller dies (is no longer spun): fail-safe, sim time goes on (when: the
         # watchdog rule is checked on a controlled clock in the test below, not here --
@@ -251,9 +255,10 @@ def test_lockstep_is_deterministic(ros_context):
 
 def test_a_late_sweep_does_not_put_the_plant_into_failsafe(ros_context, monkeypatch):
     """The plant waits at a window boundary for the sweep.  When the sweep is later than
-    ``failsafe_timeout_s`` the plant goes on without it -- and serves the controller's
-    answer that arrived meanwhile, instead of counting the wait against the controller
-    and entering fail-safe one watchdog tick later.  On a controlled clock."""
+    ``failsafe_timeout_s`` the plant goes on without it -- it sends the controller the
+    measurement withheld for the sweep's decision and steps on its answer, instead of
+    counting the wait against the controller and entering fail-safe one watchdog tick
+    later.  On a controlled clock."""
     import types
 
     from rclpy.parameter import Parameter
@@ -265,14 +270,19 @@ def test_a_late_sweep_does_not_put_the_plant_into_failsafe(ros_context, monkeypa
                                                                   perf_counter=time.perf_counter))
     plant = PlantNode(context=ros_context, parameter_overrides=[Parameter("failsafe_timeout_s", value=0.2)])
     try:
+        plant.core.start_segment(0, 5.0, 0.01, 0.0)  # a schedule drives it
         plant._controlled = True  # a controller has answered before
         step = plant.core.k
         plant._waiting_sweep = True
-        plant._held_cmd = (2.0, 1000.0, 0.0, float(plant.core.stamp_ns))  # passive, answers this step
+        sent = []
+        send = plant._send_meas
+        plant._send_meas = lambda raw: (sent.append(raw), send(raw))
         plant._last_progress = now[0]
         now[0] += 0.3  # the sweep is 0.3 s late
         plant._on_watchdog()
-        assert plant.core.k == step + 1 and not plant._waiting_sweep
+        assert len(sent) == 1 and not plant._waiting_sweep and plant.core.k == step
+        plant._on_cmd_data((2.0, 1000.0, 0.0, float(plant.core.stamp_ns)))  # passive, answers this step
+        assert plant.core.k == step + 1
         now[0] += 0.05
         plant._on_watchdog()  # the next tick: the controller is not late
         assert not plant.in_failsafe and plant.failsafe_entries == 0

@@ -38,7 +38,8 @@ def test_labels_and_names_have_one_home():
     assert enc.DAMPER_CMD_LABEL == proto.DAMPER_CMD_LABELS[4] == "mode,coefficient_Ns_m,force_N,seq"
     assert proto.DAMPER_CMD_LABELS[7].startswith(proto.DAMPER_CMD_LABELS[4] + ",")
     assert all(len(fields) == n for n, fields in proto.DAMPER_CMD_FIELDS.items())
-    assert len(proto.PERIOD_PEAKS_FIELDS) == 11 and len(proto.EXCITATION_FIELDS) == 4
+    assert len(proto.PERIOD_PEAKS_FIELDS) == 11 and len(proto.EXCITATION_FIELDS) == 5
+    assert proto.ROAD_EXCITATION_FIELDS[:4] == proto.EXCITATION_FIELDS[:4]
     assert dict(proto.GRAPH_TOPICS) == {**proto.TOPICS, proto.TOPIC_PERIOD_PEAKS: proto.FLOAT64_ARRAY}
     with pytest.raises(TypeError):
         proto.TOPICS["/x"] = "y"  # type: ignore[index]
@@ -123,3 +124,15 @@ def test_controller_commands_decode_to_the_plant_settings():
     assert len(on) == len(off) == 4
     assert decode(on) == (DamperCommand("setting", setting="firm"), None)
     assert decode(off) == (DamperCommand("setting", setting="soft"), None)
+
+
+def test_excitation_from_rest_field():
+    """Issue 14: the fifth ``/saq/excitation`` value says whether a new segment starts
+    from rest; a 4-value message (older bags and senders) keeps the state, and the
+    harmonic form is never read as a road window."""
+    rest = proto.encode_excitation(8.0, 0.01, 3, 0.0, from_rest=True)
+    kept = proto.encode_excitation(8.0, 0.01, 3, 0.0, from_rest=False)
+    assert len(rest) == len(proto.EXCITATION_FIELDS) and rest[:4] == kept[:4] == [8.0, 0.01, 3.0, 0.0]
+    assert proto.excitation_from_rest(rest) and not proto.excitation_from_rest(kept)
+    assert not proto.excitation_from_rest(rest[:4])
+    assert proto.decode_road_excitation(rest) is None and proto.decode_road_excitation(kept) is None

@@ -182,14 +182,9 @@ def test_resume_completes_the_killed_graph_sweep(graph_runs, tmp_path):
     want = data_rows(full / "transmissibility.csv")
     assert len(got) == N_GRAPH
     assert got[:kept] == want[:kept]  # the finished rows are kept byte for byte
-    # The rest starts from rest, not from the state the killed run's last frequency left
-    # (the graph sweep is continuous): the same steady state within the steady test's
-    # tolerance (tol 1e-4 with the Aitken check), not the same transient.
-    for g, w in zip(got[kept:], want[kept:]):
-        g, w = g.split(","), w.split(",")
-        assert g[0] == w[0] and g[4] == w[4] == "converged"
-        for a, b in zip(g[1:4], w[1:4]):
-            assert float(a) == pytest.approx(float(b), rel=2e-4)
+    # every graph frequency starts from rest (--start rest, the default): the continued
+    # rows are the uninterrupted run's, byte for byte, too
+    assert got[kept:] == want[kept:]
     assert len(run["graph"]["segments"]) == N_GRAPH
     # the report of the folder reads both parts
     rep = saq("report", str(out), "--out", str(tmp_path / "r"))

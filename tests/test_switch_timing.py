@@ -177,3 +177,27 @@ def test_state_velocity_with_predicted_timing_follows_the_ideal_engine():
     predicted = _lockstep_worst("type2star", 150.0, "predicted", 300, "state")
     sampled = _lockstep_worst("type2star", 150.0, "sampled", 300, "state")
     assert predicted < 0.02 < 0.05 < sampled, (predicted, sampled)
+
+
+def test_a_segment_from_rest_repeats_a_fresh_plant():
+    """Issue 14: ``start_segment(..., from_rest=True)`` after a driven segment puts the car
+    at rest (state, force, acceleration, the stepper's remembered surface signs), so the
+    windows that follow equal those of a fresh plant core, to the bit."""
+    cfg = PlantConfig.from_values({"preset": "chalasani", "control_period_s": DT, "switch_time_s": 0.0})
+    used, fresh = PlantCore(cfg), PlantCore(cfg)
+    on = DamperCommand("viscous", coefficient_Ns_m=3000.0)
+    used.start_segment(0, 8.0, 0.01, 0.0)
+    for _ in range(500):
+        used.advance(on)
+    assert np.max(np.abs(used.y[:4])) > 1e-3
+    used.start_segment(1, 30.0, 0.01, 0.0, from_rest=True)
+    fresh.start_segment(1, 30.0, 0.01, 0.0)
+    np.testing.assert_array_equal(used.y, fresh.y)
+    reports = {id(c): [] for c in (used, fresh)}
+    for _ in range(3 * used.window_len):
+        for core in (used, fresh):
+            rep = core.advance(on)
+            if rep is not None:
+                reports[id(core)].append(tuple(rep.peaks))
+    assert len(reports[id(used)]) == 3 and reports[id(used)] == reports[id(fresh)]
+    np.testing.assert_array_equal(used.y, fresh.y)

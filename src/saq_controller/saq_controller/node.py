@@ -14,7 +14,8 @@ it is *not* measured on the rig, and is obtained by integrating the acceleromete
 trapezoidal rule between successive samples, v1[k] = v1[k-1] + (a[k-1] + a[k]) dt / 2,
 optionally through a leaky integrator (first-order high-pass of the integral with
 corner ``v1_leak_hz``; 0 = pure integration, the default: in simulation the plant
-starts at rest, and the integral is exact but for the acceleration jumps at switching
+starts at rest -- and says so on each restart from rest (the ``from_rest`` entry of
+``/saq/measurements``), where every estimate restarts -- and the integral is exact but for the acceleration jumps at switching
 instants, which ``predicted`` switch timing accounts for).  Optional first-order low-pass filters on every input
 (thesis recommendation 5, ``input_filter_hz``; 0 = off, the default).
 
@@ -72,8 +73,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from saq_plant.cdr import FixedLayout, read_joint_state_position
-from saq_plant.protocol import (DAMPER_CMD_LABELS, MODE_OF_SETTING, NO_SWITCH, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS,
-                                DamperMode)
+from saq_plant.protocol import (DAMPER_CMD_LABELS, MEASUREMENT_FROM_REST, MODE_OF_SETTING, NO_SWITCH,
+                                PLANT_MEASUREMENT_NAMES, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS, DamperMode)
 from saq_plant.ros_support import declare_and_read, lockstep_qos, raw_sender, run_node
 from saq_plant.model.stepper import SWITCH_SUBSTEPS
 
@@ -82,6 +83,7 @@ from .laws import LAWS, Law, LawChoice, law_class
 _FORCE = float(DamperMode.FORCE)  # a plain float in the 1 kHz command lists
 _ACTIVE = float(DamperMode.ACTIVE)
 _PAIR = float(DamperMode.FORCE_PAIR)
+_FROM_REST = PLANT_MEASUREMENT_NAMES.index(MEASUREMENT_FROM_REST)  # position of the plant's flag
 
 
 @dataclass(frozen=True)
@@ -188,13 +190,7 @@ class ControllerCore:
     def __init__(self, config: ControllerConfig) -> None:
         self.config = config
         self.law = config.law
-        self.v1 = 0.0
-        self._a_prev: float | None = None
-        self._t_prev: int | None = None
-        self._vr_prev: float | None = None
-        self._zt_prev: float | None = None
-        self._dt_prev: float | None = None
-        self._filters = [_LowPass(config.input_filter_hz) for _ in range(5)]
+        self.restart()
         self._leak = 2.0 * math.pi * config.v1_leak_hz
         self._v1_from_state = config.v1_source == "state"
         self._predict = config.switch_timing == "predicted" and config.law.kind == "on-off"
@@ -204,6 +200,18 @@ class ControllerCore:
         self._lead = config.switch_timing == "predicted" and config.law.kind in ("continuous", "variable", "active")
         # the hybrid: both parts can act at once, one on each side of vr = 0 (force pairs)
         self._two_sided = config.law.two_sided()
+
+    def restart(self) -> None:
+        """Forget every estimate (the integrated x1', the input filters, the previous
+        sample of the finite-difference rates): the car is at rest, as at the start
+        (``/saq/measurements``' ``from_rest`` flag, ``saq_plant.protocol``)."""
+        self.v1 = 0.0
+        self._a_prev: float | None = None
+        self._t_prev: int | None = None
+        self._vr_prev: float | None = None
+        self._zt_prev: float | None = None
+        self._dt_prev: float | None = None
+        self._filters = [_LowPass(self.config.input_filter_hz) for _ in range(5)]
         self._dv1_pending = 0.0  # correction of the coming trapezoidal step (force steps commanded)
         self._spec_end: Any = None  # force spec in effect at the end of the last period
 
@@ -425,6 +433,8 @@ class ControllerNode(Node):
                 self._warned_no_v1 = True  # e.g. a replayed rig recording: integrate instead
                 self.get_logger().warning(f"{TOPIC_MEASUREMENTS} has no sprung_velocity channel: "
                                           "v1_source state falls back to the integrated accelerometer")
+            if len(p) > _FROM_REST and p[_FROM_REST] == 1.0:
+                self.core.restart()  # the plant (re)started the car at rest here
             data = self.core.command(t, p[0], p[2], p[3], p[4] if len(p) >= 5 else None, p[1])
             self._cmd_raw = self._layouts[len(data)].pack(data)
             self._answered_t = t

@@ -365,10 +365,19 @@ class PlantCore:
         self.y[X1] += shift
         self.y[X2] += shift
 
-    def start_segment(self, index: int, omega_rad_s: float, amplitude_m: float, phase_rad: float) -> None:
-        """New excitation from the next control period on (state kept, phase set; coming
-        from a road, the car is translated so that the base does not jump)."""
-        if self.road is not None:
+    def start_segment(self, index: int, omega_rad_s: float, amplitude_m: float, phase_rad: float,
+                      from_rest: bool = False) -> None:
+        """New excitation from the next control period on, the phase set.  ``from_rest``:
+        the car starts at rest there, x = x' = 0 (the ideal engine's ``start="rest"``,
+        issue 14); otherwise the state is kept (a continuous sweep; coming from a road,
+        the car is translated so that the base does not jump)."""
+        if from_rest:
+            self.y[:] = PlantStepper.initial_state(phase_rad)
+            self.last_force = self.last_acc = 0.0  # at rest on the undeflected springs, vr = 0
+            for stepper in (self.stepper, *self._sub_steppers.values()):
+                stepper.forget_signs()  # the state did not come out of their last step
+            self.road = None
+        elif self.road is not None:
             self._rebase(amplitude_m * math.sin(phase_rad))
             self.road = None
         self.stepper.set_excitation(omega_rad_s, amplitude_m)

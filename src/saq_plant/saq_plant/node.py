@@ -22,14 +22,22 @@ Lockstep protocol (deterministic, independent of DDS timing)
   (below) is kept and served as soon as the sweep has answered.
 * Excitation (the shaker, ``/saq/excitation``): a message with a new ``segment_index``
   (re)starts a segment at the next step boundary: base frequency and amplitude change
-  with the harmonic's phase set to ``phase_rad``; the state is kept (a continuous sweep).
+  with the harmonic's phase set to ``phase_rad``; the car starts there at rest when the
+  message's ``from_rest`` is 1 (the sweep's ``start:=rest``, its default), else the
+  state is kept (a continuous sweep).
   Within a segment the plant integrates *windows* of ``ceil(T / dt)`` control periods
   (T = 2 pi / omega: at least one excitation period), reports the continuous maxima of
   |x1''|, |x1 - x2|, |x2 - x3| over the window and the number of damper switches on
   ``/saq/period_peaks`` (an SAQ extension topic, see ``protocol.PERIOD_PEAKS_LABEL``) and then
   waits for the sweep's answer on ``/saq/excitation`` (same segment: go on; new
-  segment: switch).  So the sweep's decisions fall on window boundaries exactly.  If the
-  sweep does not answer within ``failsafe_timeout_s`` the plant goes on (logged once).
+  segment: switch).  So the sweep's decisions fall on window boundaries exactly.  The
+  window's last measurement goes to the controller only after that answer (the state
+  topics of its stamp go out at once): the command driving the next step answers the
+  state the next segment starts from (at rest, with ``from_rest``), whatever the DDS
+  timing.  If the sweep does not answer within ``failsafe_timeout_s`` the plant goes on
+  (logged once).  A plant kept running for a second sweep starts it from rest too;
+  there an answer to a measurement re-sent while it held (``republish_s``) may still be
+  in flight and drive its first step.
 * Road (the road form of ``/saq/excitation``, ``saq_plant.protocol``; sent by
   ``saq_sweep.road_node``): each message is one window of profile samples; the base is
   linear in time between them (``PlantCore.start_road``: the exact ``ramp`` base of the
@@ -93,9 +101,9 @@ from .model.engine import V1, V2, X1, X2
 from .model.stepper import DamperCommand
 from .pacing import DIAGNOSTIC_NAME, Pacer
 from .protocol import (
-    JOINT_NAMES, MEASUREMENT_CHANNELS, PERIOD_PEAKS_FIELDS, PERIOD_PEAKS_LABEL, TOPIC_CLOCK, TOPIC_DAMPER_CMD,
+    JOINT_NAMES, PERIOD_PEAKS_FIELDS, PLANT_MEASUREMENT_NAMES, PERIOD_PEAKS_LABEL, TOPIC_CLOCK, TOPIC_DAMPER_CMD,
     TOPIC_DIAGNOSTICS, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS,
-    RoadExcitation, decode_road_excitation)
+    RoadExcitation, decode_road_excitation, excitation_from_rest)
 from .ros_support import RecorderTap, declare_and_read, excitation_qos, lockstep_qos, raw_sender, run_node
 
 __all__ = ["PLANT_PARAMETERS", "PlantNode", "main"]
@@ -157,7 +165,8 @@ class PlantNode(Node):
         self._waiting_sweep = False
         self._held_cmd: tuple[float, ...] | None = None  # command that arrived while the sweep decided
         self._sweep_timeout_logged = False
-        self._pending_segment: tuple[int, float, float, float] | RoadExcitation | None = None
+        self._meas_withheld = False  # a shaker window's last measurement waits for the sweep's decision
+        self._pending_segment: tuple[int, float, float, float, bool] | RoadExcitation | None = None
         self._last_progress = time.monotonic()
         self._last_publish = 0.0
         # Message templates: every period's messages are packed into the CDR bytes of a
@@ -165,10 +174,11 @@ class PlantNode(Node):
         self._m_peaks = Float64MultiArray()
         n_peaks = len(PERIOD_PEAKS_FIELDS)
         self._m_peaks.layout.dim = [MultiArrayDimension(label=PERIOD_PEAKS_LABEL, size=n_peaks, stride=n_peaks)]
-        meas = JointState(name=list(MEASUREMENT_CHANNELS))
-        meas.position = [0.0] * len(MEASUREMENT_CHANNELS)
-        meas.velocity = [0.0] * len(MEASUREMENT_CHANNELS)  # kept filled (saq_plant.protocol)
-        meas.effort = [0.0] * len(MEASUREMENT_CHANNELS)
+        meas = JointState(name=list(PLANT_MEASUREMENT_NAMES))
+        meas.position = [0.0] * len(PLANT_MEASUREMENT_NAMES)
+        meas.velocity = [0.0] * len(PLANT_MEASUREMENT_NAMES)  # kept filled (saq_plant.protocol)
+        meas.effort = [0.0] * len(PLANT_MEASUREMENT_NAMES)
+        self._rest_stamp_ns = 0  # the stamp where the car last (re)started at rest: it starts so
         self._lay_meas = FixedLayout(meas, ("header.stamp", "position"))
         self._lay_clock = FixedLayout(Clock(), ("clock",))
         imu = Imu()
@@ -215,7 +225,8 @@ class PlantNode(Node):
         x3 = core.stepper.x3(y)
         if lockstep:
             self._send_meas(self._lay_meas.pack(
-                stamp_ns, (float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), acc, float(y[V1]))))
+                stamp_ns, (float(y[X1] - y[X2]), float(y[X2] - x3), float(y[V1] - y[V2]), acc, float(y[V1]),
+                           1.0 if stamp_ns == self._rest_stamp_ns else 0.0)))
         if full is None:
             full = core.k % self.config.publish_every == 0
         if full:
@@ -304,7 +315,12 @@ class PlantNode(Node):
             self._pacer.started(self.core.k, now)
             self._last_progress = now  # the controller's time to answer starts at the release
         try:
-            self._publish()
+            # A shaker window's end: the sweep decides first; the measurement the
+            # controller answers follows its decision (``_on_excitation``), so the command
+            # that drives the next step answers the state the next segment starts from.
+            # (A road goes on from its state: its measurement goes out at once.)
+            self._meas_withheld = rep is not None and self.core.road is None
+            self._publish(lockstep=not self._meas_withheld)
             if rep is not None:
                 self._m_peaks.data = rep.as_data()
                 self._pub_peaks.publish(self._m_peaks)
@@ -319,17 +335,22 @@ class PlantNode(Node):
         if isinstance(pending, RoadExcitation):
             self.core.start_road(pending)
             return
-        idx, w, a, ph = pending  # type: ignore[misc]
+        idx, w, a, ph, from_rest = pending  # type: ignore[misc]
         if idx < 0 or a <= 0.0 or w <= 0.0:
             self.core.start_segment(-1, max(w, 1.0), 0.0, ph)
             self.core.segment_index = -1
         else:
-            self.core.start_segment(idx, w, a, ph)
+            self.core.start_segment(idx, w, a, ph, from_rest=from_rest)
+            if from_rest:
+                self._rest_stamp_ns = self.core.stamp_ns
 
     def _on_excitation(self, msg: Any) -> None:
         data = msg.data
         if len(data) < 4:
             return
+        # Between steps with no measurement out: at a window's end (withheld for this
+        # decision), before any control, or holding without a schedule.
+        at_boundary = self._waiting_sweep or not self._controlled or self._holding()
         road = decode_road_excitation(data)
         if road is not None:
             if road.segment_index == self.core.segment_index and self.core.road is not None:
@@ -340,15 +361,30 @@ class PlantNode(Node):
         else:
             w, a, idx, ph = float(data[0]), float(data[1]), int(data[2]), float(data[3])
             if idx != self.core.segment_index or idx < 0:
-                self._pending_segment = (idx, w, a, ph)
+                self._pending_segment = (idx, w, a, ph, excitation_from_rest(data))
         self._waiting_sweep = False
         self._last_progress = time.monotonic()
-        if self._pending_segment is not None and not self._controlled:
-            starts_road = isinstance(self._pending_segment, RoadExcitation)
+        if self._pending_segment is not None and at_boundary:
+            # No measurement of this stamp is unanswered but the one before the change
+            # (held, or re-sent while the plant held): drop its answer and ask again
+            # about the state the segment starts from (at rest, translated onto a road,
+            # or the base's phase set); the state topics again too (the last at a stamp
+            # is the state there).
             self._apply_segment()
-            if starts_road:
-                self._publish(full=True)  # the t = 0 state on the road (the start translated the car)
+            self._held_cmd = None
+            self._publish_answerable(full=True)
+        elif self._meas_withheld:
+            self._publish_answerable()  # the same segment goes on: the withheld measurement
         self._serve_held()
+
+    def _publish_answerable(self, *, full: bool | None = None) -> None:
+        """The measurement of the current stamp (and the state topics when ``full``)."""
+        self._meas_withheld = False
+        try:
+            self._publish(full=full)
+        except RCLError:
+            if self.context.ok():
+                raise
 
     def _serve_held(self) -> None:
         """Step on the command that answered this step while the plant waited for the sweep."""
@@ -374,10 +410,12 @@ class PlantNode(Node):
                 if not self._sweep_timeout_logged:
                     self.get_logger().warning("sweep did not answer a window report: going on without it")
                     self._sweep_timeout_logged = True
-                # The controller is not late: restart its clock and serve the answer that
-                # arrived while the plant waited (else the next tick enters fail-safe).
+                # The controller is not late: restart its clock and send it the measurement
+                # withheld for the sweep's decision (else the next tick enters fail-safe).
                 self._waiting_sweep = False
                 self._last_progress = now
+                if self._meas_withheld:
+                    self._publish_answerable()
                 self._serve_held()
             return
         if self._controlled and not self.in_failsafe and idle > self.config.failsafe_timeout_s and not self._holding():

@@ -26,8 +26,12 @@ Topics
     sprung_acceleration (x1'', accelerometer), sprung_velocity (x1' from the plant's
     state, the controller's ``v1_source`` state).  ``velocity``/``effort`` are zeros
     of the same length (kept filled).  The plant sends all five, once per control
-    period (the controller's only input); offline tools may write the first three
-    (:data:`MEASUREMENT_NAMES`); readers index channels by name.
+    period (the controller's only input), and a sixth entry :data:`MEASUREMENT_FROM_REST`
+    (:data:`PLANT_MEASUREMENT_NAMES`): 1 on the sample where the car (re)starts at rest
+    (the plant's first sample, and a segment started with ``from_rest``), else 0 -- the
+    controller restarts its estimators there (the integrated x1', input filters,
+    finite-difference rates), as a fresh controller would.  Offline tools may write the
+    first three (:data:`MEASUREMENT_NAMES`); readers index channels by name.
 ``/saq/damper_cmd`` (``std_msgs/msg/Float64MultiArray``)
     ``layout.dim[0]`` = (label :data:`DAMPER_CMD_LABEL`, size 4, stride 4), ``data`` =
     [mode, coefficient (N s/m), force (N), seq]: ``mode`` a :class:`DamperMode` code,
@@ -43,8 +47,13 @@ Topics
     rest.  :func:`encode_damper_cmd` and :func:`decode_damper_cmd` are the codec.
 ``/saq/excitation`` (``std_msgs/msg/Float64MultiArray``)
     Label :data:`EXCITATION_LABEL`, ``data`` = [omega (rad/s), amplitude (m),
-    segment_index, phase (rad)]; reliable, transient-local, depth 1 (the newest
-    schedule decision reaches a plant whose reader matched late).
+    segment_index, phase (rad), from_rest]; reliable, transient-local, depth 1 (the
+    newest schedule decision reaches a plant whose reader matched late).  ``from_rest``
+    (issue 14) says how a new segment starts: 1 -- from rest, x = x' = 0 at its first
+    step (x3 = A sin(omega t + phase), the start of the ideal engine and the thesis'
+    simulations); 0 -- the state the previous segment left is kept (a continuous,
+    stepped-sine sweep).  A 4-value message (written before this field) keeps the
+    state.  :func:`excitation_from_rest` reads it.
 
     *Road form* (``saq road --engine graph``; the road node ``saq_sweep.road_node``):
     label :data:`ROAD_EXCITATION_LABEL`, ``data`` = [0, 0, segment_index, 0,
@@ -113,11 +122,12 @@ __all__ = [
     "TOPIC_CLOCK", "TOPIC_JOINT_STATES", "TOPIC_IMU", "TOPIC_MEASUREMENTS", "TOPIC_DAMPER_CMD",
     "TOPIC_EXCITATION", "TOPIC_SEGMENT", "TOPIC_PERIOD_PEAKS", "TOPIC_DIAGNOSTICS", "CLOCK", "JOINT_STATE", "IMU",
     "FLOAT64_ARRAY", "STRING", "TOPICS", "GRAPH_TOPICS", "STAMPED_TOPICS", "JOINT_NAMES",
-    "MEASUREMENT_CHANNELS", "MEASUREMENT_NAMES", "DAMPER_CMD_FIELDS", "DAMPER_CMD_LABELS",
+    "MEASUREMENT_CHANNELS", "MEASUREMENT_NAMES", "MEASUREMENT_FROM_REST", "PLANT_MEASUREMENT_NAMES", "DAMPER_CMD_FIELDS", "DAMPER_CMD_LABELS",
     "DAMPER_CMD_LABEL", "EXCITATION_FIELDS", "EXCITATION_LABEL", "PERIOD_PEAKS_FIELDS",
     "PERIOD_PEAKS_LABEL", "DamperMode", "SETTING_OF_MODE", "MODE_OF_SETTING", "NO_SWITCH",
     "DamperCmd", "encode_damper_cmd", "decode_damper_cmd", "ROAD_EXCITATION_FIELDS", "ROAD_EXCITATION_LABEL",
-    "RoadExcitation", "encode_road_excitation", "decode_road_excitation",
+    "RoadExcitation", "encode_road_excitation", "decode_road_excitation", "encode_excitation",
+    "excitation_from_rest",
 ]
 
 # -- topics and their ROS 2 types ------------------------------------------------------
@@ -166,6 +176,10 @@ MEASUREMENT_CHANNELS = ("suspension_deflection", "tire_deflection", "relative_ve
                         "sprung_acceleration", "sprung_velocity")
 #: The three-channel form offline tools may write (``saq_sweep.encoding.encode_measurements``).
 MEASUREMENT_NAMES = MEASUREMENT_CHANNELS[:3]
+#: The plant's flag entry of ``/saq/measurements`` (not a sensor; module docstring).
+MEASUREMENT_FROM_REST = "from_rest"
+#: The names of the plant's ``/saq/measurements``: the five channels and the flag.
+PLANT_MEASUREMENT_NAMES = (*MEASUREMENT_CHANNELS, MEASUREMENT_FROM_REST)
 
 #: ``/saq/damper_cmd`` fields by message length (4 values, 5 for a force pair, or 7 with a
 #: predicted switch).
@@ -179,11 +193,11 @@ DAMPER_CMD_LABELS: Mapping[int, str] = types.MappingProxyType(
     {n: ",".join(fields) for n, fields in DAMPER_CMD_FIELDS.items()})
 DAMPER_CMD_LABEL = DAMPER_CMD_LABELS[4]
 
-EXCITATION_FIELDS = ("omega_rad_s", "amplitude_m", "segment_index", "phase_rad")
+EXCITATION_FIELDS = ("omega_rad_s", "amplitude_m", "segment_index", "phase_rad", "from_rest")
 EXCITATION_LABEL = ",".join(EXCITATION_FIELDS)
-#: The road form of ``/saq/excitation``: the harmonic fields (omega = A = phase = 0),
-#: then these two, then the profile samples (m).
-ROAD_EXCITATION_FIELDS = (*EXCITATION_FIELDS, "periods_per_sample", "first_sample")
+#: The road form of ``/saq/excitation``: the first four harmonic fields (omega = A =
+#: phase = 0), then these two, then the profile samples (m).
+ROAD_EXCITATION_FIELDS = (*EXCITATION_FIELDS[:4], "periods_per_sample", "first_sample")
 ROAD_EXCITATION_LABEL = ",".join(ROAD_EXCITATION_FIELDS) + ",x3_m..."
 
 PERIOD_PEAKS_FIELDS = ("segment_index", "window_index", "acc_max_m_s2", "z_max_m", "tire_max_m", "switches",
@@ -287,6 +301,18 @@ def decode_damper_cmd(data: Sequence[float]) -> DamperCmd:
                      float(data[4]), int(data[5]), float(data[6]))
 
 
+def encode_excitation(omega_rad_s: float, amplitude_m: float, segment_index: int, phase_rad: float,
+                      from_rest: bool) -> list[float]:
+    """``/saq/excitation`` data of the harmonic form (module docstring)."""
+    return [float(omega_rad_s), float(amplitude_m), float(segment_index), float(phase_rad), 1.0 if from_rest else 0.0]
+
+
+def excitation_from_rest(data: Sequence[float]) -> bool:
+    """Whether the harmonic ``/saq/excitation`` ``data`` starts its segment from rest
+    (``from_rest`` = 1); a 4-value message (before that field) keeps the state."""
+    return len(data) == len(EXCITATION_FIELDS) and data[4] == 1.0
+
+
 # -- the road form of /saq/excitation --------------------------------------------------
 class RoadExcitation(NamedTuple):
     """One window of a road (:func:`decode_road_excitation`; module docstring)."""
@@ -314,7 +340,7 @@ def encode_road_excitation(segment_index: int, periods_per_sample: int, first_sa
 
 
 def decode_road_excitation(data: Sequence[float]) -> RoadExcitation | None:
-    """The road window of ``/saq/excitation`` data, or None for the harmonic form (4 values)."""
+    """The road window of ``/saq/excitation`` data, or None for the harmonic form (4 or 5 values)."""
     n_head = len(ROAD_EXCITATION_FIELDS)
     if len(data) < n_head + 2:
         return None

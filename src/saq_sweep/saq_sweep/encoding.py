@@ -197,11 +197,11 @@ def encode_damper_cmd(
 
 
 def encode_excitation(
-    omega_rad_s: float, amplitude_m: float, segment_index: int, phase_rad: float,
+    omega_rad_s: float, amplitude_m: float, segment_index: int, phase_rad: float, from_rest: bool = True,
 ) -> Any:
-    """/saq/excitation: data=[omega, amplitude, segment_index, phase]."""
+    """/saq/excitation: data=[omega, amplitude, segment_index, phase, from_rest]."""
     return make_float64_array(
-        EXCITATION_LABEL, [omega_rad_s, amplitude_m, segment_index, phase_rad])
+        EXCITATION_LABEL, protocol.encode_excitation(omega_rad_s, amplitude_m, segment_index, phase_rad, from_rest))
 
 
 def encode_segment(

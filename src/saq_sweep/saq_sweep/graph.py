@@ -13,9 +13,10 @@ Defaults (``GraphOptions``): 1 kHz control rate and the preset's hardware
 (``saq_plant.model.params.hardware_profile``: an instant actuator, except on the rig preset,
 whose Nissan 300ZX damper needs 180 ms per switch, §4.2); ``--control-rate`` and
 ``--switch-time`` override.  Each node receives its configuration as ROS parameter
-overrides, so its declared parameters are the values in use.  The sweep is continuous (each frequency starts from the state the previous
-one left; the first from rest) and every value comes from the graph's own integrated,
-converged windows.
+overrides, so its declared parameters are the values in use.  Each frequency starts
+from rest (``start`` "rest", as the ideal engine), or from the state the previous one
+left (``start`` "continuous", the stepped sine of ``--start up|down``), and every value
+comes from the graph's own integrated, converged windows.
 """
 
 from __future__ import annotations
@@ -88,6 +89,7 @@ class GraphOptions:
     block_tol: float = _RULE.block_tol
     block_spread: float | None = None
     bag_compression: str = DEFAULT_BAG_COMPRESSION  # MCAP chunk compression (saq_sweep.bagcompression)
+    start: str = "rest"  # how each frequency starts (saq_sweep.node.SWEEP_STARTS)
 
     def resolved(self, params: QuarterCarParams) -> "GraphOptions":
         """Every ``None`` replaced by its default for ``params``' hardware.  With a
@@ -120,7 +122,7 @@ def graph_parameters(params: QuarterCarParams, law: LawChoice, omegas: Sequence[
     sweep = SweepConfig(tuple(float(w) for w in omegas), float(amplitude_m), max_periods=o.max_periods, tol=o.tol,
                         block=o.block, block_tol=o.block_tol, block_spread=float(o.block_spread or 0.0),
                         min_segment_s=o.min_segment_s, bag_path=str(bag_dir) if bag_dir is not None else "",
-                        bag_compression=o.bag_compression)
+                        bag_compression=o.bag_compression, start=o.start)
     plant_values = plant.ros_parameters()
     controller = {**law.ros_parameters(), "preset": plant_values["preset"], "m1_kg": params.m1_kg,
                   "k1_N_m": params.k1_N_m, "m2_kg": params.m2_kg, "k2_N_m": params.k2_N_m, "switch_timing": o.switch_timing,
@@ -270,6 +272,8 @@ def graph_sweep_record(params: QuarterCarParams, law: LawChoice, omegas: Sequenc
     each frequency's result as soon as it is known (``run_graph``).  ``earlier``: the
     frequencies an interrupted run finished (``saq sweep --resume``): ``omegas`` are the
     rest, and the transmissibility and the per-frequency records cover both."""
+    from .node import SWEEP_STARTS
+
     if omegas:
         run = run_graph(params, law, omegas, amplitude_m, options=options, bag_dir=Path(out_dir) / bag_name,
                         on_result=on_result)
@@ -304,7 +308,7 @@ def graph_sweep_record(params: QuarterCarParams, law: LawChoice, omegas: Sequenc
                 for r in results
             ],
             "startup_s": float(run.startup_s),
-            "start": "continuous sweep from rest (each frequency starts from the previous one's state)",
+            "start": f"{o.start}: {SWEEP_STARTS[o.start]}",
         }
     }
     return result, extra

@@ -52,7 +52,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
 from saq_plant.cdr import read_float64_array
 from saq_plant.protocol import (
     CLOCK, EXCITATION_LABEL, FLOAT64_ARRAY, GRAPH_TOPICS, IMU, JOINT_STATE, STAMPED_TOPICS, STRING,
-    TOPIC_DAMPER_CMD, TOPIC_EXCITATION, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT)
+    TOPIC_DAMPER_CMD, TOPIC_EXCITATION, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT, encode_excitation)
 from saq_plant.ros_support import declare_and_read, excitation_qos, run_node, spin_events
 
 from .bagcompression import BAG_COMPRESSIONS, DEFAULT_BAG_COMPRESSION, check_compression
@@ -60,10 +60,18 @@ from .encoding import encode_segment
 from .windows import WindowCriteria, judge_windows
 from saq_plant.model.steady import SteadyState
 
-__all__ = ["SweepConfig", "RecordingNode", "SweepNode", "SWEEP_PARAMETERS", "main"]
+__all__ = ["SweepConfig", "RecordingNode", "SweepNode", "SWEEP_PARAMETERS", "SWEEP_STARTS", "main"]
 
 _RULE = WindowCriteria()  # the steady-state rule's defaults (one home: saq_sweep.windows)
 RCLError = _rclpy.RCLError
+
+#: The sweep's ``start`` values (issue 14): how the plant's state starts each frequency
+#: (``/saq/excitation``'s ``from_rest``).  ``saq sweep --start up|down`` runs a
+#: continuous sweep in ascending/descending order.
+SWEEP_STARTS: dict[str, str] = {
+    "rest": "x = x' = 0 at every frequency's start (the ideal engine's default)",
+    "continuous": "each frequency from the state the previous one left, the first from rest (a stepped sine)",
+}
 
 SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
     "omega_start": (float, 5.0, "first frequency (rad/s)", (1e-3, 1e5)),
@@ -82,6 +90,8 @@ SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] =
                   (1e-12, 1.0)),
     "block_spread": (float, _RULE.block_spread, "largest relative spread (max - min) / max of the peaks inside the "
                      "last block the quasi-periodic test accepts", (0.0, 1.0)),
+    "start": (str, "rest", "how each frequency starts: " + "; ".join(f"{k}: {v}" for k, v in SWEEP_STARTS.items()),
+              None),
     "bag_path": (str, "", "bag directory to write ('' = no bag)", None),
     "bag_compression": (str, DEFAULT_BAG_COMPRESSION, "MCAP chunk compression of the bag: "
                         + ", ".join(BAG_COMPRESSIONS), None),
@@ -103,11 +113,18 @@ class SweepConfig:
     min_segment_s: float = _RULE.min_segment_s
     csv_path: str = ""
     bag_compression: str = DEFAULT_BAG_COMPRESSION
+    start: str = "rest"
 
     def __post_init__(self) -> None:
         if not self.omegas or any(not (math.isfinite(w) and w > 0) for w in self.omegas):
             raise ValueError(f"omegas: every frequency must be > 0 rad/s (got {self.omegas!r})")
         check_compression(self.bag_compression, "bag_compression")
+        if self.start not in SWEEP_STARTS:
+            raise ValueError(f"start: must be one of {', '.join(SWEEP_STARTS)} (got {self.start!r})")
+
+    def from_rest(self, index: int) -> bool:
+        """Whether frequency ``index`` of the schedule starts from rest."""
+        return self.start == "rest" or index == 0
 
     @property
     def criteria(self) -> WindowCriteria:
@@ -123,7 +140,7 @@ class SweepConfig:
                 "tol": float(self.tol), "block": int(self.block), "bag_path": self.bag_path,
                 "block_tol": float(self.block_tol), "block_spread": float(self.block_spread),
                 "min_segment_s": float(self.min_segment_s), "csv_path": self.csv_path,
-                "bag_compression": self.bag_compression}
+                "bag_compression": self.bag_compression, "start": self.start}
 
     @classmethod
     def from_values(cls, v: dict[str, Any]) -> "SweepConfig":
@@ -147,7 +164,8 @@ class SweepConfig:
                    int(v.get("max_periods", d.max_periods)), float(v.get("tol", d.tol)),
                    int(v.get("block", d.block)), str(v.get("bag_path", "")), float(v.get("block_tol", d.block_tol)),
                    float(v.get("block_spread", d.block_spread)), float(v.get("min_segment_s", d.min_segment_s)),
-                   str(v.get("csv_path", "")), str(v.get("bag_compression", d.bag_compression)))
+                   str(v.get("csv_path", "")), str(v.get("bag_compression", d.bag_compression)),
+                   str(v.get("start", d.start)))
 
 
 @dataclass
@@ -412,7 +430,7 @@ class SweepNode(RecordingNode):
         self._start_segment()
 
     def _publish_exc(self, w: float, a: float, idx: int) -> None:
-        self.publish_excitation([float(w), float(a), float(idx), 0.0])
+        self.publish_excitation(encode_excitation(w, a, idx, 0.0, from_rest=idx >= 0 and self.config.from_rest(idx)))
 
     def _publish_marker(self, event: str, idx: int, w: float, status: str | None = None,
                         result: SteadyState | None = None) -> None:

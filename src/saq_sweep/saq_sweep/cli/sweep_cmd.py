@@ -40,8 +40,8 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    metavar="S", help="graph engine: simulated seconds a frequency gets at least before it is "
                    "not_converged, whatever --max-periods says (default 120: slow transients decay in time)")
     p.add_argument("--start", choices=("rest", "up", "down"), default=None,
-                   help="ideal engine: rest (default): every frequency from rest; up/down: a stepped sine, "
-                        "frequencies ascending/descending, each from the previous one's final state")
+                   help="rest (default): every frequency from rest; up/down: a stepped sine, frequencies "
+                        "ascending/descending, each from the previous one's final state (both engines)")
     p.add_argument("--probe", type=int, default=0, metavar="N",
                    help="ideal engine: N more deterministic starting states per frequency, to find coexisting "
                         "stable orbits (run.yaml: orbits; CSV: orbits)")
@@ -170,11 +170,13 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError(f"--jobs: must be >= 0 (got {args.jobs})")
     if args.probe < 0:
         raise CliError(f"--probe: must be >= 0 (got {args.probe})")
-    if args.engine == "graph" and (args.start is not None or args.probe):
-        flag = "--start" if args.start is not None else "--probe"
-        raise CliError(f"{flag}: ideal engine only for now (the graph sweep is continuous: each frequency "
-                       "starts from the state the previous one left, the first from rest)")
+    if args.engine == "graph" and args.probe:
+        raise CliError("--probe: ideal engine only (the graph's plant starts each frequency from rest or from "
+                       "the state the previous one left, --start)")
     start_mode = args.start or "rest"
+    if args.engine == "graph" and args.resume and start_mode != "rest":
+        raise CliError(f"--resume: a graph stepped sine (--start {start_mode}) cannot be continued: the plant's "
+                       "state at the interruption is gone; run it again")
     if max_periods < 2:
         raise CliError(f"--max-periods: must be >= 2 (got {max_periods})")
     if args.steps_per_period is not None and args.steps_per_period < 8:
@@ -196,8 +198,9 @@ def _run(args: argparse.Namespace) -> int:
         "omega": {"start_rad_s": start, "stop_rad_s": stop, "n": n, "spacing": "log"},
         "history": [float(w) for w in args.history],
     }
+    options_record["start"] = start_mode
     if args.engine == "ideal":
-        options_record.update(start=start_mode, probe=args.probe)
+        options_record["probe"] = args.probe
     if args.engine == "graph":  # as given (None: the preset's hardware decides)
         options_record.update(control_rate_hz=args.control_rate, switch_time_s=args.switch_time,
                               switch_timing=args.switch_timing, v1_source=args.v1_source,
@@ -244,7 +247,8 @@ def _run(args: argparse.Namespace) -> int:
             from ..graph import graph_sweep_record  # ROS imports only for the graph engine
             from .common import graph_options
 
-            options = graph_options(args, max_periods=max_periods, min_segment_s=min_segment_s)
+            options = graph_options(args, max_periods=max_periods, min_segment_s=min_segment_s,
+                                    start="rest" if start_mode == "rest" else "continuous")
             result, extra = graph_sweep_record(params, choice, todo, args.amplitude, options, args.out,
                                                bag_name=bag_name or "bag", on_result=finished, earlier=done)
         else:
