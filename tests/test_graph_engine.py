@@ -117,6 +117,32 @@ def test_start_rest_repeats_a_lone_frequency_and_continuous_carries_the_state(ro
     assert _rel(carried.T_acc, lone.T_acc) < steady_bar
 
 
+def test_graph_stepped_sine_shows_the_type4_jump_as_the_ideal_engine(ros_context):
+    """Issue 14: the graph's stepped sine (``start`` "continuous", the ``--start up|down``
+    of ``saq sweep --engine graph``) reaches both coexisting orbits of type 4 on
+    ``chalasani`` at 22.58 rad/s (README, "Coexisting orbits and jumps"): from 18 rad/s
+    the low-deflection one, from 27 rad/s the high-deflection one (T_susp about 2x
+    apart), each equal to the ideal engine's stepped sine within the 1 kHz graph's
+    agreement (observed 8.0e-5, T_acc stepping up)."""
+    from saq_plant.model.params import preset
+    from saq_plant.model.steady import steady_state
+    from saq_sweep.graph import GraphOptions, run_graph
+
+    p = preset("chalasani")
+    law = _law("type4")
+    stepped = GraphOptions(start="continuous")
+    branch = {}
+    for name, before in (("up", 18.0), ("down", 27.0)):
+        g = run_graph(p, law, [before, 22.58], 0.01, options=stepped, context=ros_context, timeout_s=300).results[1]
+        first = steady_state(p, _built(law, p), before, 0.01)
+        ideal = steady_state(p, _built(law, p), 22.58, 0.01, start=first.final_state)
+        assert g.converged and ideal.converged, (name, g.status, ideal.status)
+        for gv, iv in ((g.T_acc, ideal.T_acc), (g.T_susp, ideal.T_susp), (g.T_tire, ideal.T_tire)):
+            assert _rel(gv, iv) < 5e-4, (name, gv, iv)
+        branch[name] = g
+    assert branch["down"].T_susp > 1.8 * branch["up"].T_susp  # the jump
+
+
 def test_sweep_start_parameter_is_checked_and_says_which_segments_start_from_rest():
     from saq_sweep.node import SWEEP_STARTS, SweepConfig
 
