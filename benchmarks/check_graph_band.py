@@ -5,7 +5,8 @@ A = 10 mm, 40 log-spaced frequencies of 1-150 rad/s.
 
 Both engines run through the CLI with its default options, exactly as a user would:
 ``saq sweep --engine graph`` (plant, controller and sweep nodes in lockstep, 1 kHz) and
-``saq sweep`` (the ideal engine, from rest).  Per law it prints the largest relative
+``saq sweep`` (the ideal engine), each frequency from rest in both (``--start rest``,
+the default).  Per law it prints the largest relative
 difference |graph/ideal - 1| of T_acc, T_susp, T_tire over the frequencies where both
 converge, how many those are, and the frequencies where any of the three exceeds the
 2 % bar (``BAR``).  The CSVs stay in ``--keep DIR`` if given.
