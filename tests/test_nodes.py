@@ -273,7 +273,7 @@ def test_a_late_sweep_does_not_put_the_plant_into_failsafe(ros_context, monkeypa
         plant.core.start_segment(0, 5.0, 0.01, 0.0)  # a schedule drives it
         plant._controlled = True  # a controller has answered before
         step = plant.core.k
-        plant._waiting_sweep = True
+        plant._waiting_sweep = plant._meas_withheld = True  # as at a shaker window's end
         sent = []
         send = plant._send_meas
         plant._send_meas = lambda raw: (sent.append(raw), send(raw))

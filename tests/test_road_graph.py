@@ -160,19 +160,34 @@ def test_road_node_in_three_processes_rides_the_same_road(tmp_path):
     from saq_sweep.offline.road_bag import read_road_bag
 
     bindir = os.path.dirname(sys.executable)
-    others = [subprocess.Popen([os.path.join(bindir, "plant"), "--ros-args", "-p", "publish_every:=1"],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
-              subprocess.Popen([os.path.join(bindir, "controller"), "--ros-args", "-p", "law:=passive"],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    logs = {name: open(tmp_path / f"{name}.log", "w") for name in ("plant", "controller")}
+    others = {"plant": subprocess.Popen([os.path.join(bindir, "plant"), "--ros-args", "-p", "publish_every:=1"],
+                                        stdout=logs["plant"], stderr=subprocess.STDOUT),
+              "controller": subprocess.Popen([os.path.join(bindir, "controller"), "--ros-args", "-p", "law:=passive"],
+                                             stdout=logs["controller"], stderr=subprocess.STDOUT)}
+    hung = []
     try:
         road = subprocess.run([os.path.join(bindir, "road"), "--ros-args", "-p", "road:=iso8608:C", "-p",
                                "speed_m_s:=20", "-p", "length_m:=40", "-p", "seed:=2", "-p",
                                f"bag_path:={tmp_path / 'road'}"], capture_output=True, text=True, timeout=120)
     finally:
-        for p in others:
+        for p in others.values():
             p.send_signal(signal.SIGINT)
-        for p in others:
-            p.wait(timeout=30)
+        for name, p in others.items():
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.send_signal(signal.SIGUSR1)  # its threads' stacks to its log (saq_plant.ros_support.run_node)
+                try:
+                    p.wait(timeout=2)  # (it goes on after the dump: the wait only gives it time)
+                except subprocess.TimeoutExpired:
+                    pass
+                p.kill()
+                p.wait(timeout=30)
+                hung.append(name)
+        for f in logs.values():
+            f.close()
+    assert not hung, {n: (tmp_path / f"{n}.log").read_text()[-6000:] for n in hung}  # did not stop on SIGINT
     assert road.returncode == 0, road.stderr
     rb = read_road_bag(tmp_path / "road")  # checks the recorded x3 against the profile
     drive = RoadDriveConfig.from_values({"road": "iso8608:C", "speed_m_s": 20.0, "length_m": 40.0, "seed": 2})

@@ -19,6 +19,7 @@ topics: :mod:`saq_plant.protocol`; CDR reading and packing: :mod:`saq_plant.cdr`
 
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 from collections.abc import Callable
@@ -197,12 +198,15 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
     raised at any bytecode, inside a callback, would be logged by the executor as
     ``[FATAL] Exception in '...' callback`` with its stack.  After the node is
     destroyed (bag finalized) one line, ``<label>: stopped by SIGINT``, goes to stderr.
+    ``kill -USR1 <pid>`` prints every thread's Python stack to stderr (``faulthandler``:
+    what a node that does not stop is doing) and the node goes on.
     """
     from rclpy.exceptions import (
         InvalidParameterTypeException, InvalidParameterValueException, ParameterException)
     from rclpy.executors import ExternalShutdownException
 
     stops: list[int] = []
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     previous = {s: signal.signal(s, lambda signum, _frame: stops.append(signum)) for s in STOP_SIGNALS}
     defer_stop_signals()
     node = None
@@ -226,5 +230,6 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
         rclpy.try_shutdown()
         for s, handler in previous.items():
             signal.signal(s, handler)
+        faulthandler.unregister(signal.SIGUSR1)
         if stops:
             print(f"{label}: stopped by {signal.Signals(stops[0]).name}", file=sys.stderr, flush=True)
