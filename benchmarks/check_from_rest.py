@@ -29,6 +29,17 @@ from saq_plant.model.params import preset
 from saq_plant.model.steady import SteadyState, log_omegas, steady_state
 
 THESIS_LAWS = ("passive", "type1", "type2", "type2star", "type3", "type4")
+
+
+def thesis_laws(text: str, prog: str) -> list[str] | None:
+    """The comma-separated ``--laws`` of a check script; None (after one error line on
+    stderr, ``<prog>: error: --laws: ...``) if one is not a thesis law."""
+    laws = [s for s in text.split(",") if s]
+    bad = [s for s in laws if s not in THESIS_LAWS]
+    if bad:
+        print(f"{prog}: error: --laws: not a thesis law: {bad[0]}", file=sys.stderr)
+        return None
+    return laws
 T_NAMES = ("T_acc", "T_susp", "T_tire")
 RTOL = 1e-6
 
@@ -66,10 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-periods", type=int, default=20000)
     ap.add_argument("--every", type=int, default=1, help="every K-th of the 40 frequencies")
     a = ap.parse_args(argv)
-    laws = [s for s in a.laws.split(",") if s]
-    bad = [s for s in laws if s not in THESIS_LAWS]
-    if bad:
-        print(f"check_from_rest: error: --laws: not a thesis law: {bad[0]}", file=sys.stderr)
+    laws = thesis_laws(a.laws, "check_from_rest")
+    if laws is None:
         return 2
     n_ok = n = 0
     t0 = time.perf_counter()

@@ -32,7 +32,7 @@ from pathlib import Path
 from saq_plant.model.steady import Transmissibility
 from saq_sweep.cli.common import omega_spec
 
-from check_from_rest import THESIS_LAWS  # this folder: the script's own sys.path[0]
+from check_from_rest import THESIS_LAWS, thesis_laws  # this folder: the script's own sys.path[0]
 
 #: Issue 14's acceptance bar for graph vs ideal (relative, each of the three T).
 BAR = 0.02
@@ -101,10 +101,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="as saq sweep --omega (default 1:150:40)")
     ap.add_argument("--keep", type=Path, default=None, metavar="DIR", help="keep the sweeps' folders here")
     a = ap.parse_args(argv)
-    laws = [s for s in a.laws.split(",") if s]
-    bad = [s for s in laws if s not in THESIS_LAWS]
-    if bad:
-        print(f"check_graph_band: error: --laws: not a thesis law: {bad[0]}", file=sys.stderr)
+    laws = thesis_laws(a.laws, "check_graph_band")
+    if laws is None:
         return 2
     omega = f"{a.omega[0]!r}:{a.omega[1]!r}:{a.omega[2]}"
     with tempfile.TemporaryDirectory() as tmp:
