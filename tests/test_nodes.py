@@ -288,3 +288,40 @@ def test_a_late_sweep_does_not_put_the_plant_into_failsafe(ros_context, monkeypa
         assert not plant.in_failsafe and plant.failsafe_entries == 0
     finally:
         plant.destroy_node()
+
+
+def test_controller_restarts_its_estimates_where_the_plant_says_the_car_is_at_rest(ros_context):
+    """Issue 14: the ``from_rest`` entry of ``/saq/measurements`` restarts the controller's
+    estimates (here x1' integrated from the accelerometer, ``v1_source`` accelerometer),
+    on a new sample and also on the stamp it last answered (a plant kept for a second
+    sweep puts the car at rest where it held); a re-sent flagged sample gets the same
+    answer without another restart."""
+    from rclpy.parameter import Parameter
+    from saq_controller.node import ControllerNode
+    from saq_plant.cdr import FixedLayout
+    from saq_plant.protocol import PLANT_MEASUREMENT_NAMES
+    from sensor_msgs.msg import JointState
+
+    ctl = ControllerNode(context=ros_context, parameter_overrides=[
+        Parameter("law", value="type1"), Parameter("v1_source", value="accelerometer")])
+    n = len(PLANT_MEASUREMENT_NAMES)
+    layout = FixedLayout(JointState(name=list(PLANT_MEASUREMENT_NAMES), position=[0.0] * n, velocity=[0.0] * n,
+                                    effort=[0.0] * n), ("header.stamp", "position"))
+
+    def send(k: int, acc: float, at_rest: bool) -> None:
+        ctl._on_meas(layout.pack(k * 1_000_000, (0.0, 0.0, 0.0, acc, 0.0, 1.0 if at_rest else 0.0)))
+
+    try:
+        send(0, 0.0, True)
+        for k in range(1, 51):
+            send(k, 2.0, False)  # 2 m/s^2 for 49 ms after the first step's ramp
+        assert ctl.core.v1 == pytest.approx(0.099, rel=1e-12)
+        sent = ctl.commands_sent
+        send(50, 0.0, True)  # the car put at rest at the stamp last answered
+        assert ctl.core.v1 == 0.0 and ctl.commands_sent == sent + 1
+        send(50, 0.0, True)  # re-sent: answered again, nothing integrated or restarted
+        send(51, 2.0, False)
+        assert ctl.core.v1 == pytest.approx(1e-3, rel=1e-12)  # (0 + 2) / 2 * 1 ms from rest
+        assert ctl.commands_sent == sent + 3
+    finally:
+        ctl.destroy_node()

@@ -406,6 +406,7 @@ class ControllerNode(Node):
         self._send = raw_sender(self.create_publisher(Float64MultiArray, TOPIC_DAMPER_CMD, q), tap)
         self.create_subscription(JointState, TOPIC_MEASUREMENTS, self._on_meas, q, raw=True)
         self._answered_t = -1
+        self._answered_from_rest = False  # whether the answered measurement said "at rest"
         self._layouts = {n: _command_layout(n) for n in (4, 5, 7)}  # packed CDR (saq_plant.cdr)
         self._cmd_raw = self._layouts[4].pack((0.0, 0.0, 0.0, -1.0))  # seq -1: answers no measurement
         self.commands_sent = 0
@@ -423,7 +424,10 @@ class ControllerNode(Node):
         t, p = read_joint_state_position(raw)
         if t < self._answered_t:
             return  # older than what was answered: a late duplicate
-        if t > self._answered_t:
+        from_rest = len(p) > _FROM_REST and p[_FROM_REST] == 1.0
+        # a new sample -- or the plant put the car at rest at the stamp it last asked about
+        # (a plant kept for a second sweep, holding there): answer it afresh
+        if t > self._answered_t or (from_rest and not self._answered_from_rest):
             if len(p) < 4:
                 self.get_logger().error(
                     f"{TOPIC_MEASUREMENTS} needs 4 channels (z, tire, vr, x1ddot): got "
@@ -433,11 +437,11 @@ class ControllerNode(Node):
                 self._warned_no_v1 = True  # e.g. a replayed rig recording: integrate instead
                 self.get_logger().warning(f"{TOPIC_MEASUREMENTS} has no sprung_velocity channel: "
                                           "v1_source state falls back to the integrated accelerometer")
-            if len(p) > _FROM_REST and p[_FROM_REST] == 1.0:
+            if from_rest:
                 self.core.restart()  # the plant (re)started the car at rest here
             data = self.core.command(t, p[0], p[2], p[3], p[4] if len(p) >= 5 else None, p[1])
             self._cmd_raw = self._layouts[len(data)].pack(data)
-            self._answered_t = t
+            self._answered_t, self._answered_from_rest = t, from_rest
         # t == answered: a re-sent measurement gets the same answer, no re-integration
         try:
             self._send(self._cmd_raw)
