@@ -86,3 +86,36 @@ def test_cli_prints_the_bad_parameter_once(tmp_path):
         assert r.returncode == 2
         lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
         assert len(lines) == 1 and lines[0].startswith(line), r.stderr
+
+
+WEDGED_TEARDOWN = """
+import time
+import rclpy.node
+from saq_plant import ros_support
+
+class Wedged(rclpy.node.Node):
+    def __init__(self):
+        super().__init__("wedged_teardown")
+
+    def close_bag(self):
+        print("bag closed", flush=True)
+
+    def destroy_node(self):
+        time.sleep(60)  # work simulation: a DDS teardown that does not return
+
+ros_support.SHUTDOWN_LIMIT_S = 1.0
+raise SystemExit(ros_support.run_node(Wedged, [], "wedged", work=lambda node: 0))
+"""
+
+
+def test_a_wedged_dds_teardown_ends_the_process_after_the_bag_is_closed():
+    """``run_node``: a node whose teardown does not return (the Fast DDS participant
+    deadlock seen once on CI) exits with status 1 and its stacks once
+    ``SHUTDOWN_LIMIT_S`` has passed -- after its bag was closed, not instead of it."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", WEDGED_TEARDOWN], capture_output=True, text=True, timeout=50)
+    assert r.returncode == 1, (r.returncode, r.stderr[-2000:])
+    assert r.stdout == "bag closed\n"
+    assert "Timeout" in r.stderr and "destroy_node" in r.stderr, r.stderr[-2000:]

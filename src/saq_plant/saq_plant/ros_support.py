@@ -181,6 +181,10 @@ def spin_events(node: Any, until: Any = None) -> None:
         executor.shutdown(timeout_sec=1.0)
 
 
+#: Seconds the DDS teardown of a node may take after its files are closed (``run_node``).
+SHUTDOWN_LIMIT_S = 10.0
+
+
 def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq", *,
              work: Any = None, errors: tuple[type[BaseException], ...] = ()) -> int:
     """Init, build the node (one clear line on bad parameters), run it, shut down.
@@ -199,7 +203,9 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
     ``[FATAL] Exception in '...' callback`` with its stack.  After the node is
     destroyed (bag finalized) one line, ``<label>: stopped by SIGINT``, goes to stderr.
     ``kill -USR1 <pid>`` prints every thread's Python stack to stderr (``faulthandler``:
-    what a node that does not stop is doing) and the node goes on.
+    what a node that does not stop is doing) and the node goes on.  A node whose DDS
+    teardown has not ended :data:`SHUTDOWN_LIMIT_S` after its bag is closed exits with
+    status 1 after printing its stacks (an upstream Fast DDS deadlock; comment below).
     """
     from rclpy.exceptions import (
         InvalidParameterTypeException, InvalidParameterValueException, ParameterException)
@@ -225,9 +231,22 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        try:
+            if node is not None:
+                close_files = getattr(node, "close_bag", None)  # a recording node: its bag first, unbounded
+                if close_files is not None:
+                    close_files()
+                # Fast DDS can deadlock deleting the participant while a discovery
+                # callback runs (seen once on CI: the main thread spinning in
+                # DomainParticipant::set_listener, a listener thread blocked in
+                # onReaderDiscovery as the other nodes left; cf. eProsima/Fast-DDS#6513).
+                # The C watchdog needs no GIL: a teardown still running after
+                # SHUTDOWN_LIMIT_S prints the stacks and exits 1.
+                faulthandler.dump_traceback_later(SHUTDOWN_LIMIT_S, exit=True)
+                node.destroy_node()
+            rclpy.try_shutdown()
+        finally:
+            faulthandler.cancel_dump_traceback_later()
         for s, handler in previous.items():
             signal.signal(s, handler)
         faulthandler.unregister(signal.SIGUSR1)
