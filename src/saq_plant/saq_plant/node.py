@@ -378,7 +378,8 @@ class PlantNode(Node):
         self._serve_held()
 
     def _publish_answerable(self, *, full: bool | None = None) -> None:
-        """The measurement of the current stamp (and the state topics when ``full``)."""
+        """The measurement of the current stamp (and the state topics when ``full``); a
+        context shut down under the callback (SIGINT/SIGTERM) ends it quietly."""
         self._meas_withheld = False
         try:
             self._publish(full=full)
@@ -430,11 +431,7 @@ class PlantNode(Node):
             else:
                 self._failsafe_timer.reset()
         if now - self._last_publish > self.config.republish_s and not self.in_failsafe:
-            try:
-                self._publish()  # re-send the unanswered measurements (discovery, lost controller)
-            except RCLError:
-                if self.context.ok():
-                    raise
+            self._publish_answerable()  # re-send the unanswered measurements (discovery, lost controller)
 
     def _on_failsafe_tick(self) -> None:
         if self.in_failsafe and not self._waiting_sweep and not self._release_pending and not self._holding():

@@ -38,7 +38,8 @@ import math
 import struct
 import sys
 import time
-from collections.abc import Callable
+import types
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -68,10 +69,10 @@ RCLError = _rclpy.RCLError
 #: The sweep's ``start`` values (issue 14): how the plant's state starts each frequency
 #: (``/saq/excitation``'s ``from_rest``).  ``saq sweep --start up|down`` runs a
 #: continuous sweep in ascending/descending order.
-SWEEP_STARTS: dict[str, str] = {
+SWEEP_STARTS: Mapping[str, str] = types.MappingProxyType({
     "rest": "x = x' = 0 at every frequency's start (the ideal engine's default)",
     "continuous": "each frequency from the state the previous one left, the first from rest (a stepped sine)",
-}
+})
 
 SWEEP_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
     "omega_start": (float, 5.0, "first frequency (rad/s)", (1e-3, 1e5)),
