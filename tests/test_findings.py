@@ -10,7 +10,9 @@ import pytest
 from saq_sweep.offline import findings as F
 from saq_sweep.offline.figures import Curve, HistoryKey, SweepKey, params_for, probe_omegas
 
-pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
+#: One xdist worker runs both findings files: they share the session fixture
+#: ``finding_inputs``, the suite's slowest setup (``--dist loadgroup``, scripts/test.sh).
+pytestmark = [pytest.mark.filterwarnings("ignore::RuntimeWarning"), pytest.mark.xdist_group("findings")]
 
 @pytest.fixture
 def run(finding_inputs):

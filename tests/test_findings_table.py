@@ -12,6 +12,9 @@ import pytest
 
 from saq_sweep.offline.findings import compute_findings
 
+#: With test_findings.py on one xdist worker: the shared ``finding_inputs`` is computed once.
+pytestmark = pytest.mark.xdist_group("findings")
+
 EXPECTED = {
     "lockup": "agrees",
     "type1_phi": "agrees",
