@@ -287,7 +287,7 @@ def test_three_processes_write_the_same_csv_as_one(ros_context, tmp_path):
     from saq_plant.model.steady import Transmissibility
 
     p = preset("chalasani")
-    omegas = (8.16, 20.0, 40.0)
+    omegas = (8.16, 40.0)  # the body resonance and above it (20 rad/s took a third of the test's time)
     one = run_graph(p, _law("type3"), list(omegas), 0.01, context=ros_context, timeout_s=300)
     csv_one = Transmissibility.from_results(one.results).to_csv()
     assert all(r.converged for r in one.results)

@@ -66,7 +66,15 @@ def test_a_saq_plot_of_two_runs(two_runs: tuple[Path, Path], tmp_path: Path) -> 
                 np.testing.assert_array_equal(ln.get_ydata(), [float(r[col]) for r in rows])
             # different laws: different curves
             assert not np.allclose(lines[0].get_ydata(), lines[1].get_ydata())
-        assert axes[0].get_legend() is not None
+        # the legend is under the bottom panel (a legend inside the top one hid its
+        # resonances): the top panel's entries, below every panel once drawn
+        legend = axes[-1].get_legend()
+        assert legend is not None and axes[0].get_legend() is None
+        assert [t.get_text() for t in legend.get_texts()] == ["passive", "type 1"]
+        fig.canvas.draw()
+        top_of_legend = legend.get_window_extent().y1
+        assert top_of_legend < axes[-1].xaxis.get_tightbbox().y0  # below the tick labels and the x label
+        assert all(top_of_legend < ax.get_window_extent().y0 for ax in axes)
     finally:
         plt.close(fig)
 

@@ -39,13 +39,24 @@ def save_and_close(fig: "object", path: Path, dpi: int = 120) -> Path:
 
 
 def save_figure_atomic(fig: "object", path: Path, dpi: int = 120) -> Path:
-    """Save a matplotlib figure through a temporary file and a rename."""
+    """Save a matplotlib figure through a temporary file and a rename; the saved area is
+    the drawn one (``bbox_inches="tight"``), so a legend below the axes is kept."""
     from saq_plant.atomic import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or "png")  # type: ignore[attr-defined]
+        fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or "png", bbox_inches="tight")  # type: ignore[attr-defined]
     return path
+
+
+def legend_below(axes: "object") -> None:
+    """The legend of the top panel's entries, in two columns under the bottom panel's
+    axis label, where it covers no curve (a legend inside a panel of ten entries hid
+    the top panel's resonances)."""
+    handles, labels = axes[0, 0].get_legend_handles_labels()  # type: ignore[index]
+    if handles:
+        axes[-1, 0].legend(handles, labels, fontsize=7, ncol=2, loc="upper center",  # type: ignore[index]
+                           bbox_to_anchor=(0.5, -0.2), frameon=False)
 
 
 def plot_transmissibility(
@@ -101,7 +112,7 @@ def plot_transmissibility(
         ax.set_title(name, fontsize=9, loc="left")
         ax.grid(True, which="both", alpha=0.3)
     axes[-1, 0].set_xlabel(OMEGA_LABEL)
-    axes[0, 0].legend(fontsize=7)
+    legend_below(axes)
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
@@ -146,7 +157,7 @@ def draw_overlay(data: "object") -> "object":
         ax.set_title(_PANEL_TITLES.get(panel.column, ""), fontsize=9, loc="left")
         ax.grid(True, which="both", alpha=0.3)
     axes[-1, 0].set_xlabel(data.xlabel)  # type: ignore[attr-defined]
-    axes[0, 0].legend(fontsize=7)
+    legend_below(axes)
     fig.tight_layout()
     return fig
 
