@@ -134,7 +134,7 @@ def open_executor(scheduler: str, workers: int | None, *, connect_timeout_s: flo
         # 2-core machine (benchmarks/bench_design.py); a design needs little memory.
         with dask.config.set(LOCAL_CONFIG), \
                 LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                             dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR,
+                             dashboard_address=None, silence_logs=logging.ERROR,
                              memory_limit=0) as cluster, Client(cluster) as client:
             yield Executor("local", n, client)
         return
