@@ -151,7 +151,7 @@ def echo(role: str, n: int) -> int:
     out_topic, in_topic = ("/saq_bench/ping", "/saq_bench/pong") if role == "ping" else ("/saq_bench/pong", "/saq_bench/ping")
     pub = node.create_publisher(Float64MultiArray, out_topic, q)
     done = Future()
-    count = [0, 0.0]
+    count = [0, 0.0, 0.0]  # messages, start of the timed round trips, time inside publish
     warm = 50
 
     def on_msg(raw: bytes) -> None:
@@ -163,10 +163,13 @@ def echo(role: str, n: int) -> int:
             count[1] = time.perf_counter()
         if count[0] == warm + n:
             dt = time.perf_counter() - count[1]
-            print(f"# echo round_trips={n} wall_s={dt:.6f}", flush=True)
+            print(f"# echo round_trips={n} wall_s={dt:.6f} publish_s={count[2] / n:.9f}", flush=True)
             done.set_result(True)
             return
+        t0 = time.perf_counter()
         pub.publish(raw)
+        if count[0] > warm:
+            count[2] += time.perf_counter() - t0
 
     node.create_subscription(Float64MultiArray, in_topic, on_msg, q, raw=True)
     executor = EventsExecutor()
@@ -190,8 +193,9 @@ def echo(role: str, n: int) -> int:
     return 0
 
 
-def echo_ceiling(n: int = 5000) -> float:
-    """Round trips per second of :func:`echo` between two fresh processes (nan on failure)."""
+def echo_ceiling(n: int = 5000, *, with_publish_time: bool = False) -> float | tuple[float, float]:
+    """Round trips per second of :func:`echo` between two fresh processes (nan on failure);
+    ``with_publish_time``: also the ping's mean time inside ``publish`` (s)."""
     me = [sys.executable, os.path.abspath(__file__)]
     pong = subprocess.Popen(me + ["--echo", "pong"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
@@ -202,8 +206,11 @@ def echo_ceiling(n: int = 5000) -> float:
             pong.wait(timeout=10)
         except subprocess.TimeoutExpired:
             pong.kill()
-    m = re.search(r"# echo round_trips=(\d+) wall_s=([0-9.]+)", out.stdout)
-    return int(m.group(1)) / float(m.group(2)) if m else math.nan
+    m = re.search(r"# echo round_trips=(\d+) wall_s=([0-9.]+) publish_s=([0-9.]+)", out.stdout)
+    rate = int(m.group(1)) / float(m.group(2)) if m else math.nan
+    if with_publish_time:
+        return rate, float(m.group(3)) if m else math.nan
+    return rate
 
 
 def accuracy_table(a: argparse.Namespace) -> int:

@@ -1,0 +1,133 @@
+#!/usr/bin/env python3
+"""Where a three-process lockstep period goes (issue 16): the plant's and the
+controller's callback time per message and the time of each ``publish`` inside it,
+beside the bare ping-pong's ``publish`` (``bench_graph.py``'s ceiling), all in one run.
+
+The plant and controller run as their console scripts would (``saq_plant.node.main``,
+``saq_controller.node.main``), each in a wrapper process that times, per message, the
+lockstep callback (``PlantNode._on_cmd``, ``ControllerNode._on_meas``) and every
+``rclpy`` ``Publisher.publish`` by topic, and prints the means when it is stopped.  The
+sweep is the ``sweep`` console script, with or without a bag (``--bag``).  Printed:
+sim s per wall s of the lockstep, the ping-pong's round trips per second and its
+publish time, and the table of means (microseconds per call).
+
+Nothing is changed in SAQ: the timing wraps the classes in the wrapper processes only.
+
+    FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/shm_loopback.xml ROS_DOMAIN_ID=190 \\
+        .venv/bin/python benchmarks/profile_lockstep.py [--law passive] [--omega 30] [--windows 100] [--bag]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+WRAPPER = r"""
+import atexit, json, sys, time
+from rclpy.publisher import Publisher
+role = sys.argv[1]
+if role == "plant":
+    from saq_plant.node import PlantNode as cls, main
+    callback = "_on_cmd"
+else:
+    from saq_controller.node import ControllerNode as cls, main
+    callback = "_on_meas"
+stats = {}
+
+def add(key, dt):
+    s = stats.setdefault(key, [0.0, 0])
+    s[0] += dt
+    s[1] += 1
+
+inner = getattr(cls, callback)
+
+def timed_callback(self, raw):
+    t0 = time.perf_counter()
+    try:
+        return inner(self, raw)
+    finally:
+        add(callback, time.perf_counter() - t0)
+
+publish = Publisher.publish
+
+def timed_publish(self, msg):
+    t0 = time.perf_counter()
+    try:
+        return publish(self, msg)
+    finally:
+        add("publish " + self.topic_name, time.perf_counter() - t0)
+
+setattr(cls, callback, timed_callback)  # before the node exists: its subscription binds this
+Publisher.publish = timed_publish
+atexit.register(lambda: print("# timing " + json.dumps({k: [v[0] / v[1] * 1e6, v[1]] for k, v in stats.items()}), flush=True))
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def _timing(text: str) -> dict[str, list[float]]:
+    m = re.search(r"^# timing (.*)$", text, re.M)
+    return json.loads(m.group(1)) if m else {}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--law", default="passive")
+    ap.add_argument("--omega", type=float, default=30.0)
+    ap.add_argument("--windows", type=int, default=100, help="excitation periods simulated")
+    ap.add_argument("--bag", action="store_true", help="the sweep records a bag (it then receives the lockstep pair)")
+    ap.add_argument("--pin", action="store_true",
+                    help="pin the plant to CPU 0, the controller to CPU 1 and the sweep to CPU 0 (taskset)")
+    a = ap.parse_args()
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_graph
+
+    bindir = Path(sys.executable).parent
+    with tempfile.TemporaryDirectory() as tmp:
+        logs = {r: Path(tmp) / f"{r}.log" for r in ("plant", "controller")}
+        args = {"plant": ["--ros-args"], "controller": ["--ros-args", "-p", f"law:={a.law}"]}
+        pin = {"plant": ["taskset", "-c", "0"], "controller": ["taskset", "-c", "1"], "sweep": ["taskset", "-c", "0"]}
+        pin = pin if a.pin else {r: [] for r in pin}
+        procs = {r: subprocess.Popen([*pin[r], sys.executable, "-c", WRAPPER, r, *args[r]], stdout=open(logs[r], "w"),
+                                     stderr=subprocess.STDOUT) for r in logs}
+        try:
+            sweep = [*pin["sweep"], str(bindir / "sweep"), "--ros-args", "-p", f"omegas:={a.omega}", "-p", f"max_periods:={a.windows}",
+                     "-p", "min_segment_s:=0.0", "-p", "tol:=1e-12", "-p", f"block:={a.windows + 1}"]
+            if a.bag:
+                sweep += ["-p", f"bag_path:={tmp}/bag"]
+            out = subprocess.run(sweep, capture_output=True, text=True, timeout=900)
+        finally:
+            for p in procs.values():
+                p.send_signal(2)
+            for p in procs.values():
+                try:
+                    p.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+        m = re.search(r"# lockstep sim_s=([0-9.]+) wall_s=([0-9.]+)", out.stdout)
+        if not m:
+            raise SystemExit(f"profile_lockstep: error: the sweep did not report its lockstep:\n{out.stderr[-2000:]}")
+        timing = {r: _timing(logs[r].read_text()) for r in logs}
+    ceiling, ping_publish_s = bench_graph.echo_ceiling(with_publish_time=True)
+    rate = float(m.group(1)) / float(m.group(2))
+    print(f"law {a.law}, {a.omega:g} rad/s, {a.windows} periods, 1 kHz lockstep, bag {'yes' if a.bag else 'no'}, "
+          f"{'pinned' if a.pin else 'not pinned'}; "
+          f"profile {os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', '(default)')}")
+    print(f"  3 processes: {rate:.2f} sim s / wall s = {1e3 / rate:.0f} us per period")
+    print(f"  ping-pong:   {ceiling / 1e3:.2f} x 10^3 round trips/s = {1e6 / ceiling:.0f} us per round trip; "
+          f"its publish {ping_publish_s * 1e6:.0f} us; 3 processes / ceiling {rate / (ceiling / 1e3):.0%}")
+    print("| process | what | us per call | calls |")
+    print("|---|---|---|---|")
+    for role, stats in timing.items():
+        for key, (us, n) in sorted(stats.items()):
+            print(f"| {role} | {key} | {us:.1f} | {n} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
