@@ -9,7 +9,9 @@ lockstep callback (``PlantNode._on_cmd``, ``ControllerNode._on_meas``) and every
 ``rclpy`` ``Publisher.publish`` by topic, and prints the means when it is stopped.  The
 sweep is the ``sweep`` console script, with or without a bag (``--bag``).  Printed:
 sim s per wall s of the lockstep, the ping-pong's round trips per second and its
-publish time, and the table of means (microseconds per call).
+publish time, the same plant and controller work without ROS in one process
+(``PlantCore`` and ``ControllerCore`` alternating), and the table of means
+(microseconds per call).
 
 Nothing is changed in SAQ: the timing wraps the classes in the wrapper processes only.
 
@@ -70,6 +72,39 @@ sys.exit(main(sys.argv[2:]))
 """
 
 
+def in_process_us(law: str, omega_rad_s: float, steps: int = 20000) -> tuple[float, float]:
+    """(plant, controller) microseconds per control period when ``PlantCore`` and
+    ``ControllerCore`` alternate in this process without ROS (decode and step; the law),
+    after 2 000 warm-up periods: the work the callbacks do, on warm caches."""
+    import time
+
+    from saq_controller.node import ControllerConfig, ControllerCore
+    from saq_plant.core import CommandDecoder, PlantConfig, PlantCore
+    from saq_plant.model.engine import V1, V2, X1, X2
+
+    plant = PlantCore(PlantConfig.from_values({}))
+    controller = ControllerCore(ControllerConfig.from_values({"law": law}))
+    decode = CommandDecoder(plant.config.damper_model, plant.config.failsafe_command())
+    plant.start_segment(0, omega_rad_s, 0.01, 0.0, from_rest=True)
+
+    def run(n: int) -> tuple[float, float]:
+        tp = tc = 0.0
+        for _ in range(n):
+            y = plant.y
+            t0 = time.perf_counter()
+            data = controller.command(plant.stamp_ns, float(y[X1] - y[X2]), float(y[V1] - y[V2]), plant.last_acc,
+                                      float(y[V1]), 0.0)
+            t1 = time.perf_counter()
+            cmd, switch = decode(data)
+            plant.advance(cmd, switch=switch)
+            t2 = time.perf_counter()
+            tc, tp = tc + t1 - t0, tp + t2 - t1
+        return tp / n * 1e6, tc / n * 1e6
+
+    run(2000)
+    return run(steps)
+
+
 def _timing(text: str) -> dict[str, list[float]]:
     m = re.search(r"^# timing (.*)$", text, re.M)
     return json.loads(m.group(1)) if m else {}
@@ -121,6 +156,8 @@ def main() -> int:
     print(f"  3 processes: {rate:.2f} sim s / wall s = {1e3 / rate:.0f} us per period")
     print(f"  ping-pong:   {ceiling / 1e3:.2f} x 10^3 round trips/s = {1e6 / ceiling:.0f} us per round trip; "
           f"its publish {ping_publish_s * 1e6:.0f} us; 3 processes / ceiling {rate / (ceiling / 1e3):.0%}")
+    plant_us, controller_us = in_process_us(a.law, a.omega)
+    print(f"  without ROS, one process: plant step {plant_us:.1f} us, controller law {controller_us:.1f} us per period")
     print("| process | what | us per call | calls |")
     print("|---|---|---|---|")
     for role, stats in timing.items():
