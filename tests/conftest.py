@@ -18,7 +18,7 @@ DDS_PROFILE = REPO_ROOT / 'config' / 'dds' / PROFILES[DEFAULT_DDS]  # the reposi
 os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(DDS_PROFILE))
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
-#: Under pytest-xdist (scripts/test.sh runs ``-n 2``) each worker is a test run of its
+#: Under pytest-xdist (scripts/test.sh: one worker per CPU) each worker is a test run of its
 #: own and gets a domain of its own: worker N moves the run's domain by 101 N modulo 233
 #: (Fast DDS's valid ids are 0-232), so worker 1 of a run based in 100-199 (ros_env.sh)
 #: lands in 201-232 or 0-66, never on another run's worker 0.
