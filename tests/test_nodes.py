@@ -195,6 +195,44 @@ def test_the_watchdog_enters_failsafe_once_the_timeout_has_passed(ros_context, m
         plant.destroy_node()
 
 
+def test_a_holding_plant_re_sends_only_unanswered_measurements(ros_context, monkeypatch):
+    """Holding (no excitation), the plant re-sends its measurement every ``republish_s``
+    while it has no answer for its stamp (discovery), and stops once the controller's
+    answer is kept: a re-sent measurement's answer carries the same ``seq`` as the
+    answer to the from-rest measurement a next sweep starts at this stamp, so one still
+    in flight then would drive that sweep's first step (controlled clock, as above)."""
+    import types
+
+    from rclpy.parameter import Parameter
+    from saq_plant import node as plant_node
+    from saq_plant.node import PlantNode
+
+    now = [1000.0]
+    monkeypatch.setattr(plant_node, "time", types.SimpleNamespace(monotonic=lambda: now[0],
+                                                                  perf_counter=time.perf_counter))
+    plant = PlantNode(context=ros_context, parameter_overrides=[Parameter("republish_s", value=0.05)])
+    sent = []
+    plant._send_meas = sent.append
+    try:
+        assert plant._holding()
+        now[0] += 0.06
+        plant._on_watchdog()
+        assert len(sent) == 1  # unanswered: re-sent
+        stale = (0.0, 0.0, 0.0, float(plant.core.stamp_ns - 1))
+        plant._on_cmd_data = lambda data: pytest.fail("a holding plant stepped")
+        plant._held_cmd = stale  # an answer to another stamp does not count
+        now[0] += 0.06
+        plant._on_watchdog()
+        assert len(sent) == 2
+        plant._held_cmd = (0.0, 0.0, 0.0, float(plant.core.stamp_ns))  # the answer to this stamp, kept
+        for _ in range(5):
+            now[0] += 0.06
+            plant._on_watchdog()
+        assert len(sent) == 2  # answered: no more re-sends
+    finally:
+        plant.destroy_node()
+
+
 @pytest.mark.parametrize("overrides", [
     [("control_period_s", 5.0)],          # out of range
     [("preset", "moon")],                 # unknown preset

@@ -57,7 +57,9 @@ def _spin_until(ex, cond, timeout_s=60.0):
 
 def test_plant_holds_without_a_schedule_and_starts_with_one(ros_context):
     """No excitation: the controller's answer is kept, sim time does not move, no
-    fail-safe; the first excitation message starts the lockstep from t = 0."""
+    fail-safe, and once answered the plant stops re-sending (no answer left in flight
+    for a from-rest start at this stamp); the first excitation message starts the
+    lockstep from t = 0."""
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
     from saq_controller.node import ControllerNode
@@ -74,9 +76,16 @@ def test_plant_holds_without_a_schedule_and_starts_with_one(ros_context):
     ex.add_node(plant)
     ex.add_node(ctl)
     try:
-        # 30 re-sends answered (>= 0.3 s, six fail-safe time-outs): still at t = 0
-        assert _spin_until(ex, lambda: ctl.commands_sent >= 30)
-        assert plant.core.k == 0 and not plant.in_failsafe and plant.failsafe_entries == 0
+        assert _spin_until(ex, lambda: ctl.commands_sent >= 1 and plant._held_cmd is not None)
+        # The executor serves 0.3 s (six fail-safe time-outs, 30 re-send intervals) twice;
+        # the first lets answers to re-sends made before the first answer arrive.
+        for span in range(2):
+            end = time.monotonic() + 0.3
+            _spin_until(ex, lambda: time.monotonic() >= end)
+            if span == 0:
+                answered = ctl.commands_sent
+        assert ctl.commands_sent == answered  # answered: nothing re-sent, nothing answered again
+        assert plant.core.k == 0 and not plant.in_failsafe and plant.failsafe_entries == 0  # still at t = 0
         pub.publish(Float64MultiArray(data=[20.0, 0.01, 0.0, 0.0]))  # segment 0: 20 rad/s, 1 cm
         assert _spin_until(ex, lambda: plant.core.k >= 100)
         assert plant.core.segment_index == 0 and plant.failsafe_entries == 0

@@ -35,9 +35,11 @@ Lockstep protocol (deterministic, independent of DDS timing)
   topics of its stamp go out at once): the command driving the next step answers the
   state the next segment starts from (at rest, with ``from_rest``), whatever the DDS
   timing.  If the sweep does not answer within ``failsafe_timeout_s`` the plant goes on
-  (logged once).  A plant kept running for a second sweep starts it from rest too;
-  there an answer to a measurement re-sent while it held (``republish_s``) may still be
-  in flight and drive its first step.
+  (logged once).  A plant kept running for a second sweep starts it from rest too.
+  While it holds with the answer to its stamp in hand it does not re-send: a re-sent
+  measurement's answer (same ``seq``) could otherwise still be in flight when the next
+  sweep resets the car at that stamp, and drive its first step from rest.  (Before the
+  first answer it re-sends, for discovery; an answer to that can still be in flight.)
 * Road (the road form of ``/saq/excitation``, ``saq_plant.protocol``; sent by
   ``saq_sweep.road_node``): each message is one window of profile samples; the base is
   linear in time between them (``PlantCore.start_road``: the exact ``ramp`` base of the
@@ -65,8 +67,8 @@ real time).  A command answering the current step resumes lockstep control (logg
 No schedule, no motion: while no excitation drives the plant (before the first
 ``/saq/excitation`` message, and after the sweep's stop message, segment index -1) it
 holds sim time -- the controller's answer is kept and served when a schedule starts --
-and only re-sends its measurements every ``republish_s``, so an idle plant and
-controller cost almost nothing (measured in benchmarks/check_realtime.py).  Fail-safe
+and only re-sends its measurements every ``republish_s`` until they are answered, so an
+idle plant and controller cost almost nothing (measured in benchmarks/check_realtime.py).  Fail-safe
 does not apply while the plant holds.
 
 Real-time pacing (``real_time_factor`` r; ``saq_plant.pacing``): 0, the default, is the
@@ -430,8 +432,15 @@ class PlantNode(Node):
                 self._failsafe_timer = self.create_timer(self.config.control_period_s, self._on_failsafe_tick)
             else:
                 self._failsafe_timer.reset()
-        if now - self._last_publish > self.config.republish_s and not self.in_failsafe:
+        if now - self._last_publish > self.config.republish_s and not self.in_failsafe and not self._answered_holding():
             self._publish_answerable()  # re-send the unanswered measurements (discovery, lost controller)
+
+    def _answered_holding(self) -> bool:
+        """Holding, with the controller's answer to the current stamp kept: nothing is
+        unanswered.  A re-send now would leave an answer in flight that carries the same
+        ``seq`` as the answer to a from-rest measurement of a next sweep at this stamp."""
+        held = self._held_cmd
+        return self._holding() and held is not None and int(held[3]) == self.core.stamp_ns
 
     def _on_failsafe_tick(self) -> None:
         if self.in_failsafe and not self._waiting_sweep and not self._release_pending and not self._holding():
