@@ -52,23 +52,36 @@ def wait_for(cond, timeout: float, what: str, proc: subprocess.Popen | None = No
         time.sleep(0.005)  # poll interval of a condition wait (deadline: timeout)
 
 
-def kill_after_rows(args: list[str], out: Path, rows: int, timeout: float = 240.0) -> list[str]:
+def kill_after_rows(args: list[str], out: Path, rows: int, timeout: float = 240.0,
+                    workers: int = 0) -> list[str]:
     """Start ``saq ARGS --out OUT``, SIGKILL it once its CSV holds ``rows`` data rows;
-    the rows on disk right after the kill."""
+    the rows on disk right after the kill.  ``workers``: the ``--jobs`` worker processes
+    it has then, which must die with it (``saq_sweep.forkmap``; before, they stayed
+    blocked on the task queue for good)."""
+    import psutil
+
     proc = subprocess.Popen([sys.executable, "-m", "saq_sweep.cli", *args, "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    children: list = []
     try:
         wait_for(lambda: len(data_rows(out / "transmissibility.csv")) >= rows, timeout,
                  f"{rows} rows in {out}/transmissibility.csv", proc)
+        children = psutil.Process(proc.pid).children(recursive=True)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
+        _gone, alive = psutil.wait_procs(children, timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+        for child in children:  # never leave one behind, whatever the assertions say
+            if child.is_running():
+                child.kill()
         proc.stdout.close()
         proc.stderr.close()
     assert proc.returncode == -signal.SIGKILL
+    assert len(children) == workers, children
+    assert not alive, f"workers still running after their sweep was killed: {alive}"
     return data_rows(out / "transmissibility.csv")
 
 
@@ -216,7 +229,7 @@ def test_ideal_sweep_killed_and_resumed_ends_byte_identical(tmp_path):
     full = saq(*IDEAL, "--out", str(tmp_path / "full"))
     assert full.returncode == 0, full.stderr
     out = tmp_path / "killed"
-    rows = kill_after_rows([*IDEAL, "--jobs", "2"], out, 2)
+    rows = kill_after_rows([*IDEAL, "--jobs", "2"], out, 2, workers=2)
     assert 2 <= len(rows) < N_IDEAL, f"the kill came too late to test anything ({len(rows)} rows)"
     assert rows == data_rows(tmp_path / "full" / "transmissibility.csv")[:len(rows)]  # in frequency order
     assert yaml.safe_load((out / "run.yaml").read_text())["completed"] is False

@@ -9,8 +9,11 @@ clusters) takes about 3 s -- longer than most single sweeps.  The mapped functio
 usually a closure over the car and the law, which plain pickle refuses: it is pickled
 once with cloudpickle (Dask's own serializer) and sent with each task as bytes.
 Workers ignore SIGINT: an interrupt reaches the parent, which cancels what is left and
-shuts the pool down.  Without ``fork`` (Windows) or with ``jobs <= 1`` it is a plain
-serial map, with identical results.
+shuts the pool down.  On Linux a worker also dies with its parent (``prctl``
+``PR_SET_PDEATHSIG``): a ``saq sweep`` killed with SIGKILL used to leave its workers
+blocked for good on the task queue, whose write end the sibling workers hold open.
+Without ``fork`` (Windows) or with ``jobs <= 1`` it is a plain serial map, with
+identical results.
 """
 
 from __future__ import annotations
@@ -34,8 +37,23 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _ignore_sigint() -> None:
+#: ``prctl`` option of Linux's <sys/prctl.h>: the signal a process gets when its parent dies.
+PR_SET_PDEATHSIG = 1
+
+
+def _worker_init(parent_pid: int) -> None:
+    """Each worker: SIGINT ignored (the parent handles it), and SIGKILL when the parent
+    dies.  The standard library has no call for the latter, so it is ``prctl`` through
+    ctypes; where that does not exist (not Linux) the worker only ignores SIGINT."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    import ctypes
+
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return
+    if prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0 and os.getppid() != parent_pid:
+        os._exit(1)  # the parent died before the death signal was armed
 
 
 def _call(payload: bytes, item: Any) -> Any:
@@ -49,7 +67,7 @@ def _pool(jobs: int) -> Any:
     from concurrent.futures import ProcessPoolExecutor
 
     return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("fork"),
-                               initializer=_ignore_sigint)
+                               initializer=_worker_init, initargs=(os.getpid(),))
 
 
 def _parallel(jobs: int, n_items: int) -> int:
