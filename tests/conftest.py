@@ -28,6 +28,13 @@ if os.environ.get('PYTEST_XDIST_WORKER', '').startswith('gw'):
     os.environ['ROS_DOMAIN_ID'] = str((int(os.environ['ROS_DOMAIN_ID']) + XDIST_DOMAIN_STRIDE * _worker) % 233)
 
 
+def pytest_configure(config) -> None:
+    config.addinivalue_line(
+        "markers",
+        "host_exclusive: reads a host-wide counter (e.g. /proc/net/snmp's UDP datagrams), which "
+        "tests running beside it would disturb; scripts/test.sh runs these alone, after the others")
+
+
 @pytest.fixture
 def repo_root() -> Path:
     return REPO_ROOT

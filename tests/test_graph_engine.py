@@ -481,6 +481,7 @@ def _udp_datagrams_received() -> int:
     return int(lines[1][lines[0].index("InDatagrams")])
 
 
+@pytest.mark.host_exclusive  # the host's datagram counter: nothing else may run beside it
 @pytest.mark.parametrize("choice", ["shm", "udp"])
 def test_three_processes_bind_only_loopback_sockets(tmp_path, ros_context, choice):
     """Issue 16, must-show 4: with either shipped profile, while the three processes are
