@@ -92,40 +92,54 @@ def throughput(a: argparse.Namespace) -> int:
     return 0
 
 
-def three_processes(a: argparse.Namespace, tmp: Path) -> tuple[float, float]:
-    """(sim s per wall s, start-up s) of the plant, controller and sweep console scripts."""
-    bindir = Path(sys.executable).parent
-    env = dict(os.environ)
-    logs = {name: open(tmp / f"{name}.log", "w") for name in ("plant", "controller")}
-    procs = [subprocess.Popen([str(bindir / "plant"), "--ros-args", "-p", f"publish_every:={a.publish_every}"],
-                              stdout=logs["plant"], stderr=subprocess.STDOUT, env=env),
-             subprocess.Popen([str(bindir / "controller"), "--ros-args", "-p", f"law:={a.law}"],
-                              stdout=logs["controller"], stderr=subprocess.STDOUT, env=env)]
+def sweep_command(a: argparse.Namespace, bag_dir: Path | None) -> list[str]:
+    """The ``sweep`` console script for ``a.windows`` periods at ``a.omega`` (no steady
+    exit), recording a bag in ``bag_dir`` (None: no bag)."""
+    cmd = [str(Path(sys.executable).parent / "sweep"), "--ros-args", "-p", f"omegas:={a.omega}",
+           "-p", f"max_periods:={a.windows}", "-p", "min_segment_s:=0.0", "-p", "tol:=1e-12",
+           "-p", f"block:={a.windows + 1}"]
+    return cmd + (["-p", f"bag_path:={bag_dir}"] if bag_dir is not None else [])
+
+
+def run_lockstep(nodes: dict[str, list[str]], sweep: list[str], tmp: Path) -> tuple[float, float, dict[str, Path]]:
+    """Start the ``nodes`` (name -> command line; output to ``tmp/<name>.log``), run the
+    ``sweep`` command to its end, stop the nodes (SIGINT; killed after 30 s, their last
+    lines printed).  Returns (sim s per wall s of the lockstep, start-up s, the logs);
+    nan, nan when the sweep did not report its lockstep."""
+    logs = {name: tmp / f"{name}.log" for name in nodes}
+    files = {name: open(path, "w") for name, path in logs.items()}
+    procs = {name: subprocess.Popen(cmd, stdout=files[name], stderr=subprocess.STDOUT) for name, cmd in nodes.items()}
     try:
         t0 = time.perf_counter()
-        out = subprocess.run([str(bindir / "sweep"), "--ros-args", "-p", f"omegas:={a.omega}",
-                              "-p", f"max_periods:={a.windows}", "-p", "min_segment_s:=0.0", "-p", "tol:=1e-12",
-                              "-p", f"block:={a.windows + 1}", "-p", f"bag_path:={tmp}/bag3"],
-                             capture_output=True, text=True, timeout=900, env=env)
+        out = subprocess.run(sweep, capture_output=True, text=True, timeout=900)
         total = time.perf_counter() - t0
     finally:
-        for pr in procs:
+        for pr in procs.values():
             pr.send_signal(2)
-        for pr, name in zip(procs, logs):
+        for name, pr in procs.items():
             try:
                 pr.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 pr.kill()
                 pr.wait(timeout=10)
-                logs[name].close()
-                tail = (tmp / f"{name}.log").read_text(errors="replace").splitlines()[-5:]
+                files[name].close()
+                tail = logs[name].read_text(errors="replace").splitlines()[-5:]
                 print(f"# {name} ignored SIGINT for 30 s and was killed; its last lines:", *tail, sep="\n", file=sys.stderr)
-        for f in logs.values():
+        for f in files.values():
             f.close()
     m = re.search(r"# lockstep sim_s=([0-9.]+) wall_s=([0-9.]+)", out.stdout)
     if m and float(m.group(2)) > 0:
-        return float(m.group(1)) / float(m.group(2)), total - float(m.group(2))
-    return math.nan, math.nan
+        return float(m.group(1)) / float(m.group(2)), total - float(m.group(2)), logs
+    return math.nan, math.nan, logs
+
+
+def three_processes(a: argparse.Namespace, tmp: Path) -> tuple[float, float]:
+    """(sim s per wall s, start-up s) of the plant, controller and sweep console scripts."""
+    bindir = Path(sys.executable).parent
+    nodes = {"plant": [str(bindir / "plant"), "--ros-args", "-p", f"publish_every:={a.publish_every}"],
+             "controller": [str(bindir / "controller"), "--ros-args", "-p", f"law:={a.law}"]}
+    rate, startup, _logs = run_lockstep(nodes, sweep_command(a, tmp / "bag3"), tmp)
+    return rate, startup
 
 
 def echo(role: str, n: int) -> int:

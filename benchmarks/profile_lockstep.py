@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -122,34 +122,18 @@ def main() -> int:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import bench_graph
 
-    bindir = Path(sys.executable).parent
+    pin = {"plant": ["taskset", "-c", "0"], "controller": ["taskset", "-c", "1"], "sweep": ["taskset", "-c", "0"]}
+    pin = pin if a.pin else {r: [] for r in pin}
+    nodes = {"plant": [*pin["plant"], sys.executable, "-c", WRAPPER, "plant", "--ros-args"],
+             "controller": [*pin["controller"], sys.executable, "-c", WRAPPER, "controller", "--ros-args",
+                            "-p", f"law:={a.law}"]}
     with tempfile.TemporaryDirectory() as tmp:
-        logs = {r: Path(tmp) / f"{r}.log" for r in ("plant", "controller")}
-        args = {"plant": ["--ros-args"], "controller": ["--ros-args", "-p", f"law:={a.law}"]}
-        pin = {"plant": ["taskset", "-c", "0"], "controller": ["taskset", "-c", "1"], "sweep": ["taskset", "-c", "0"]}
-        pin = pin if a.pin else {r: [] for r in pin}
-        procs = {r: subprocess.Popen([*pin[r], sys.executable, "-c", WRAPPER, r, *args[r]], stdout=open(logs[r], "w"),
-                                     stderr=subprocess.STDOUT) for r in logs}
-        try:
-            sweep = [*pin["sweep"], str(bindir / "sweep"), "--ros-args", "-p", f"omegas:={a.omega}", "-p", f"max_periods:={a.windows}",
-                     "-p", "min_segment_s:=0.0", "-p", "tol:=1e-12", "-p", f"block:={a.windows + 1}"]
-            if a.bag:
-                sweep += ["-p", f"bag_path:={tmp}/bag"]
-            out = subprocess.run(sweep, capture_output=True, text=True, timeout=900)
-        finally:
-            for p in procs.values():
-                p.send_signal(2)
-            for p in procs.values():
-                try:
-                    p.wait(timeout=30)
-                except subprocess.TimeoutExpired:
-                    p.kill()
-        m = re.search(r"# lockstep sim_s=([0-9.]+) wall_s=([0-9.]+)", out.stdout)
-        if not m:
-            raise SystemExit(f"profile_lockstep: error: the sweep did not report its lockstep:\n{out.stderr[-2000:]}")
+        sweep = [*pin["sweep"], *bench_graph.sweep_command(a, Path(tmp) / "bag" if a.bag else None)]
+        rate, _startup, logs = bench_graph.run_lockstep(nodes, sweep, Path(tmp))
+        if math.isnan(rate):
+            raise SystemExit("profile_lockstep: error: the sweep did not report its lockstep")
         timing = {r: _timing(logs[r].read_text()) for r in logs}
     ceiling, ping_publish_s = bench_graph.echo_ceiling(with_publish_time=True)
-    rate = float(m.group(1)) / float(m.group(2))
     print(f"law {a.law}, {a.omega:g} rad/s, {a.windows} periods, 1 kHz lockstep, bag {'yes' if a.bag else 'no'}, "
           f"{'pinned' if a.pin else 'not pinned'}; "
           f"profile {os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', '(default)')}")
