@@ -116,9 +116,7 @@ def plot_transmissibility(
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    out = save_figure_atomic(fig, path)
-    plt.close(fig)
-    return out
+    return save_and_close(fig, path)
 
 
 def draw_overlay(data: "object") -> "object":
