@@ -17,6 +17,7 @@ Nothing is changed in SAQ: the timing wraps the classes in the wrapper processes
 
     FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/shm_loopback.xml ROS_DOMAIN_ID=190 \\
         .venv/bin/python benchmarks/profile_lockstep.py [--law passive] [--omega 30] [--windows 100] [--bag]
+            [--publish-every 10] [--pin]
 """
 
 from __future__ import annotations
@@ -116,6 +117,8 @@ def main() -> int:
     ap.add_argument("--omega", type=float, default=30.0)
     ap.add_argument("--windows", type=int, default=100, help="excitation periods simulated")
     ap.add_argument("--bag", action="store_true", help="the sweep records a bag (it then receives the lockstep pair)")
+    ap.add_argument("--publish-every", type=int, default=10,
+                    help="the plant's publish_every (state topics every N periods; default 10, the plant's)")
     ap.add_argument("--pin", action="store_true",
                     help="pin the plant to CPU 0, the controller to CPU 1 and the sweep to CPU 0 (taskset)")
     a = ap.parse_args()
@@ -124,7 +127,8 @@ def main() -> int:
 
     pin = {"plant": ["taskset", "-c", "0"], "controller": ["taskset", "-c", "1"], "sweep": ["taskset", "-c", "0"]}
     pin = pin if a.pin else {r: [] for r in pin}
-    nodes = {"plant": [*pin["plant"], sys.executable, "-c", WRAPPER, "plant", "--ros-args"],
+    nodes = {"plant": [*pin["plant"], sys.executable, "-c", WRAPPER, "plant", "--ros-args",
+                       "-p", f"publish_every:={a.publish_every}"],
              "controller": [*pin["controller"], sys.executable, "-c", WRAPPER, "controller", "--ros-args",
                             "-p", f"law:={a.law}"]}
     with tempfile.TemporaryDirectory() as tmp:
@@ -135,6 +139,7 @@ def main() -> int:
         timing = {r: _timing(logs[r].read_text()) for r in logs}
     ceiling, ping_publish_s = bench_graph.echo_ceiling(with_publish_time=True)
     print(f"law {a.law}, {a.omega:g} rad/s, {a.windows} periods, 1 kHz lockstep, bag {'yes' if a.bag else 'no'}, "
+          f"publish_every {a.publish_every}, "
           f"{'pinned' if a.pin else 'not pinned'}; "
           f"profile {os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', '(default)')}")
     print(f"  3 processes: {rate:.2f} sim s / wall s = {1e3 / rate:.0f} us per period")
