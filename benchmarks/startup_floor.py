@@ -21,7 +21,7 @@ import sys
 import tempfile
 import time
 
-#: Reference seconds of the README's like-for-like table (bench_sweep.py, 2026-12-16).
+#: Reference seconds of the README's like-for-like table (bench_sweep.py; rerun it for today's).
 REFERENCE_S = {"passive": 8.90, "type1": 37.27, "type2": 3.84, "type2star": 10.09, "type3": 47.60, "type4": 11.12}
 
 KERNEL = """
@@ -62,12 +62,13 @@ def main() -> int:
         with tempfile.TemporaryDirectory() as tmp:
             with open(f"{tmp}/kern.py", "w") as f:
                 f.write(KERNEL)
+            own_bare, _ = best_wall_s([a.python, "-c", "pass"], a.repeat)
             imp, _ = best_wall_s([a.python, "-c", "import numba"], a.repeat)
             call = "import numpy as np, kern; kern.horner(np.array([1.0, 2.0]), 0.5)"
             first, _ = best_wall_s([a.python, "-c", call], 1, cwd=tmp)
             cached, _ = best_wall_s([a.python, "-c", call], a.repeat, cwd=tmp)
             base, _ = best_wall_s([a.python, "-c", "import numpy"], a.repeat)
-        print(f"{a.python}: import numba {(imp - bare) * 1e3:.0f} ms beyond a bare interpreter; one small @njit "
+        print(f"{a.python}: import numba {(imp - own_bare) * 1e3:.0f} ms beyond its bare interpreter; one small @njit "
               f"function, first call beyond import numpy: {(first - base) * 1e3:.0f} ms (compiling), "
               f"{(cached - base) * 1e3:.0f} ms (cache loaded)")
     return 0
