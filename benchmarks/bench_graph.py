@@ -142,35 +142,87 @@ def three_processes(a: argparse.Namespace, tmp: Path) -> tuple[float, float]:
     return rate, startup
 
 
-def echo(role: str, n: int) -> int:
+#: ``echo`` payloads: the bare ping-pong, and two null-work lockstep floors with SAQ's messages.
+ECHO_PAYLOADS = ("echo", "saq-bare", "saq-codec")
+
+
+def echo(role: str, n: int, payload: str = "echo") -> int:
     """Bare lockstep ceiling: a two-process rclpy ping-pong with nothing else to do.
 
-    The same transport, QoS, EventsExecutor and raw 4-double Float64MultiArray as the
+    The same transport, QoS, EventsExecutor and raw subscriptions as the
     plant/controller exchange, but no physics, no law, no recorder: ``n`` round trips
     per wall second is the most lockstep periods per second any three-process graph
     can reach here, i.e. the real-time-factor ceiling at 1 kHz is n_per_s / 1000.
+
+    ``payload`` (issue 16's floors under the graph, ``profile_lockstep.py``):
+
+    * ``echo``: a 4-double Float64MultiArray forwarded both ways unread (the ceiling);
+    * ``saq-bare``: the ping sends the plant's ``/saq/measurements`` JointState (six
+      named channels, ``saq_plant.protocol``) and the pong the controller's 4-value
+      ``/saq/damper_cmd``, both pre-packed and unread: the cost of SAQ's message types;
+    * ``saq-codec``: as ``saq-bare``, but each side reads what it receives and packs
+      what it sends with the nodes' codec (``saq_plant.cdr``: the pong reads the
+      measurement's stamp and channels and answers its stamp; the ping checks the
+      answer's ``seq`` and packs the next stamp): the lockstep with zero physics and
+      zero law, the floor of any plant step and law behind SAQ's messages.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor
     from rclpy.node import Node
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.serialization import serialize_message
     from rclpy.task import Future
-    from std_msgs.msg import Float64MultiArray
+    from saq_plant.cdr import FixedLayout, read_float64_array, read_joint_state_position
+    from saq_plant.protocol import DAMPER_CMD_LABEL, PLANT_MEASUREMENT_NAMES
+    from saq_plant.ros_support import lockstep_qos
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
     rclpy.init()
     node = Node(f"saq_bench_{role}")
-    q = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+    q = lockstep_qos()
     out_topic, in_topic = ("/saq_bench/ping", "/saq_bench/pong") if role == "ping" else ("/saq_bench/pong", "/saq_bench/ping")
-    pub = node.create_publisher(Float64MultiArray, out_topic, q)
+    saq = payload != "echo"
+    ping_type = JointState if saq else Float64MultiArray  # what the ping (the plant's side) sends
+    meas = JointState(name=list(PLANT_MEASUREMENT_NAMES))
+    meas.position = [0.0] * len(PLANT_MEASUREMENT_NAMES)
+    meas.velocity = [0.0] * len(PLANT_MEASUREMENT_NAMES)
+    meas.effort = [0.0] * len(PLANT_MEASUREMENT_NAMES)
+    lay_meas = FixedLayout(meas, ("header.stamp", "position"))
+    cmd = Float64MultiArray(data=[0.0] * 4)
+    cmd.layout.dim = [MultiArrayDimension(label=DAMPER_CMD_LABEL, size=4, stride=4)]
+    lay_cmd = FixedLayout(cmd, ("data",))
+    channels = (1e-3, 2e-4, -3e-2, 0.4, 5e-2, 0.0)
+    period_ns = 1_000_000
+    first = (lay_meas.pack(0, channels) if saq else
+             serialize_message(Float64MultiArray(data=[1.0, 2.0, 3.0, 4.0])))
+    pub = node.create_publisher(ping_type if role == "ping" else Float64MultiArray, out_topic, q)
     done = Future()
     count = [0, 0.0, 0.0]  # messages, start of the timed round trips, time inside publish
     warm = 50
+    answer = lay_cmd.pack((2.0, 1000.0, 0.0, 0.0)) if saq else first
+
+    def reply(raw: bytes) -> bytes:
+        """The pong's answer (the controller's side)."""
+        if payload == "saq-codec":
+            stamp, p = read_joint_state_position(raw)  # as saq_controller.node
+            return lay_cmd.pack((2.0, 1000.0 + p[2], 0.0, float(stamp)))
+        return answer
+
+    def next_ping(raw: bytes, k: int) -> bytes | None:
+        """The ping's next message (the plant's side); None: not the answer awaited."""
+        if payload == "saq-codec":
+            if int(read_float64_array(raw)[3]) != (k - 1) * period_ns:  # as saq_plant.node
+                return None
+            return lay_meas.pack(k * period_ns, channels)
+        return first
 
     def on_msg(raw: bytes) -> None:
         if role == "pong":
-            pub.publish(raw)
+            pub.publish(reply(raw) if saq else raw)
+            return
+        out = next_ping(raw, count[0] + 1) if saq else raw
+        if out is None:
             return
         count[0] += 1
         if count[0] == warm:
@@ -181,11 +233,11 @@ def echo(role: str, n: int) -> int:
             done.set_result(True)
             return
         t0 = time.perf_counter()
-        pub.publish(raw)
+        pub.publish(out)
         if count[0] > warm:
             count[2] += time.perf_counter() - t0
 
-    node.create_subscription(Float64MultiArray, in_topic, on_msg, q, raw=True)
+    node.create_subscription(Float64MultiArray if role == "ping" else ping_type, in_topic, on_msg, q, raw=True)
     executor = EventsExecutor()
     executor.add_node(node)
     try:
@@ -194,7 +246,7 @@ def echo(role: str, n: int) -> int:
             while (pub.get_subscription_count() == 0 or node.count_publishers(in_topic) == 0) and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.05)
             executor.spin_once(timeout_sec=0.5)  # let the match settle both ways
-            pub.publish(serialize_message(Float64MultiArray(data=[1.0, 2.0, 3.0, 4.0])))
+            pub.publish(first)
         deadline = time.monotonic() + 120.0  # the pong runs until SIGINT (or this)
         while not done.done() and time.monotonic() < deadline and rclpy.ok():
             executor.spin_until_future_complete(done, timeout_sec=0.2)
@@ -207,13 +259,17 @@ def echo(role: str, n: int) -> int:
     return 0
 
 
-def echo_ceiling(n: int = 5000, *, with_publish_time: bool = False) -> float | tuple[float, float]:
-    """Round trips per second of :func:`echo` between two fresh processes (nan on failure);
-    ``with_publish_time``: also the ping's mean time inside ``publish`` (s)."""
+def echo_ceiling(n: int = 5000, *, with_publish_time: bool = False,
+                 payload: str = "echo") -> float | tuple[float, float]:
+    """Round trips per second of :func:`echo` (with ``payload``) between two fresh
+    processes (nan on failure); ``with_publish_time``: also the ping's mean time inside
+    ``publish`` (s)."""
     me = [sys.executable, os.path.abspath(__file__)]
-    pong = subprocess.Popen(me + ["--echo", "pong"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pong = subprocess.Popen(me + ["--echo", "pong", "--echo-payload", payload],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        out = subprocess.run(me + ["--echo", "ping", "--echo-n", str(n)], capture_output=True, text=True, timeout=180)
+        out = subprocess.run(me + ["--echo", "ping", "--echo-n", str(n), "--echo-payload", payload],
+                             capture_output=True, text=True, timeout=180)
     finally:
         pong.send_signal(2)
         try:
@@ -290,9 +346,10 @@ def main() -> int:
                          "law's chatter about its sliding surface as steady once the block maxima stop changing)")
     ap.add_argument("--echo", choices=("ping", "pong"), help=argparse.SUPPRESS)  # echo_ceiling's processes
     ap.add_argument("--echo-n", type=int, default=5000, help=argparse.SUPPRESS)
+    ap.add_argument("--echo-payload", choices=ECHO_PAYLOADS, default="echo", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.echo:
-        return echo(a.echo, a.echo_n)
+        return echo(a.echo, a.echo_n, a.echo_payload)
     if a.laws is None:
         from saq_controller.laws import LAWS
 

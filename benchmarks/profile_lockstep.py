@@ -9,7 +9,10 @@ lockstep callback (``PlantNode._on_cmd``, ``ControllerNode._on_meas``) and every
 ``rclpy`` ``Publisher.publish`` by topic, and prints the means when it is stopped.  The
 sweep is the ``sweep`` console script, with or without a bag (``--bag``).  Printed:
 sim s per wall s of the lockstep, the ping-pong's round trips per second and its
-publish time, the same plant and controller work without ROS in one process
+publish time, two null-work floors (``bench_graph.echo``: SAQ's two messages
+forwarded unread, ``saq-bare``, and read and packed by the nodes' codec with no
+physics and no law, ``saq-codec``), what 75 % of the ceiling leaves beyond the
+null-work lockstep, the same plant and controller work without ROS in one process
 (``PlantCore`` and ``ControllerCore`` alternating), and the table of means
 (microseconds per call).
 
@@ -17,7 +20,8 @@ Nothing is changed in SAQ: the timing wraps the classes in the wrapper processes
 
     FASTRTPS_DEFAULT_PROFILES_FILE=config/dds/shm_loopback.xml ROS_DOMAIN_ID=190 \\
         .venv/bin/python benchmarks/profile_lockstep.py [--law passive] [--omega 30] [--windows 100] [--bag]
-            [--publish-every 10] [--pin]
+            [--publish-every 10] [--pin] [--repeat 3]
+    ... benchmarks/profile_lockstep.py --floors-only [--repeat 5]
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import json
 import math
 import os
 import re
+import statistics
 import sys
 import tempfile
 from pathlib import Path
@@ -106,6 +111,32 @@ def in_process_us(law: str, omega_rad_s: float, steps: int = 20000) -> tuple[flo
     return run(steps)
 
 
+def floor_rounds(repeat: int, n: int = 5000) -> list[dict[str, float]]:
+    """``repeat`` rounds of the ping-pong ceiling and the two null-work floors
+    (``bench_graph.echo`` payloads), run one after the other in each round: round trips
+    per second by payload, and the ping's publish time (s) as ``publish``."""
+    import bench_graph
+
+    rounds = []
+    for _ in range(repeat):
+        rate, publish_s = bench_graph.echo_ceiling(n, with_publish_time=True)
+        rounds.append({"echo": rate, "publish": publish_s,
+                       **{p: bench_graph.echo_ceiling(n, payload=p) for p in ("saq-bare", "saq-codec")}})
+    return rounds
+
+
+def print_floors(rounds: list[dict[str, float]]) -> float:
+    """Print the floors against the ceiling, round by round (ratios within a round);
+    returns the median ``saq-codec`` round trip (us)."""
+    for payload, what in (("saq-bare", "SAQ's measurement and command, unread"),
+                          ("saq-codec", "the same read and packed by SAQ's codec, no physics, no law")):
+        us = [1e6 / r[payload] for r in rounds]
+        ratios = ", ".join(f"{r[payload] / r['echo']:.0%}" for r in rounds)
+        print(f"  {payload + ':':<12} {statistics.median(us):.0f} us per round trip ({what}); "
+              f"of the ceiling, by round: {ratios}")
+    return statistics.median(1e6 / r["saq-codec"] for r in rounds)
+
+
 def _timing(text: str) -> dict[str, list[float]]:
     m = re.search(r"^# timing (.*)$", text, re.M)
     return json.loads(m.group(1)) if m else {}
@@ -119,11 +150,27 @@ def main() -> int:
     ap.add_argument("--bag", action="store_true", help="the sweep records a bag (it then receives the lockstep pair)")
     ap.add_argument("--publish-every", type=int, default=10,
                     help="the plant's publish_every (state topics every N periods; default 10, the plant's)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="rounds of the ping-pong and the two null-work floors, one after the other (medians printed)")
+    ap.add_argument("--floors-only", action="store_true",
+                    help="only the ping-pong and the null-work floors (no graph, no in-process step)")
     ap.add_argument("--pin", action="store_true",
                     help="pin the plant to CPU 0, the controller to CPU 1 and the sweep to CPU 0 (taskset)")
     a = ap.parse_args()
+    if a.repeat < 1:
+        raise SystemExit(f"profile_lockstep: error: --repeat must be >= 1 (got {a.repeat})")
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import bench_graph
+
+    if a.floors_only:
+        rounds = floor_rounds(a.repeat)
+        print(f"profile {os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', '(default)')}; ping-pong by round: "
+              + ", ".join(f"{1e6 / r['echo']:.0f}" for r in rounds) + " us per round trip")
+        codec_us = print_floors(rounds)
+        ceiling_us = statistics.median(1e6 / r["echo"] for r in rounds)
+        print(f"  75% of the ceiling is {ceiling_us / 0.75:.0f} us per period: {ceiling_us / 0.75 - codec_us:.0f} us "
+              "beyond the null-work lockstep for the plant step, the law and the nodes' bookkeeping")
+        return 0
 
     pin = {"plant": ["taskset", "-c", "0"], "controller": ["taskset", "-c", "1"], "sweep": ["taskset", "-c", "0"]}
     pin = pin if a.pin else {r: [] for r in pin}
@@ -137,14 +184,22 @@ def main() -> int:
         if math.isnan(rate):
             raise SystemExit("profile_lockstep: error: the sweep did not report its lockstep")
         timing = {r: _timing(logs[r].read_text()) for r in logs}
-    ceiling, ping_publish_s = bench_graph.echo_ceiling(with_publish_time=True)
+    rounds = floor_rounds(a.repeat)
+    ceiling = statistics.median(r["echo"] for r in rounds)
+    ping_publish_s = statistics.median(r["publish"] for r in rounds)
     print(f"law {a.law}, {a.omega:g} rad/s, {a.windows} periods, 1 kHz lockstep, bag {'yes' if a.bag else 'no'}, "
           f"publish_every {a.publish_every}, "
           f"{'pinned' if a.pin else 'not pinned'}; "
           f"profile {os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', '(default)')}")
     print(f"  3 processes: {rate:.2f} sim s / wall s = {1e3 / rate:.0f} us per period")
     print(f"  ping-pong:   {ceiling / 1e3:.2f} x 10^3 round trips/s = {1e6 / ceiling:.0f} us per round trip; "
-          f"its publish {ping_publish_s * 1e6:.0f} us; 3 processes / ceiling {rate / (ceiling / 1e3):.0%}")
+          f"its publish {ping_publish_s * 1e6:.0f} us; 3 processes / ceiling {rate / (ceiling / 1e3):.0%}"
+          + (f" (medians of {a.repeat} rounds)" if a.repeat > 1 else ""))
+    codec_us = print_floors(rounds)
+    at_target_us = 1e6 / ceiling / 0.75
+    print(f"  75% of the ceiling is {at_target_us:.0f} us per period: {at_target_us - codec_us:.0f} us "
+          f"beyond the null-work lockstep for the plant step, the law and the nodes' bookkeeping; "
+          f"the graph takes {1e3 / rate - codec_us:.0f} us")
     plant_us, controller_us = in_process_us(a.law, a.omega)
     print(f"  without ROS, one process: plant step {plant_us:.1f} us, controller law {controller_us:.1f} us per period")
     print("| process | what | us per call | calls |")
