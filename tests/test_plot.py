@@ -189,3 +189,44 @@ def test_bad_input_is_one_line_and_writes_nothing(two_runs: tuple[Path, Path], t
     assert lines[0].startswith(f"saq plot: error: {param}"), lines[0]
     assert sorted(p.name for p in tmp_path.iterdir()) == before
     assert (tmp_path / "exists.png").read_bytes() == b"keep"
+
+
+@pytest.mark.parametrize("natural", [(1.3, 40.0), (7.78, 70.0)])
+def test_natural_frequency_labels_never_meet_a_title(natural: tuple[float, float]) -> None:
+    """``draw_transmissibility`` (the demo's, the reports' and validation's figure) labels
+    the natural frequencies once, on the top panel's upper edge, where they and every
+    panel title (left-aligned) and the figure title are separate boxes once drawn -- also
+    for a frequency at the left edge, under the panel title (1.3 rad/s on 1..150).  The
+    labels used to be text at each panel's top edge and ran into the titles at low omega."""
+    import matplotlib.pyplot as plt
+    from matplotlib.text import Text
+
+    from saq_plant.model.steady import Transmissibility
+    from saq_sweep.plotting import draw_transmissibility
+
+    w = np.geomspace(1.0, 150.0, 30)
+    run = Transmissibility(omega_rad_s=w, T_acc=1.0 + 10.0 / (1.0 + (w - 8.0) ** 2), T_susp=1.0 / w,
+                           T_tire=0.01 * np.ones_like(w), status=("converged",) * len(w),
+                           periods=np.full(len(w), 10), label="a run")
+    fig = draw_transmissibility([run], natural_frequencies_rad_s=natural, title="a figure title")
+    try:
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        panels = [ax for ax in fig.axes if ax.get_title(loc="left")]
+        assert len(panels) == 3
+        labels = [t for ax in (*fig.axes, *(c for a in fig.axes for c in a.child_axes))
+                  for t in ax.get_xticklabels(which="both") if t.get_text().startswith("ω") and t.get_visible()]
+        assert [t.get_text() for t in labels] == [f"ω1 = {natural[0]:.3g}", f"ω2 = {natural[1]:.3g}"]
+        titles = [c for ax in panels for c in ax.get_children()
+                  if isinstance(c, Text) and c.get_text() == ax.get_title(loc="left")] + list(fig.texts)
+        assert [t.get_text() for t in titles[3:]] == ["a figure title"] and len(titles) == 4
+        for label in labels:
+            box = label.get_window_extent(renderer)
+            assert panels[0].get_window_extent(renderer).y1 <= box.y0 + 1.0  # on the top panel's upper edge
+            for title in titles:
+                assert not box.overlaps(title.get_window_extent(renderer)), (label.get_text(), title.get_text())
+        for ax in panels:  # the dotted line of each frequency in every panel
+            xs = sorted(ln.get_xdata()[0] for ln in ax.get_lines() if ln.get_linestyle() == ":")
+            assert xs == sorted(natural)
+    finally:
+        plt.close(fig)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_transmissibility", "save_figure_atomic", "draw_overlay", "plot_overlay"]
+__all__ = ["plot_transmissibility", "draw_transmissibility", "save_figure_atomic", "draw_overlay", "plot_overlay"]
 
 PANELS = (
     ("T_acc", r"$|\ddot x_1 / \dot x_3|$  [1/s]", "sprung mass acceleration"),
@@ -68,13 +68,29 @@ def plot_transmissibility(
     panels: Sequence[str] = ("T_acc", "T_susp", "T_tire"),
     markers: Sequence["object"] = (),
 ) -> Path:
+    """:func:`draw_transmissibility`, saved to ``path`` and closed."""
+    fig = draw_transmissibility(runs, natural_frequencies_rad_s=natural_frequencies_rad_s, title=title,
+                                panels=panels, markers=markers)
+    return save_and_close(fig, path)
+
+
+def draw_transmissibility(
+    runs: Sequence["object"],
+    *,
+    natural_frequencies_rad_s: Sequence[float] = (),
+    title: str = "",
+    panels: Sequence[str] = ("T_acc", "T_susp", "T_tire"),
+    markers: Sequence["object"] = (),
+) -> "object":
     """The thesis' transmissibility panels (Fig. 3.2 style), log-log, one line per run.
 
     ``runs`` are ``Transmissibility`` objects; their ``label`` names law and gains.
     Points whose status is not ``converged`` are left out (drawn as gaps) and marked.
     ``markers``: runs drawn as markers only, ``markers[i]`` in the colour of ``runs[i]``
     (e.g. the node graph's frequencies on the ideal engine's dense curves).  The natural
-    frequencies are dotted vertical lines, labelled at the top.
+    frequencies are dotted vertical lines in every panel, labelled ("ω1 = 7.78") as
+    ticks on a top axis of the first panel: matplotlib places that panel's title above
+    them, so a label never runs into a title.  The caller saves and closes the figure.
     """
     import matplotlib
 
@@ -104,19 +120,25 @@ def plot_transmissibility(
             ax.loglog(w[ok], y[ok], "o", ms=4, mfc="none", color=color,
                       label=mrun.label)  # type: ignore[attr-defined]
         colors.clear()
-        for i, wn in enumerate(natural_frequencies_rad_s):
+        for wn in natural_frequencies_rad_s:
             ax.axvline(wn, color="0.6", ls=":", lw=1)
-            ax.text(wn, 1.0, f" ω{i + 1} = {wn:.3g}", transform=ax.get_xaxis_transform(), fontsize=7,
-                    color="0.4", va="bottom")
         ax.set_ylabel(ylabel)
         ax.set_title(name, fontsize=9, loc="left")
         ax.grid(True, which="both", alpha=0.3)
+    if len(natural_frequencies_rad_s):
+        from matplotlib.ticker import NullLocator
+
+        top = axes[0, 0].secondary_xaxis("top")
+        top.set_xticks(list(natural_frequencies_rad_s),
+                       labels=[f"ω{i + 1} = {wn:.3g}" for i, wn in enumerate(natural_frequencies_rad_s)])
+        top.xaxis.set_minor_locator(NullLocator())  # a log axis would add its own
+        top.tick_params(axis="x", labelsize=7, labelcolor="0.4", color="0.6", length=3)
     axes[-1, 0].set_xlabel(OMEGA_LABEL)
     legend_below(axes)
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    return save_and_close(fig, path)
+    return fig
 
 
 def draw_overlay(data: "object") -> "object":
