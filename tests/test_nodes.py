@@ -328,6 +328,41 @@ def test_a_late_sweep_does_not_put_the_plant_into_failsafe(ros_context, monkeypa
         plant.destroy_node()
 
 
+def test_controller_answers_a_new_at_rest_state_at_the_stamp_it_answered(ros_context):
+    """A from-rest measurement at the stamp already answered as from rest, with other
+    channels: the plant's first segment starting at rest with a base phase (x3 = A sin
+    phase, so the tire deflection x2 - x3 is -A sin phase, not the 0 answered before the
+    schedule).  It is answered afresh (a law of the tire deflection, active-lqr, gives
+    another force); the same channels again are a re-send and get the same answer."""
+    from rclpy.parameter import Parameter
+    from saq_controller.node import ControllerNode
+    from saq_plant.cdr import FixedLayout, read_float64_array
+    from saq_plant.protocol import PLANT_MEASUREMENT_NAMES
+    from sensor_msgs.msg import JointState
+
+    ctl = ControllerNode(context=ros_context, parameter_overrides=[Parameter("law", value="active-lqr")])
+    n = len(PLANT_MEASUREMENT_NAMES)
+    layout = FixedLayout(JointState(name=list(PLANT_MEASUREMENT_NAMES), position=[0.0] * n, velocity=[0.0] * n,
+                                    effort=[0.0] * n), ("header.stamp", "position"))
+    answers: list[tuple[float, ...]] = []
+    ctl._send = lambda raw: answers.append(read_float64_array(raw))
+
+    def send(tire_m: float) -> None:
+        ctl._on_meas(layout.pack(0, (0.0, tire_m, 0.0, 0.0, 0.0, 1.0)))
+
+    try:
+        send(0.0)  # before the schedule: at rest, no base
+        send(0.0)  # a re-send
+        send(-0.01 * math.sin(0.7))  # the first segment from rest, phase 0.7 rad, A = 10 mm
+        send(-0.01 * math.sin(0.7))  # a re-send of that
+        assert [a[3] for a in answers] == [0.0] * 4  # every answer is for stamp 0
+        assert answers[0] == answers[1] and answers[2] == answers[3]
+        assert answers[2][2] != answers[0][2]  # the force: the tire deflection is in the law
+        assert answers[0][2] == 0.0  # at rest on undeflected springs: no force
+    finally:
+        ctl.destroy_node()
+
+
 def test_controller_restarts_its_estimates_where_the_plant_says_the_car_is_at_rest(ros_context):
     """Issue 14: the ``from_rest`` entry of ``/saq/measurements`` restarts the controller's
     estimates (here x1' integrated from the accelerometer, ``v1_source`` accelerometer),

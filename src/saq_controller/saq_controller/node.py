@@ -407,6 +407,7 @@ class ControllerNode(Node):
         self.create_subscription(JointState, TOPIC_MEASUREMENTS, self._on_meas, q, raw=True)
         self._answered_t = -1
         self._answered_from_rest = False  # whether the answered measurement said "at rest"
+        self._answered_p: tuple[float, ...] = ()  # its channels (a re-send repeats them)
         self._layouts = {n: _command_layout(n) for n in (4, 5, 7)}  # packed CDR (saq_plant.cdr)
         self._cmd_raw = self._layouts[4].pack((0.0, 0.0, 0.0, -1.0))  # seq -1: answers no measurement
         self.commands_sent = 0
@@ -426,8 +427,10 @@ class ControllerNode(Node):
             return  # older than what was answered: a late duplicate
         from_rest = len(p) > _FROM_REST and p[_FROM_REST] == 1.0
         # a new sample -- or the plant put the car at rest at the stamp it last asked about
-        # (a plant kept for a second sweep, holding there): answer it afresh
-        if t > self._answered_t or (from_rest and not self._answered_from_rest):
+        # (a plant kept for a second sweep, holding there; or its first segment starting
+        # at rest with a base phase, so the tire deflection is no longer the one answered
+        # before the schedule): answer it afresh
+        if t > self._answered_t or (from_rest and (not self._answered_from_rest or p != self._answered_p)):
             if len(p) < 4:
                 self.get_logger().error(
                     f"{TOPIC_MEASUREMENTS} needs 4 channels (z, tire, vr, x1ddot): got "
@@ -441,7 +444,7 @@ class ControllerNode(Node):
                 self.core.restart()  # the plant (re)started the car at rest here
             data = self.core.command(t, p[0], p[2], p[3], p[4] if len(p) >= 5 else None, p[1])
             self._cmd_raw = self._layouts[len(data)].pack(data)
-            self._answered_t, self._answered_from_rest = t, from_rest
+            self._answered_t, self._answered_from_rest, self._answered_p = t, from_rest, p
         # t == answered: a re-sent measurement gets the same answer, no re-integration
         try:
             self._send(self._cmd_raw)
