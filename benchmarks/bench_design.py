@@ -84,7 +84,7 @@ def main() -> int:
     if args.share is not None:  # one of the ceiling's plain processes: every workers-th design of a round
         t0 = time.perf_counter()
         run_designs(problem, items[args.round::args.rounds][args.share::args.workers], Executor("none", 1),
-                    lambda r: None)
+                    lambda rows: None)
         print(f"# share {args.share} {time.perf_counter() - t0:.3f}")
         return 0
     print(f"bench_design: type4 on chalasani, {len(items)} designs, objectives acc_peak,tire_peak, "
@@ -119,11 +119,11 @@ def main() -> int:
             for case in (cases if r % 2 == 0 else cases[::-1]):
                 t0 = time.perf_counter()
                 if case == "serial":
-                    run_designs(problem, share, Executor("none", 1), serial_rows.append)
+                    run_designs(problem, share, Executor("none", 1), serial_rows.extend)
                     dt = time.perf_counter() - t0
                     serial_s += dt
                 elif case == "local":
-                    stats = run_designs(problem, share, executor, local_rows.append)
+                    stats = run_designs(problem, share, executor, local_rows.extend)
                     dt = time.perf_counter() - t0
                     local_s += dt
                     tasks += stats["tasks"]

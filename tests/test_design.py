@@ -313,3 +313,48 @@ def test_the_local_cluster_binds_only_loopback():
     for proto, local, remote in held:
         assert local.startswith("127.0.0.1:"), (proto, local, remote)
         assert remote.split(":")[0] in ("127.0.0.1", "0.0.0.0"), (proto, local, remote)
+
+
+def _small_problem():
+    from saq_plant.model.params import preset
+    from saq_sweep.design.problem import DesignProblem
+
+    return DesignProblem(params=preset("chalasani"), law="type4", gain_names=("zeta_on", "zeta_off"), fixed_gains=(),
+                         damper="viscous", capacity=1.0,
+                         objectives=(parse_metric("acc_peak"), parse_metric("tire_peak")), omegas_rad_s=(2.0, 8.0))
+
+
+def test_each_task_s_rows_arrive_together_and_are_made_durable_with_one_fsync(tmp_path, monkeypatch):
+    """``run_designs`` hands each finished chunk's rows over at once, and
+    ``DesignSink.append_rows`` writes them with one fsync (per-row fsyncs, 0.5-1 ms each,
+    would cap a 1 000-worker search near 1 000-2 000 rows/s; README, design).  Every row
+    is on disk, readable by ``--resume``, when the call returns."""
+    import saq_sweep.progress as progress
+    from saq_sweep.design.execute import Executor
+    from saq_sweep.design.search import run_designs
+    from saq_sweep.design.table import DESIGNS_CSV, DesignSink, read_rows
+
+    problem = _small_problem()
+    items = [(k, (0.3 + 0.2 * k, 0.05)) for k in range(5)]
+    fsyncs: list[int] = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(progress.os, "fsync", lambda fd: (fsyncs.append(fd), real_fsync(fd))[1])
+    with DesignSink(tmp_path, problem) as sink:
+        synced_before = len(fsyncs)
+        batches: list[int] = []
+
+        def on_rows(rows):
+            sink.append_rows(rows)
+            batches.append(len(rows))
+            # durable and complete at once: --resume reads every row handed over so far
+            assert [r.index for r in read_rows(tmp_path / DESIGNS_CSV, problem)] == [r.index for r in sink.rows]
+
+        stats = run_designs(problem, items, Executor("none", 1), on_rows, chunk=2)
+        assert batches == [2, 2, 1] and stats["tasks"] == 3
+        assert len(fsyncs) - synced_before == 3  # one per task, not one per row
+        sink.append_rows([])  # nothing to write: no fsync
+        assert len(fsyncs) - synced_before == 3
+        sink.append(sink.rows[0])  # one row: one fsync
+        assert len(fsyncs) - synced_before == 4
+    with pytest.raises(ValueError, match="after the search was closed"):
+        sink.append_rows(sink.rows[:1])

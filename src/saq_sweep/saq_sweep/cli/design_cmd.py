@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -214,9 +215,10 @@ def _run(args: argparse.Namespace) -> int:
                      durable=True)
         with DesignSink(args.out, problem, done) as sink, Progress(len(todo), f"saq design {args.law}",
                                                                   unit="design") as bar:
-            def finished(r: DesignRow) -> None:
-                sink.append(r)
-                bar.step(f"#{r.index} {r.status}")
+            def finished(rows: Sequence[DesignRow]) -> None:
+                sink.append_rows(rows)  # one fsync for the task's rows
+                for r in rows:
+                    bar.step(f"#{r.index} {r.status}")
 
             try:
                 stats = run_designs(problem, todo, executor, finished, chunk=args.chunk)
@@ -227,14 +229,14 @@ def _run(args: argparse.Namespace) -> int:
             rows = sink.finish()
         extra: list[DesignRow] = []
         run_designs(problem, [(k, tuple(g[n] for n in problem.gain_names)) for k, (_, g) in enumerate(marks)],
-                    executor, extra.append, chunk=1)
+                    executor, extra.extend, chunk=1)
         labelled = [(marks[r.index][0], r) for r in sorted(extra, key=lambda r: r.index)]
         reference: list[DesignRow] = []
         ref_problem = None
         if ref_space is not None:
             ref_problem = passive_reference(problem)
             ref_items = list(enumerate(ref_space.designs()))
-            run_designs(ref_problem, ref_items, executor, reference.append,
+            run_designs(ref_problem, ref_items, executor, reference.extend,
                         chunk=max(1, len(ref_items) // max(1, executor.workers)))
             reference.sort(key=lambda r: r.index)
     front = pareto_set(problem, rows)

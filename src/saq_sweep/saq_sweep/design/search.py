@@ -2,8 +2,9 @@
 set, the marked designs against it, and the passive reference.
 
 ``run_designs`` is the one loop every scheduler goes through: the designs still to do
-are chunked (``execute.chunk_size``), handed to the executor, and each finished row
-goes to ``on_row`` (``DesignSink.append`` and the progress bar) at once.
+are chunked (``execute.chunk_size``), handed to the executor, and each finished chunk's
+rows go to ``on_rows`` (``DesignSink.append_rows`` and the progress bar) at once: they
+arrive together, in one task result, and are made durable with one fsync.
 """
 
 from __future__ import annotations
@@ -25,24 +26,24 @@ REFERENCE_GAIN = "zeta"
 
 
 def run_designs(problem: DesignProblem, items: Sequence[tuple[int, tuple[float, ...]]], executor: Executor,
-                on_row: Callable[[DesignRow], None], *, chunk: int | None = None) -> dict[str, Any]:
-    """Evaluate ``items`` (``(index, gains)``), each row to ``on_row`` as it finishes.
-    Without ``chunk``, the first design is evaluated here to time one and size the
-    chunks.  Returns what happened (chunk size, tasks, seconds)."""
+                on_rows: Callable[[Sequence[DesignRow]], None], *, chunk: int | None = None) -> dict[str, Any]:
+    """Evaluate ``items`` (``(index, gains)``); the rows of each chunk go to ``on_rows``
+    as the chunk finishes (``list.extend`` collects them).  Without ``chunk``, the first
+    design is evaluated here to time one and size the chunks.  Returns what happened
+    (chunk size, tasks, seconds)."""
     items = list(items)
     t0 = time.perf_counter()
     probe_s = None
     if items and chunk is None and executor.client is not None:
         first = evaluate(problem, *items[0])
         probe_s = time.perf_counter() - t0
-        on_row(first)
+        on_rows([first])
         items = items[1:]
         chunk = chunk_size(len(items), executor.workers, probe_s)
     chunk = chunk or 1
     chunks = chunks_of(items, chunk)
     for rows in executor.run(problem, chunks):
-        for r in rows:
-            on_row(r)
+        on_rows(rows)
     out: dict[str, Any] = {"chunk_designs": chunk, "tasks": len(chunks), "wall_s": time.perf_counter() - t0}
     if probe_s is not None:
         out["first_design_s"] = probe_s

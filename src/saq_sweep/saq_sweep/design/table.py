@@ -6,8 +6,10 @@ by its text as given (objectives first, then the metrics only constraints name),
 ``repr`` of the float (they read back exactly); a design whose numbers are withheld has
 empty metric fields.
 
-While a search runs, each finished design's row is appended at once (flushed and
-fsynced) in the order designs finish; ``--resume`` reads the complete rows back (a row
+While a search runs, each finished task's rows (its chunk of designs,
+``execute.chunk_size``) are appended at once, flushed and fsynced together (one fsync
+per task: at about 0.5-1 ms per fsync, per-row fsyncs would cap a 1 000-worker search
+near 1 000-2 000 rows/s), in the order tasks finish; ``--resume`` reads the complete rows back (a row
 cut by a kill is dropped and computed again).  When the search completes, the file is
 rewritten in design order (atomically), so it does not depend on where or in which
 order the designs ran.
@@ -92,12 +94,22 @@ class DesignSink:
         self._fh: IO[str] | None = self.path.open("a", encoding="utf-8", newline="")
 
     def append(self, row: DesignRow) -> None:
+        """One row, durable (flushed and fsynced) before this returns."""
+        self.append_rows([row])
+
+    def append_rows(self, rows: Sequence[DesignRow]) -> None:
+        """Rows that finished together (one task's chunk), durable before this returns:
+        one write and one fsync for all of them."""
         if self._fh is None:
             raise ValueError(f"{self.path}: rows appended after the search was closed")
+        if not rows:
+            return
         buf = io.StringIO()
-        csv.writer(buf, lineterminator="\n").writerow(_cells(self.problem, row))
+        writer = csv.writer(buf, lineterminator="\n")
+        for row in rows:
+            writer.writerow(_cells(self.problem, row))
         durable_append(self._fh, buf.getvalue())
-        self.rows.append(row)
+        self.rows.extend(rows)
 
     def close(self) -> None:
         if self._fh is not None:
