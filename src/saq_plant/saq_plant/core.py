@@ -294,9 +294,10 @@ class _PeakStepper(PlantStepper):
         fast = self._fast_step(system, sim, y_in, signs)
         if fast is not None:
             # No guard changes sign over the period: one exact propagator product, the
-            # same arithmetic as the engine's grid step (Simulator.run_steps).
-            mode, y_out = fast
-            segments: Any = ((mode, (0.0, self.step_s), np.array((y_in, y_out))),)
+            # same arithmetic as the engine's grid step (Simulator.run_steps).  The
+            # screened pair of states is the segment (a copy: ``finish`` rescales y_out).
+            mode, y_out, states = fast
+            segments: Any = ((mode, (0.0, self.step_s), states),)
             n_events = 0
         else:
             res = sim.run_steps(y_in, signs, record=True, want_jacobian=False)
@@ -312,15 +313,19 @@ class _PeakStepper(PlantStepper):
         return y_out, force, acc, peaks, n_events
 
     @staticmethod
-    def _fast_step(system: Any, sim: Any, y: np.ndarray, signs: tuple[int, ...]) -> tuple[Any, np.ndarray] | None:
-        """(mode, y_end) when the control period is one grid step without any guard crossing."""
+    def _fast_step(system: Any, sim: Any, y: np.ndarray, signs: tuple[int, ...]
+                   ) -> tuple[Any, np.ndarray, np.ndarray] | None:
+        """(mode, y_end, the states (y, y_end) stacked) when the control period is one grid
+        step without any guard crossing.  ``np.array`` of the pair, not ``np.vstack``:
+        the same values at less than half the call's cost on this 1 kHz path."""
         if system.n_steps != 1:
             return None
         mode = system.mode(signs)
         y_end = mode.powers[1] @ y
-        if sim.first_violation(mode, signs, np.vstack([y, y_end])) is not None:
+        states = np.array((y, y_end))
+        if sim.first_violation(mode, signs, states) is not None:
             return None
-        return mode, y_end
+        return mode, y_end, states
 
 
 class PlantCore:
