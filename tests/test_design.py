@@ -326,8 +326,8 @@ def _small_problem():
 
 def test_each_task_s_rows_arrive_together_and_are_made_durable_with_one_fsync(tmp_path, monkeypatch):
     """``run_designs`` hands each finished chunk's rows over at once, and
-    ``DesignSink.append_rows`` writes them with one fsync (per-row fsyncs, 0.5-1 ms each,
-    would cap a 1 000-worker search near 1 000-2 000 rows/s; README, design).  Every row
+    ``DesignSink.append_rows`` writes them with one fsync (per-row fsyncs would cap a
+    1 000-worker search on a network file system; README, design).  Every row
     is on disk, readable by ``--resume``, when the call returns."""
     import saq_sweep.progress as progress
     from saq_sweep.design.execute import Executor

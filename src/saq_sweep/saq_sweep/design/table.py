@@ -8,8 +8,9 @@ empty metric fields.
 
 While a search runs, each finished task's rows (its chunk of designs,
 ``execute.chunk_size``) are appended at once, flushed and fsynced together (one fsync
-per task: at about 0.5-1 ms per fsync, per-row fsyncs would cap a 1 000-worker search
-near 1 000-2 000 rows/s), in the order tasks finish; ``--resume`` reads the complete rows back (a row
+per task: an fsync took 0.17-0.5 ms on a local disk here, ``benchmarks/bench_sink.py``,
+and takes milliseconds on a network file system, where per-row fsyncs would cap a
+1 000-worker search at about its 1 000 rows/s), in the order tasks finish; ``--resume`` reads the complete rows back (a row
 cut by a kill is dropped and computed again).  When the search completes, the file is
 rewritten in design order (atomically), so it does not depend on where or in which
 order the designs ran.
