@@ -7,11 +7,12 @@ by its text as given (objectives first, then the metrics only constraints name),
 empty metric fields.
 
 While a search runs, each finished task's rows (its chunk of designs,
-``execute.chunk_size``) are appended at once, flushed and fsynced together (one fsync
-per task: an fsync took 0.17-0.5 ms on a local disk here, ``benchmarks/bench_sink.py``,
-and takes milliseconds on a network file system, where per-row fsyncs would cap a
-1 000-worker search at about its 1 000 rows/s), in the order tasks finish; ``--resume`` reads the complete rows back (a row
-cut by a kill is dropped and computed again).  When the search completes, the file is
+``execute.chunk_size``) are appended at once, flushed and fsynced together, in the
+order tasks finish.  One fsync per task: an fsync took 0.17-0.5 ms on a local disk
+here (``benchmarks/bench_sink.py``) and takes milliseconds on a network file system,
+where one per row would cap a 1 000-worker search at about its 1 000 rows/s.
+``--resume`` reads the complete rows back (a row cut by a kill is dropped and computed
+again).  When the search completes, the file is
 rewritten in design order (atomically), so it does not depend on where or in which
 order the designs ran.
 """
