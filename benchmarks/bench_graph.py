@@ -172,11 +172,10 @@ def echo(role: str, n: int, payload: str = "echo") -> int:
     from rclpy.node import Node
     from rclpy.serialization import serialize_message
     from rclpy.task import Future
-    from saq_plant.cdr import FixedLayout, read_float64_array, read_joint_state_position
-    from saq_plant.protocol import DAMPER_CMD_LABEL, PLANT_MEASUREMENT_NAMES
-    from saq_plant.ros_support import lockstep_qos
+    from saq_plant.cdr import read_float64_array, read_joint_state_position
+    from saq_plant.ros_support import command_layout, lockstep_qos, measurement_layout
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+    from std_msgs.msg import Float64MultiArray
 
     rclpy.init()
     node = Node(f"saq_bench_{role}")
@@ -184,14 +183,7 @@ def echo(role: str, n: int, payload: str = "echo") -> int:
     out_topic, in_topic = ("/saq_bench/ping", "/saq_bench/pong") if role == "ping" else ("/saq_bench/pong", "/saq_bench/ping")
     saq = payload != "echo"
     ping_type = JointState if saq else Float64MultiArray  # what the ping (the plant's side) sends
-    meas = JointState(name=list(PLANT_MEASUREMENT_NAMES))
-    meas.position = [0.0] * len(PLANT_MEASUREMENT_NAMES)
-    meas.velocity = [0.0] * len(PLANT_MEASUREMENT_NAMES)
-    meas.effort = [0.0] * len(PLANT_MEASUREMENT_NAMES)
-    lay_meas = FixedLayout(meas, ("header.stamp", "position"))
-    cmd = Float64MultiArray(data=[0.0] * 4)
-    cmd.layout.dim = [MultiArrayDimension(label=DAMPER_CMD_LABEL, size=4, stride=4)]
-    lay_cmd = FixedLayout(cmd, ("data",))
+    lay_meas, lay_cmd = measurement_layout(), command_layout(4)  # the nodes' own templates
     channels = (1e-3, 2e-4, -3e-2, 0.4, 5e-2, 0.0)
     period_ns = 1_000_000
     first = (lay_meas.pack(0, channels) if saq else

@@ -125,16 +125,21 @@ def floor_rounds(repeat: int, n: int = 5000) -> list[dict[str, float]]:
     return rounds
 
 
-def print_floors(rounds: list[dict[str, float]]) -> float:
-    """Print the floors against the ceiling, round by round (ratios within a round);
-    returns the median ``saq-codec`` round trip (us)."""
+def print_floors(rounds: list[dict[str, float]], graph_period_us: float | None = None) -> None:
+    """Print the floors against the ceiling, round by round (ratios within a round), and
+    what 75 % of the median ceiling leaves beyond the median ``saq-codec`` round trip
+    (and, with ``graph_period_us``, what the graph takes beyond it)."""
     for payload, what in (("saq-bare", "SAQ's measurement and command, unread"),
                           ("saq-codec", "the same read and packed by SAQ's codec, no physics, no law")):
         us = [1e6 / r[payload] for r in rounds]
         ratios = ", ".join(f"{r[payload] / r['echo']:.0%}" for r in rounds)
         print(f"  {payload + ':':<12} {statistics.median(us):.0f} us per round trip ({what}); "
               f"of the ceiling, by round: {ratios}")
-    return statistics.median(1e6 / r["saq-codec"] for r in rounds)
+    codec_us = statistics.median(1e6 / r["saq-codec"] for r in rounds)
+    at_target_us = statistics.median(1e6 / r["echo"] for r in rounds) / 0.75
+    graph = "" if graph_period_us is None else f"; the graph takes {graph_period_us - codec_us:.0f} us"
+    print(f"  75% of the ceiling is {at_target_us:.0f} us per period: {at_target_us - codec_us:.0f} us "
+          f"beyond the null-work lockstep for the plant step, the law and the nodes' bookkeeping{graph}")
 
 
 def _timing(text: str) -> dict[str, list[float]]:
@@ -166,10 +171,7 @@ def main() -> int:
         rounds = floor_rounds(a.repeat)
         print(f"profile {os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', '(default)')}; ping-pong by round: "
               + ", ".join(f"{1e6 / r['echo']:.0f}" for r in rounds) + " us per round trip")
-        codec_us = print_floors(rounds)
-        ceiling_us = statistics.median(1e6 / r["echo"] for r in rounds)
-        print(f"  75% of the ceiling is {ceiling_us / 0.75:.0f} us per period: {ceiling_us / 0.75 - codec_us:.0f} us "
-              "beyond the null-work lockstep for the plant step, the law and the nodes' bookkeeping")
+        print_floors(rounds)
         return 0
 
     pin = {"plant": ["taskset", "-c", "0"], "controller": ["taskset", "-c", "1"], "sweep": ["taskset", "-c", "0"]}
@@ -195,11 +197,7 @@ def main() -> int:
     print(f"  ping-pong:   {ceiling / 1e3:.2f} x 10^3 round trips/s = {1e6 / ceiling:.0f} us per round trip; "
           f"its publish {ping_publish_s * 1e6:.0f} us; 3 processes / ceiling {rate / (ceiling / 1e3):.0%}"
           + (f" (medians of {a.repeat} rounds)" if a.repeat > 1 else ""))
-    codec_us = print_floors(rounds)
-    at_target_us = 1e6 / ceiling / 0.75
-    print(f"  75% of the ceiling is {at_target_us:.0f} us per period: {at_target_us - codec_us:.0f} us "
-          f"beyond the null-work lockstep for the plant step, the law and the nodes' bookkeeping; "
-          f"the graph takes {1e3 / rate - codec_us:.0f} us")
+    print_floors(rounds, graph_period_us=1e3 / rate)
     plant_us, controller_us = in_process_us(a.law, a.omega)
     print(f"  without ROS, one process: plant step {plant_us:.1f} us, controller law {controller_us:.1f} us per period")
     print("| process | what | us per call | calls |")

@@ -315,26 +315,21 @@ def test_the_local_cluster_binds_only_loopback():
         assert remote.split(":")[0] in ("127.0.0.1", "0.0.0.0"), (proto, local, remote)
 
 
-def _small_problem():
-    from saq_plant.model.params import preset
-    from saq_sweep.design.problem import DesignProblem
-
-    return DesignProblem(params=preset("chalasani"), law="type4", gain_names=("zeta_on", "zeta_off"), fixed_gains=(),
-                         damper="viscous", capacity=1.0,
-                         objectives=(parse_metric("acc_peak"), parse_metric("tire_peak")), omegas_rad_s=(2.0, 8.0))
-
-
 def test_each_task_s_rows_arrive_together_and_are_made_durable_with_one_fsync(tmp_path, monkeypatch):
     """``run_designs`` hands each finished chunk's rows over at once, and
     ``DesignSink.append_rows`` writes them with one fsync (per-row fsyncs would cap a
     1 000-worker search on a network file system; README, design).  Every row
     is on disk, readable by ``--resume``, when the call returns."""
     import saq_sweep.progress as progress
+    from saq_plant.model.params import preset
     from saq_sweep.design.execute import Executor
+    from saq_sweep.design.problem import DesignProblem
     from saq_sweep.design.search import run_designs
     from saq_sweep.design.table import DESIGNS_CSV, DesignSink, read_rows
 
-    problem = _small_problem()
+    problem = DesignProblem(params=preset("chalasani"), law="type4", gain_names=("zeta_on", "zeta_off"),
+                            fixed_gains=(), damper="viscous", capacity=1.0,
+                            objectives=(parse_metric("acc_peak"), parse_metric("tire_peak")), omegas_rad_s=(2.0, 8.0))
     items = [(k, (0.3 + 0.2 * k, 0.05)) for k in range(5)]
     fsyncs: list[int] = []
     real_fsync = os.fsync

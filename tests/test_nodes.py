@@ -336,14 +336,11 @@ def test_controller_answers_a_new_at_rest_state_at_the_stamp_it_answered(ros_con
     another force); the same channels again are a re-send and get the same answer."""
     from rclpy.parameter import Parameter
     from saq_controller.node import ControllerNode
-    from saq_plant.cdr import FixedLayout, read_float64_array
-    from saq_plant.protocol import PLANT_MEASUREMENT_NAMES
-    from sensor_msgs.msg import JointState
+    from saq_plant.cdr import read_float64_array
+    from saq_plant.ros_support import measurement_layout
 
     ctl = ControllerNode(context=ros_context, parameter_overrides=[Parameter("law", value="active-lqr")])
-    n = len(PLANT_MEASUREMENT_NAMES)
-    layout = FixedLayout(JointState(name=list(PLANT_MEASUREMENT_NAMES), position=[0.0] * n, velocity=[0.0] * n,
-                                    effort=[0.0] * n), ("header.stamp", "position"))
+    layout = measurement_layout()
     answers: list[tuple[float, ...]] = []
     ctl._send = lambda raw: answers.append(read_float64_array(raw))
 
@@ -371,15 +368,11 @@ def test_controller_restarts_its_estimates_where_the_plant_says_the_car_is_at_re
     answer without another restart."""
     from rclpy.parameter import Parameter
     from saq_controller.node import ControllerNode
-    from saq_plant.cdr import FixedLayout
-    from saq_plant.protocol import PLANT_MEASUREMENT_NAMES
-    from sensor_msgs.msg import JointState
+    from saq_plant.ros_support import measurement_layout
 
     ctl = ControllerNode(context=ros_context, parameter_overrides=[
         Parameter("law", value="type1"), Parameter("v1_source", value="accelerometer")])
-    n = len(PLANT_MEASUREMENT_NAMES)
-    layout = FixedLayout(JointState(name=list(PLANT_MEASUREMENT_NAMES), position=[0.0] * n, velocity=[0.0] * n,
-                                    effort=[0.0] * n), ("header.stamp", "position"))
+    layout = measurement_layout()
 
     def send(k: int, acc: float, at_rest: bool) -> None:
         ctl._on_meas(layout.pack(k * 1_000_000, (0.0, 0.0, 0.0, acc, 0.0, 1.0 if at_rest else 0.0)))

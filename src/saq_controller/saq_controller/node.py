@@ -70,12 +70,12 @@ from typing import Any
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray
 
-from saq_plant.cdr import FixedLayout, read_joint_state_position
-from saq_plant.protocol import (DAMPER_CMD_LABELS, MEASUREMENT_FROM_REST, MODE_OF_SETTING, NO_SWITCH,
+from saq_plant.cdr import read_joint_state_position
+from saq_plant.protocol import (MEASUREMENT_FROM_REST, MODE_OF_SETTING, NO_SWITCH,
                                 PLANT_MEASUREMENT_NAMES, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS, DamperMode)
-from saq_plant.ros_support import declare_and_read, lockstep_qos, raw_sender, run_node
+from saq_plant.ros_support import command_layout, declare_and_read, lockstep_qos, raw_sender, run_node
 from saq_plant.model.stepper import SWITCH_SUBSTEPS
 
 from .laws import LAWS, Law, LawChoice, law_class
@@ -384,13 +384,6 @@ class ControllerCore:
         return [code, coeff, 0.0, seq, float(tau), ncode, ncoeff]
 
 
-def _command_layout(n: int) -> FixedLayout:
-    """CDR template of an ``n``-value ``/saq/damper_cmd`` (``saq_plant.protocol.DAMPER_CMD_LABELS``)."""
-    msg = Float64MultiArray(data=[0.0] * n)
-    msg.layout.dim = [MultiArrayDimension(label=DAMPER_CMD_LABELS[n], size=n, stride=n)]
-    return FixedLayout(msg, ("data",))
-
-
 class ControllerNode(Node):
     """ROS 2 wrapper around :class:`ControllerCore`; answers each measurement once."""
 
@@ -408,7 +401,7 @@ class ControllerNode(Node):
         self._answered_t = -1
         self._answered_from_rest = False  # whether the answered measurement said "at rest"
         self._answered_p: tuple[float, ...] = ()  # its channels (a re-send repeats them)
-        self._layouts = {n: _command_layout(n) for n in (4, 5, 7)}  # packed CDR (saq_plant.cdr)
+        self._layouts = {n: command_layout(n) for n in (4, 5, 7)}  # packed CDR (saq_plant.cdr)
         self._cmd_raw = self._layouts[4].pack((0.0, 0.0, 0.0, -1.0))  # seq -1: answers no measurement
         self.commands_sent = 0
         self._warned_no_v1 = False

@@ -103,10 +103,11 @@ from .model.engine import V1, V2, X1, X2
 from .model.stepper import DamperCommand
 from .pacing import DIAGNOSTIC_NAME, Pacer
 from .protocol import (
-    JOINT_NAMES, PERIOD_PEAKS_FIELDS, PLANT_MEASUREMENT_NAMES, PERIOD_PEAKS_LABEL, TOPIC_CLOCK, TOPIC_DAMPER_CMD,
+    JOINT_NAMES, PERIOD_PEAKS_FIELDS, PERIOD_PEAKS_LABEL, TOPIC_CLOCK, TOPIC_DAMPER_CMD,
     TOPIC_DIAGNOSTICS, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS,
     RoadExcitation, decode_road_excitation, excitation_from_rest)
-from .ros_support import RecorderTap, declare_and_read, excitation_qos, lockstep_qos, raw_sender, run_node
+from .ros_support import (RecorderTap, declare_and_read, excitation_qos, lockstep_qos, measurement_layout, raw_sender,
+                          run_node)
 
 __all__ = ["PLANT_PARAMETERS", "PlantNode", "main"]
 
@@ -176,12 +177,8 @@ class PlantNode(Node):
         self._m_peaks = Float64MultiArray()
         n_peaks = len(PERIOD_PEAKS_FIELDS)
         self._m_peaks.layout.dim = [MultiArrayDimension(label=PERIOD_PEAKS_LABEL, size=n_peaks, stride=n_peaks)]
-        meas = JointState(name=list(PLANT_MEASUREMENT_NAMES))
-        meas.position = [0.0] * len(PLANT_MEASUREMENT_NAMES)
-        meas.velocity = [0.0] * len(PLANT_MEASUREMENT_NAMES)  # kept filled (saq_plant.protocol)
-        meas.effort = [0.0] * len(PLANT_MEASUREMENT_NAMES)
         self._rest_stamp_ns = 0  # the stamp where the car last (re)started at rest: it starts so
-        self._lay_meas = FixedLayout(meas, ("header.stamp", "position"))
+        self._lay_meas = measurement_layout()
         self._lay_clock = FixedLayout(Clock(), ("clock",))
         imu = Imu()
         imu.orientation.w = 0.0

@@ -11,6 +11,9 @@ topics: :mod:`saq_plant.protocol`; CDR reading and packing: :mod:`saq_plant.cdr`
   :class:`~saq_plant.model.params.ParameterError` line ``name: problem``.
 * :data:`RecorderTap`, :func:`raw_sender`: publishers that also hand their CDR bytes
   to an in-process recorder (``saq_sweep.graph``).
+* :func:`measurement_layout`, :func:`command_layout`: the packed CDR templates of the
+  lockstep pair (the plant's ``/saq/measurements``, the controller's ``/saq/damper_cmd``;
+  :class:`saq_plant.cdr.FixedLayout`), one home for the nodes and the benchmarks.
 * :func:`spin_events`, :func:`run_node`: the Jazzy run pattern of every node's
   ``main`` (one clear line on bad parameters, quiet Ctrl-C and SIGTERM, shutdown on
   every path; a stop signal during start-up is held until the node is built,
@@ -33,7 +36,7 @@ from saq_plant.model.params import ParameterError
 
 __all__ = [
     "ParameterTable", "RecorderTap", "lockstep_qos", "excitation_qos", "declare_and_read", "raw_sender",
-    "spin_events", "run_node",
+    "measurement_layout", "command_layout", "spin_events", "run_node",
 ]
 
 #: A node's parameters: name -> (type, default, description, (lo, hi) or None).  ``float``
@@ -52,6 +55,34 @@ def lockstep_qos() -> Any:
 
     return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                       history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+
+
+def measurement_layout() -> Any:
+    """The plant's ``/saq/measurements`` as a :class:`~saq_plant.cdr.FixedLayout`: a
+    JointState named :data:`~saq_plant.protocol.PLANT_MEASUREMENT_NAMES`, packed from
+    (stamp ns, the six positions); velocity and effort zeros of the same length (kept
+    filled, ``saq_plant.protocol``)."""
+    from sensor_msgs.msg import JointState
+
+    from saq_plant.cdr import FixedLayout
+    from saq_plant.protocol import PLANT_MEASUREMENT_NAMES
+
+    n = len(PLANT_MEASUREMENT_NAMES)
+    msg = JointState(name=list(PLANT_MEASUREMENT_NAMES), position=[0.0] * n, velocity=[0.0] * n, effort=[0.0] * n)
+    return FixedLayout(msg, ("header.stamp", "position"))
+
+
+def command_layout(n: int) -> Any:
+    """An ``n``-value ``/saq/damper_cmd`` as a :class:`~saq_plant.cdr.FixedLayout`, packed
+    from its data (label ``saq_plant.protocol.DAMPER_CMD_LABELS[n]``, size = stride = n)."""
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+    from saq_plant.cdr import FixedLayout
+    from saq_plant.protocol import DAMPER_CMD_LABELS
+
+    msg = Float64MultiArray(data=[0.0] * n)
+    msg.layout.dim = [MultiArrayDimension(label=DAMPER_CMD_LABELS[n], size=n, stride=n)]
+    return FixedLayout(msg, ("data",))
 
 
 def excitation_qos() -> Any:
