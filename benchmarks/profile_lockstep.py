@@ -136,10 +136,34 @@ def print_floors(rounds: list[dict[str, float]], graph_period_us: float | None =
         print(f"  {payload + ':':<12} {statistics.median(us):.0f} us per round trip ({what}); "
               f"of the ceiling, by round: {ratios}")
     codec_us = statistics.median(1e6 / r["saq-codec"] for r in rounds)
+    bare_us = statistics.median(1e6 / r["saq-bare"] for r in rounds)
+    print(f"  the codec: {codec_us - bare_us:.0f} us per round trip in the lockstep (saq-codec - saq-bare), "
+          f"{codec_warm_us():.1f} us per period in a warm timeit loop")
     at_target_us = statistics.median(1e6 / r["echo"] for r in rounds) / 0.75
     graph = "" if graph_period_us is None else f"; the graph takes {graph_period_us - codec_us:.0f} us"
     print(f"  75% of the ceiling is {at_target_us:.0f} us per period: {at_target_us - codec_us:.0f} us "
           f"beyond the null-work lockstep for the plant step, the law and the nodes' bookkeeping{graph}")
+
+
+def codec_warm_us(n: int = 100000) -> float:
+    """Microseconds per lockstep period of the nodes' codec alone in a warm ``timeit`` loop
+    (best of 5): read and pack one measurement and one command, as ``saq-codec`` does."""
+    import timeit
+
+    from saq_plant.cdr import read_float64_array, read_joint_state_position
+    from saq_plant.ros_support import command_layout, measurement_layout
+
+    lay_meas, lay_cmd = measurement_layout(), command_layout(4)
+    channels = (1e-3, 2e-4, -3e-2, 0.4, 5e-2, 0.0)
+    meas, cmd = lay_meas.pack(123_000_000, channels), lay_cmd.pack((2.0, 1000.0, 0.0, 123_000_000.0))
+
+    def period() -> None:
+        read_joint_state_position(meas)
+        lay_cmd.pack((2.0, 1000.0, 0.0, 123_000_000.0))
+        read_float64_array(cmd)
+        lay_meas.pack(124_000_000, channels)
+
+    return min(timeit.repeat(period, number=n, repeat=5)) / n * 1e6
 
 
 def _timing(text: str) -> dict[str, list[float]]:
