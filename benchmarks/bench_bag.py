@@ -1,6 +1,6 @@
 """Bag compression: bytes on disk and recording throughput, zstd and lz4 against none.
 
-A ``saq demo``-like recording (``saq_sweep.demo.DEMO_CASES``: passive, types 1, 2*
+A ``saq demo``-like recording (``saq_sweep.runs.demo.DEMO_CASES``: passive, types 1, 2*
 and 3 on ``chalasani``, the one-process node graph at 1 kHz with its in-process
 recorder), once per ``--bag-compression`` and ``--repeat`` times, interleaved and in a
 rotating order (the machine's speed drifts between runs; compare only ratios measured
@@ -11,7 +11,7 @@ in the same invocation).  Printed per compression:
 * the graph's throughput with that bag (sim s per wall s over the four laws; best and
   every run) and its ratio to ``none``'s;
 * the recorder alone: every message of the ``none`` bags written again through
-  ``saq_sweep.bagio.BagWriter`` with that compression (messages per second, best run).
+  ``saq_sweep.io.bags.BagWriter`` with that compression (messages per second, best run).
 
     FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/dds/shm_loopback.xml ROS_DOMAIN_ID=226 \\
         .venv/bin/python benchmarks/bench_bag.py [--omega 10:60:3] [--max-periods 60] [--repeat 3]
@@ -40,8 +40,8 @@ def record(out: Path, compression: str, omegas: list[float], max_periods: int) -
     120 s minimum of sim time per unsettled frequency is dropped: type 3 spends most of
     a demo there, recording the same message mix)."""
     from saq_plant.model.params import preset
-    from saq_sweep.demo import DEMO_CASES
-    from saq_sweep.graph import GraphOptions, run_graph
+    from saq_sweep.runs.demo import DEMO_CASES
+    from saq_sweep.nodes.graph import GraphOptions, run_graph
 
     params = preset("chalasani")
     sim = wall = 0.0
@@ -58,7 +58,7 @@ def record(out: Path, compression: str, omegas: list[float], max_periods: int) -
 
 def rewrite_rate(bags: list[Path], compression: str, tmp: Path) -> tuple[float, int]:
     """Messages per second of BagWriter writing every message of ``bags`` (read first)."""
-    from saq_sweep.bagio import BagReader, BagWriter
+    from saq_sweep.io.bags import BagReader, BagWriter
 
     data = []
     for bag in bags:
@@ -78,7 +78,7 @@ def rewrite_rate(bags: list[Path], compression: str, tmp: Path) -> tuple[float, 
 
 
 def payload_bytes(bags: list[Path]) -> int:
-    from saq_sweep.bagio import BagReader
+    from saq_sweep.io.bags import BagReader
 
     total = 0
     for bag in bags:

@@ -1,7 +1,7 @@
 """Node-graph benchmarks: lockstep throughput and accuracy against the ideal engine.
 
 Throughput (default): simulated seconds per wall second in lockstep at 1 kHz, one
-process (three nodes, one EventsExecutor, ``saq_sweep.graph.run_graph``) and three
+process (three nodes, one EventsExecutor, ``saq_sweep.nodes.graph.run_graph``) and three
 processes (the ``plant``, ``controller`` and ``sweep`` console scripts), beside the
 ideal engine's rate (``saq_plant.model.steady.steady_state``: integrated periods / wall time).
 Wall time runs from the first lockstep step (one process) or the first window report
@@ -46,7 +46,7 @@ def throughput(a: argparse.Namespace) -> int:
     """Each case ``--repeat`` times, interleaved (the machine's speed drifts between
     runs); the best run is the least disturbed estimate, the range shows the noise."""
     from saq_plant.model.params import preset
-    from saq_sweep.graph import GraphOptions, run_graph
+    from saq_sweep.nodes.graph import GraphOptions, run_graph
     from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
@@ -89,6 +89,18 @@ def throughput(a: argparse.Namespace) -> int:
         print(f"  graph, 3 processes   {cell('three')}   target >= 5; start-up + first window {three_start:.2f} s")
         print(f"  ceiling, 2 processes {cell('ceiling')}   bare rclpy ping-pong (x 1000 round trips/s), no physics, "
               "law or recorder: the most any multi-process lockstep at 1 kHz can reach here")
+    from results import write_results
+
+    labels = {"ideal": "ideal engine, periods' sim s per wall s", "one": "graph, 1 process, bag recorded",
+              "one_nobag": "graph, 1 process, no bag", "three": "graph, 3 processes, bag recorded",
+              "ceiling": "ceiling: bare 2-process rclpy ping-pong, 10^3 round trips/s"}
+    cases = [{"case": labels[k], "best": round(max(v), 3), "runs": [round(x, 3) for x in v]}
+             for k, v in runs.items() if [x for x in v if math.isfinite(x)]]
+    profile = Path(os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE", "")).name or None
+    write_results("bench_graph", {"law": a.law, "omega_rad_s": a.omega, "windows": a.windows, "control_rate_hz": 1000,
+                                  "publish_every": a.publish_every, "repeat": a.repeat, "dds_profile": profile,
+                                  "sim_s_per_wall_s": cases, "one_process_startup_s": round(startup, 3)},
+                  script=__file__)
     return 0
 
 
@@ -158,10 +170,10 @@ def echo(role: str, n: int, payload: str = "echo") -> int:
 
     * ``echo``: a 4-double Float64MultiArray forwarded both ways unread (the ceiling);
     * ``saq-bare``: the ping sends the plant's ``/saq/measurements`` JointState (six
-      named channels, ``saq_plant.protocol``) and the pong the controller's 4-value
+      named channels, ``saq_plant.shared.protocol``) and the pong the controller's 4-value
       ``/saq/damper_cmd``, both pre-packed and unread: the cost of SAQ's message types;
     * ``saq-codec``: as ``saq-bare``, but each side reads what it receives and packs
-      what it sends with the nodes' codec (``saq_plant.cdr``: the pong reads the
+      what it sends with the nodes' codec (``saq_plant.shared.cdr``: the pong reads the
       measurement's stamp and channels and answers its stamp; the ping checks the
       answer's ``seq`` and packs the next stamp): the lockstep with zero physics and
       zero law, the floor of any plant step and law behind SAQ's messages.
@@ -172,8 +184,8 @@ def echo(role: str, n: int, payload: str = "echo") -> int:
     from rclpy.node import Node
     from rclpy.serialization import serialize_message
     from rclpy.task import Future
-    from saq_plant.cdr import read_float64_array, read_joint_state_position
-    from saq_plant.ros_support import command_layout, lockstep_qos, measurement_layout
+    from saq_plant.shared.cdr import read_float64_array, read_joint_state_position
+    from saq_plant.shared.ros_support import command_layout, lockstep_qos, measurement_layout
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
@@ -278,12 +290,13 @@ def echo_ceiling(n: int = 5000, *, with_publish_time: bool = False,
 def accuracy_table(a: argparse.Namespace) -> int:
     """Graph vs ideal, per law and control rate (markdown table on stdout)."""
     from saq_plant.model.params import preset
-    from saq_sweep.graph import GraphOptions, run_graph
+    from saq_sweep.nodes.graph import GraphOptions, run_graph
     from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
     omegas = [float(w) for w in a.omegas.split(",")]
     rates = [float(r) for r in a.rates.split(",")]
+    table: list[dict] = []
     print(f"| law | omega (rad/s) | ideal status | ideal T_acc | " +
           " | ".join(f"{r:g} Hz: status, dT_acc, dT_susp, dT_tire" for r in rates) + " |")
     print("|---|---|---|---|" + "---|" * len(rates))
@@ -312,7 +325,14 @@ def accuracy_table(a: argparse.Namespace) -> int:
                     cells.append(f"{g.status} ({g.periods})")
             slide = f" (sliding {id_.sliding_fraction:.1%})" if id_.sliding_fraction > 0.0 else ""
             print(f"| {name} | {w:g} | {id_.status}{slide} | {id_.T_acc:.5g} | " + " | ".join(cells) + " |", flush=True)
+            table.append({"law": name, "omega_rad_s": w, "ideal": f"{id_.status}{slide}, T_acc {id_.T_acc:.5g}",
+                          **{f"{r:g} Hz: status (periods), dT_acc, dT_susp, dT_tire": c for r, c in zip(rates, cells)}})
     print(f"load {os.getloadavg()[0]:.2f}", file=sys.stderr)
+    from results import write_results
+    write_results("bench_graph_table", {"preset": "chalasani", "amplitude_m": 0.01, "rates_hz": rates,
+                                        "switch_timing": a.switch_timing, "v1_source": a.v1_source,
+                                        "block_spread": a.block_spread, "graph minus ideal, %": table},
+                  script=__file__)
     return 0
 
 

@@ -4,7 +4,7 @@ where type 2 slides on x1' = 0, by control rate.
 The ideal engine integrates the sliding exactly (its equivalent force keeps x1' = 0,
 ``steady.SteadyState.sliding_fraction``).  A sampled on-off controller can only switch
 the damper on and off at its control instants, so about x1' = 0 it chatters: the graph's
-windows never repeat and its steady test (``saq_sweep.windows``) reports
+windows never repeat and its steady test (``saq_sweep.analysis.windows``) reports
 ``not_converged`` there.  This benchmark therefore compares the graph's *envelope* --
 the largest per-period maximum of |x1''|, |x1 - x2|, |x2 - x3| (the plant's continuous
 ``/saq/period_peaks``, read back from the run's bag) over the last ``--last`` windows,
@@ -13,7 +13,7 @@ of those windows ((max - min) / max: how much the chatter moves the peaks).
 
 Each frequency runs ``--min-s`` simulated seconds and at least ``--windows`` periods
 (no steady-state exit); the plant, controller and sweep nodes are in lockstep in one
-process (``saq_sweep.graph.run_graph``), default options otherwise.
+process (``saq_sweep.nodes.graph.run_graph``), default options otherwise.
 
     FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/dds/shm_loopback.xml ROS_DOMAIN_ID=<id> \\
         .venv/bin/python benchmarks/bench_graph_sliding.py [--omegas 15,40,90] [--rates 250,1000,4000]
@@ -33,9 +33,9 @@ import numpy as np
 from saq_controller.laws import LawChoice
 from saq_plant.model.params import preset
 from saq_plant.model.steady import steady_state
-from saq_sweep.graph import GraphOptions, run_graph
-from saq_sweep.offline.bagdata import build_series, read_bags
-from saq_sweep.offline.mapping import TopicMapping
+from saq_sweep.nodes.graph import GraphOptions, run_graph
+from saq_sweep.analysis.bagdata import build_series, read_bags
+from saq_sweep.analysis.mapping import TopicMapping
 
 _PEAKS = ("pp_acc", "pp_z", "pp_tire")
 

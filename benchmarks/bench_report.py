@@ -1,4 +1,4 @@
-"""Throughput of ``saq_sweep.offline.report.analyze_bag`` against rosbags' raw read rate.
+"""Throughput of ``saq_sweep.analysis.report.analyze_bag`` against rosbags' raw read rate.
 
 Builds (once, cached) an SAQ-layout bag with >= 1 M messages -- 1 kHz samples on
 /clock, /saq/joint_states, /saq/imu, /saq/measurements, /saq/damper_cmd plus
@@ -42,8 +42,8 @@ def _response(w: float) -> tuple[complex, complex]:
 
 
 def build_bag(path: Path, steps: int) -> int:
-    from saq_sweep import encoding as enc
-    from saq_sweep.bagio import BagWriter
+    from saq_sweep.io import encoding as enc
+    from saq_sweep.io.bags import BagWriter
 
     per_seg = steps // len(OMEGAS)
     n = 0
@@ -100,10 +100,10 @@ def main() -> int:
     ap.add_argument('--bag-dir', type=Path, default=Path(tempfile.gettempdir()) / 'saq_bench_report')
     args = ap.parse_args()
 
-    from saq_sweep.bagio import BagReader
-    from saq_sweep.offline.bagdata import wanted_topics
-    from saq_sweep.offline.mapping import TopicMapping
-    from saq_sweep.offline.report import analyze_bag
+    from saq_sweep.io.bags import BagReader
+    from saq_sweep.analysis.bagdata import wanted_topics
+    from saq_sweep.analysis.mapping import TopicMapping
+    from saq_sweep.analysis.report import analyze_bag
 
     bag = args.bag_dir / f'saq_{args.steps}'
     if not bag.exists():

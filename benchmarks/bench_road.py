@@ -52,6 +52,7 @@ def main() -> int:
     print(f"ISO 8608 class C, {profile.length_m:g} m at {speed:g} m/s ({args.duration:g} s), "
           f"{len(profile.z_m)} samples, {profile.n_harmonics} harmonics")
     print(f"{'law':<8} {'SAQ s':>8} {'solve_ivp s':>12} {'ratio':>7} {'events':>7} {'state diff':>11} {'x1dd diff':>10}")
+    table = []
     for name in ("passive", "type4"):
         law = LawChoice.of(name).build(p)
         best = float("inf")
@@ -68,6 +69,13 @@ def main() -> int:
                     for a, b in ((h.x1_m, ref[:, 0]), (h.x2_m, ref[:, 2]), (h.x1dot_m_s, ref[:, 1])))
         acc_d = float(np.max(np.abs(h.x1ddot_m_s2[:n] - acc)) / np.max(np.abs(acc)))
         print(f"{name:<8} {best:8.3f} {t_ref:12.2f} {t_ref / best:7.0f} {h.n_events:7d} {state:11.2e} {acc_d:10.2e}")
+        table.append({"law": name, "SAQ_s (best)": round(best, 4), "solve_ivp_s": round(t_ref, 3),
+                      "ratio": round(t_ref / best, 1), "events": h.n_events, "state_diff": float(f"{state:.3g}"),
+                      "x1dd_diff": float(f"{acc_d:.3g}")})
+    from results import write_results
+    write_results("bench_road", {"road": "ISO 8608 class C, seed 1", "speed_m_s": speed, "duration_s": args.duration,
+                                 "samples": len(profile.z_m), "repeat": args.repeat, "rtol": args.rtol,
+                                 "rides": table}, script=__file__)
     return 0
 
 

@@ -57,6 +57,11 @@ def main() -> int:
     print(f"bench_sink: {a.rows} rows, best of {a.rounds} alternating rounds, folder {a.dir or tempfile.gettempdir()}")
     for case, rate in best.items():
         print(f"  {case:<40} {rate:9.0f} rows/s  ({1e3 / rate:.3f} ms per row)")
+    from results import write_results
+    write_results("bench_sink", {
+        "rows": a.rows, "rounds": a.rounds, "folder": str(a.dir or tempfile.gettempdir()),
+        "cases": [{"case": case, "rows_per_s (best)": round(rate), "ms_per_row": round(1e3 / rate, 4)}
+                  for case, rate in best.items()]}, script=__file__)
     return 0
 
 

@@ -19,7 +19,7 @@ frequencies 1-150 rad/s (``--quick``: 10):
   event of the condition function's factors, Filippov lock-up at vr = 0 (§2.5), stopped
   when two successive period-boundary states agree within ``--tol`` (relative to A and
   A w), peaks computed once on that final period.  Timed on every frequency.
-* **Passive closed form**: ``saq_sweep.offline.ride.passive_transmissibility`` (the
+* **Passive closed form**: ``saq_sweep.analysis.ride.passive_transmissibility`` (the
   linear car's |H(jw)| / w), the competent baseline for a linear damper.
 
 Ratios: total = reference / SAQ command; algorithmic = SAQ plain / SAQ Newton;
@@ -63,7 +63,7 @@ from reference_ivp import Reference, si_gains  # noqa: E402
 from saq_controller.laws import make_law  # noqa: E402
 from saq_plant.model.params import QuarterCarParams, preset  # noqa: E402
 from saq_plant.model.steady import log_omegas, steady_state  # noqa: E402
-from saq_sweep.offline.ride import passive_transmissibility  # noqa: E402
+from saq_sweep.analysis.ride import passive_transmissibility  # noqa: E402
 
 THESIS_LAWS = ("passive", "type1", "type2", "type2star", "type3", "type4")
 PRESET = "chalasani"
@@ -295,9 +295,31 @@ def main() -> int:
           + ", ".join(f"{r.law} {r.periods_plain}/{r.periods_ref}" for r in rows))
     for r in rows:
         if r.law == "passive":
-            print(f"passive closed form (saq_sweep.offline.ride.passive_transmissibility): {r.closed_s * 1e3:.2f} ms "
+            print(f"passive closed form (saq_sweep.analysis.ride.passive_transmissibility): {r.closed_s * 1e3:.2f} ms "
                   f"for {r.n} frequencies, SAQ vs closed form max |dT|/T {r.agree_closed:.1e}; "
                   f"SAQ command / closed form {r.cmd1 / r.closed_s:.0f}×")
+    from results import write_results
+
+    def r3(x: float) -> float | None:
+        return None if not math.isfinite(x) else float(f"{x:.3g}")
+
+    write_results("bench_sweep", {
+        "preset": PRESET, "amplitude_m": AMP, "omega": spec, "repeat": repeat, "rtol": args.rtol, "tol": args.tol,
+        "max_periods": args.max_periods,
+        "laws": [{"law": r.law, "compared": f"{r.n_cmp}/{r.n}",
+                  "command_jobs1_s": round(r.cmd1_cmp, 4), "command_share_scaled": r.n_cmp < r.n,
+                  "newton_s": round(r.newton, 4), "plain_s": round(r.plain, 4), "reference_s": round(r.ref, 3),
+                  "total_ref_over_cmd": round(r.ref / r.cmd1_cmp, 1),
+                  "algorithmic_plain_over_newton": round(r.plain / r.newton, 2),
+                  "integrator_ref_over_plain": round(r.ref / r.plain, 2),
+                  "max_dT_over_T_ref": r3(r.agree_ref), "max_dT_over_T_plain": r3(r.agree_plain),
+                  "command_jobs2_s": round(r.cmd2, 4), "total_ref_over_cmd_jobs2": round(r.ref / r.cmd2, 1)}
+                 for r in rows],
+        "passive_closed_form": [{"frequencies": r.n, "closed_form_ms": round(r.closed_s * 1e3, 3),
+                                 "max_dT_over_T_vs_SAQ": r3(r.agree_closed),
+                                 "command_over_closed_form": round(r.cmd1 / r.closed_s)}
+                                for r in rows if r.law == "passive"],
+    }, script=__file__)
     return 0
 
 

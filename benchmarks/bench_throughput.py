@@ -115,6 +115,16 @@ def main(argv: list[str] | None = None) -> int:
     print(f"after (working tree): {rate['after']:.3f} sweeps/s per core (best {best['after']:.3f} s CPU)")
     print(f"ratio after/before: {rate['after'] / rate['before']:.2f}x")
     print(f"largest relative T difference: {diff:.2e}; frequencies whose status differs: {status_diffs}")
+    from results import write_results
+    write_results("bench_throughput", {
+        "workload": "type 4, 40 frequencies 1-150 rad/s, chalasani", "designs": designs, "repeat": args.repeat,
+        "sides": [{"side": f"before ({args.baseline_rev})", "best_cpu_s": round(best["before"], 4),
+                   "sweeps_per_s_per_core": round(rate["before"], 4)},
+                  {"side": "after (working tree)", "best_cpu_s": round(best["after"], 4),
+                   "sweeps_per_s_per_core": round(rate["after"], 4)}],
+        "ratio_after_over_before": round(rate["after"] / rate["before"], 3),
+        "largest_relative_T_difference": float(f"{diff:.3g}"), "status_differences": status_diffs},
+        script=__file__)
     return 0
 
 

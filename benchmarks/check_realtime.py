@@ -112,7 +112,7 @@ def _paced_run(a: argparse.Namespace, procs: dict[str, subprocess.Popen], sweep_
     from rosgraph_msgs.msg import Clock
 
     from saq_plant.pacing import DIAGNOSTIC_NAME
-    from saq_plant.protocol import TOPIC_CLOCK, TOPIC_DIAGNOSTICS
+    from saq_plant.shared.protocol import TOPIC_CLOCK, TOPIC_DIAGNOSTICS
 
     ctx = Context()
     rclpy.init(context=ctx)

@@ -11,7 +11,7 @@ marker.  The plant holds sim time at t = 0 until the first segment arrives, so a
 first message cannot come before the marker; what must not happen is a topic starting
 late, its first messages lost (before the recorder waited for its publishers, one bag had
 no ``/saq/damper_cmd`` for the first 7 s of sim time).  A run passes when every topic of
-``saq_plant.protocol.GRAPH_TOPICS`` is in the bag and each starts within its own
+``saq_plant.shared.protocol.GRAPH_TOPICS`` is in the bag and each starts within its own
 publishing interval of the marker: one excitation period for ``/saq/period_peaks`` (the
 first window), ``FIXED_RATE_ALLOWANCE_S`` for the rest (the plant's slowest fixed-rate
 topics, joint states and IMU, come every 10 ms of sim time).
@@ -42,7 +42,7 @@ HOG = "import time\nwhile True:\n    pass\n"
 
 
 def first_times(bag_dir: Path) -> dict[str, int]:
-    from saq_sweep.bagio import BagReader
+    from saq_sweep.io.bags import BagReader
 
     first: dict[str, int] = {}
     with BagReader(bag_dir) as bag:
@@ -53,7 +53,7 @@ def first_times(bag_dir: Path) -> dict[str, int]:
 
 
 def one_run(k: int, tmp: Path, hogs: int, timeout_s: float) -> tuple[bool, str]:
-    from saq_plant.protocol import GRAPH_TOPICS, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT
+    from saq_plant.shared.protocol import GRAPH_TOPICS, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT
 
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     logs = {n: open(tmp / f"{k}_{n}.log", "w") for n in ("plant", "controller", "sweep")}

@@ -13,7 +13,7 @@ Table 4.1; ``vehicle``, §4.5), A = 10 mm, it runs through the CLI
   apart by more than 1e-6 relative, or different m) -- a jump.
 
 Output: a markdown report on stdout; with ``--figure PATH`` the up/down pair with the
-largest jump drawn (``saq_sweep.plotting.plot_transmissibility``); ``--keep DIR`` keeps
+largest jump drawn (``saq_sweep.plots.transmissibility.plot_transmissibility``); ``--keep DIR`` keeps
 the sweeps' folders (and a rerun with the same ``--keep`` reads the sweeps already
 completed there instead of recomputing them).
 
@@ -107,6 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     omega = f"{a.omega[0]!r}:{a.omega[1]!r}:{a.omega[2]}"
     multi_lines: list[str] = []
     jump_lines: list[str] = []
+    multi_rows: list[dict[str, Any]] = []
+    jump_rows: list[dict[str, Any]] = []
     best: tuple[float, str, str, Transmissibility, Transmissibility] | None = None
     with tempfile.TemporaryDirectory() as tmp:
         root = a.keep if a.keep is not None else Path(tmp)
@@ -130,9 +132,14 @@ def main(argv: list[str] | None = None) -> int:
                         spread = max(abs(o[k] / first[k] - 1.0) for o in row["orbits"] for k in T_KEYS)
                         multi_lines.append(f"| {preset} | {law} | {row['omega_rad_s']:.4g} | {len(row['orbits'])} "
                                            f"| {spread:.2g} | {desc} |")
+                        multi_rows.append({"preset": preset, "law": law, "omega_rad_s": round(row["omega_rad_s"], 4),
+                                           "orbits": len(row["orbits"]), "max_rel_T_diff": float(f"{spread:.2g}"),
+                                           "each orbit (found by)": desc})
                 for w, u, d in jumps(up, down):
                     diff = f"{rel_diff(u, d):.2g}" if u.converged and d.converged else "-"
                     jump_lines.append(f"| {preset} | {law} | {w:.4g} | {_row(u)} | {_row(d)} | {diff} |")
+                    jump_rows.append({"preset": preset, "law": law, "omega_rad_s": round(w, 4), "up": _row(u),
+                                      "down": _row(d), "max_rel_T_diff": diff})
                     size = abs(math.log(u.T[0] / d.T[0])) if u.converged and d.converged else 0.0
                     if best is None or size > best[0]:
                         best = (size, preset, law, dataclasses.replace(up, label=f"{law} ({preset}) stepped up"),
@@ -147,12 +154,18 @@ def main(argv: list[str] | None = None) -> int:
     print("| preset | law | ω (rad/s) | up | down | max rel T diff |\n|---|---|---|---|---|---|")
     print("\n".join(jump_lines) or "| (none) | | | | | |")
     if a.figure is not None and best is not None:
-        from saq_sweep.plotting import plot_transmissibility
+        from saq_sweep.plots.transmissibility import plot_transmissibility
 
         _, preset, law, up, down = best
         plot_transmissibility([up, down], a.figure, natural_frequencies_rad_s=PRESETS[preset].natural_frequencies_rad_s(),
                               title=f"{law} on {preset}: stepped sine up vs down (A = 10 mm)")
         print(f"\nfigure: {a.figure} ({preset} {law})")
+    from results import write_results
+    write_results("probe_search", {"probe": a.probe, "omega": omega, "presets": presets, "laws": laws,
+                                   "figure": None if a.figure is None else str(a.figure),
+                                   "more than one stable orbit": multi_rows or [{"result": "none"}],
+                                   "stepped sine up vs down differ": jump_rows or [{"result": "none"}]},
+                  script=__file__)
     return 0
 
 

@@ -150,8 +150,8 @@ def codec_warm_us(n: int = 100000) -> float:
     (best of 5): read and pack one measurement and one command, as ``saq-codec`` does."""
     import timeit
 
-    from saq_plant.cdr import read_float64_array, read_joint_state_position
-    from saq_plant.ros_support import command_layout, measurement_layout
+    from saq_plant.shared.cdr import read_float64_array, read_joint_state_position
+    from saq_plant.shared.ros_support import command_layout, measurement_layout
 
     lay_meas, lay_cmd = measurement_layout(), command_layout(4)
     channels = (1e-3, 2e-4, -3e-2, 0.4, 5e-2, 0.0)

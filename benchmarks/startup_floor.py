@@ -51,8 +51,16 @@ def main() -> int:
     a = ap.parse_args()
     if a.repeat < 1:
         raise SystemExit("startup_floor: error: --repeat: must be >= 1")
-    bare, _ = best_wall_s([sys.executable, "-c", "pass"], a.repeat)
-    numpy, _ = best_wall_s([sys.executable, "-c", "import numpy"], a.repeat)
+    bare, bare_runs = best_wall_s([sys.executable, "-c", "pass"], a.repeat)
+    numpy, numpy_runs = best_wall_s([sys.executable, "-c", "import numpy"], a.repeat)
+    out: dict = {"repeat": a.repeat,
+                 "floor": [{"command": "python -c pass", "best_ms": round(bare * 1e3, 1),
+                            "runs_ms": [round(x * 1e3, 1) for x in bare_runs]},
+                           {"command": "python -c 'import numpy'", "best_ms": round(numpy * 1e3, 1),
+                            "runs_ms": [round(x * 1e3, 1) for x in numpy_runs]}],
+                 "budgets (1/100 of REFERENCE_S, a constant of the script)": [
+                     {"law": law, "reference_s": ref, "budget_ms": round(ref * 10), "floor_ms": round(numpy * 1e3),
+                      "100x possible": ref * 10 > numpy * 1e3} for law, ref in REFERENCE_S.items()]}
     print(f"python -c pass: {bare * 1e3:.0f} ms; with import numpy: {numpy * 1e3:.0f} ms (best of {a.repeat})")
     print("| law | reference s | 1/100 of it, ms | floor, ms | 100x possible |")
     print("|---|---|---|---|---|")
@@ -71,6 +79,11 @@ def main() -> int:
         print(f"{a.python}: import numba {(imp - own_bare) * 1e3:.0f} ms beyond its bare interpreter; one small @njit "
               f"function, first call beyond import numpy: {(first - base) * 1e3:.0f} ms (compiling), "
               f"{(cached - base) * 1e3:.0f} ms (cache loaded)")
+        out["numba"] = {"python": a.python, "import_numba_beyond_bare_ms": round((imp - own_bare) * 1e3),
+                        "first_call_compiling_beyond_numpy_ms": round((first - base) * 1e3),
+                        "first_call_cached_beyond_numpy_ms": round((cached - base) * 1e3)}
+    from results import write_results
+    write_results("startup_floor", out, script=__file__)
     return 0
 
 

@@ -59,14 +59,14 @@ def ros_context():
 
 @pytest.fixture(scope="session")
 def finding_inputs() -> dict:
-    """Every input of ``saq_sweep.offline.findings`` (name -> computed value), once per
+    """Every input of ``saq_sweep.thesis.findings`` (name -> computed value), once per
     session for test_findings.py and test_findings_table.py (they need the same keys;
     each computed them serially: the slowest setup of the suite).  The ideal-engine keys
     are spread over the CPUs with ``fork_map``, largest cost first, as ``saq figures``
     does; the node-graph key (``GraphRigKey``: rclpy, DDS threads) runs here, not in a
     forked child."""
-    from saq_sweep.forkmap import fork_map
-    from saq_sweep.offline.findings import GraphRigKey, required_inputs
+    from saq_sweep.runs.forkmap import fork_map
+    from saq_sweep.thesis.findings import GraphRigKey, required_inputs
 
     keys = required_inputs()
     graph = [n for n, k in keys.items() if isinstance(k, GraphRigKey)]

@@ -1,7 +1,13 @@
-"""The layout rules of the README's module map, checked on the source (no imports run).
+"""The layout rules of the module map (docs: modules), checked on the source (no imports run).
 
 * no import cycle between SAQ modules, counting imports inside functions too (a lazy
   import still ties two modules together);
+* the package direction: ``saq_plant.shared`` below everything, then the plant, the
+  controller, the sweep package (plant <- controller <- sweep): no module imports one of
+  a layer above its own;
+* no module over ``MAX_MODULE_LINES`` lines, no folder with more than
+  ``MAX_MODULES_PER_FOLDER`` modules side by side (split along the seams, group in
+  subpackages);
 * no private name (``_x``) imported from another module;
 * the model core and the law registry import no ROS (rclpy, message packages).
 """
@@ -19,11 +25,12 @@ ROS_MODULES = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "rosgraph_m
                "diagnostic_msgs")
 #: Packages (and their submodules) that are ROS-free by the design card: the model core,
 #: the law registry, the wire protocol and the steady-state rule are plain Python.
-ROS_FREE_PACKAGES = ("saq_plant.model", "saq_plant.core", "saq_controller.laws", "saq_plant.protocol",
-                     "saq_sweep.windows", "saq_sweep.cli.common", "saq_sweep.road_drive",
+ROS_FREE_PACKAGES = ("saq_plant.model", "saq_plant.core", "saq_controller.laws", "saq_plant.shared.protocol",
+                     "saq_plant.shared.errors", "saq_plant.shared.atomic",
+                     "saq_sweep.analysis.windows", "saq_sweep.cli.common", "saq_sweep.nodes.road_drive",
                      # pacing's bookkeeping; the entry points, which must import nothing heavy
                      # before the stop signals are deferred
-                     "saq_plant.pacing", "saq_plant.launch", "saq_controller.launch", "saq_sweep.launch")
+                     "saq_plant.pacing", "saq_plant.shared.entry_points", "saq_plant.launch", "saq_controller.launch", "saq_sweep.launch")
 
 
 def _modules() -> dict[str, Path]:
@@ -122,6 +129,49 @@ def test_cycle_finder_finds_a_cycle():
 def test_no_import_cycles():
     cycles = _cycles(_edges())
     assert not cycles, "import cycles: " + "; ".join(" <-> ".join(c) for c in cycles)
+
+
+#: The layers, lowest first: a module may import its own layer and the ones below it.
+LAYERS = ("saq_plant.shared", "saq_plant", "saq_controller", "saq_sweep")
+MAX_MODULE_LINES = 600
+MAX_MODULES_PER_FOLDER = 10
+
+
+def layer_of(module: str) -> int:
+    """Index in ``LAYERS`` of the most specific layer ``module`` belongs to."""
+    best = [i for i, p in enumerate(LAYERS) if module == p or module.startswith(p + ".")]
+    return max(best, key=lambda i: len(LAYERS[i]))
+
+
+def direction_violations(graph: dict[str, set[str]]) -> list[str]:
+    return [f"{a} imports {b}" for a in sorted(graph) for b in sorted(graph[a]) if layer_of(b) > layer_of(a)]
+
+
+def test_direction_checker_finds_an_upward_import():
+    graph = {"saq_plant.shared.protocol": {"saq_plant.model.params"}, "saq_plant.core": {"saq_plant.shared.cdr"},
+             "saq_controller.node": {"saq_sweep.nodes.graph"}, "saq_sweep.cli": {"saq_controller.laws"}}
+    assert direction_violations(graph) == ["saq_controller.node imports saq_sweep.nodes.graph",
+                                           "saq_plant.shared.protocol imports saq_plant.model.params"]
+
+
+def test_package_direction_shared_plant_controller_sweep():
+    bad = direction_violations(_edges())
+    assert not bad, "imports against the package direction:\n" + "\n".join(bad)
+
+
+def test_no_module_over_the_line_limit():
+    long = {name: n for name, path in MODULES.items()
+            if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES}
+    assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"
+
+
+def test_no_folder_with_a_long_flat_run_of_modules():
+    folders: dict[Path, list[str]] = {}
+    for path in MODULES.values():
+        if path.name not in ("__init__.py", "__main__.py"):
+            folders.setdefault(path.parent, []).append(path.stem)
+    crowded = {str(f.relative_to(SRC)): len(m) for f, m in folders.items() if len(m) > MAX_MODULES_PER_FOLDER}
+    assert not crowded, f"folders with more than {MAX_MODULES_PER_FOLDER} modules: {crowded}"
 
 
 def test_no_private_names_imported_across_modules():

@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from saq_plant.atomic import atomic_path, write_atomic
+from saq_plant.shared.atomic import atomic_path, write_atomic
 
 
 def test_write_then_replace_and_permissions(tmp_path) -> None:

@@ -65,7 +65,7 @@ def test_demo_has_the_flag():
 
 def test_sweep_node_parameter(ros_context, tmp_path):
     from rclpy.parameter import Parameter
-    from saq_sweep.node import SweepNode
+    from saq_sweep.nodes.sweep import SweepNode
 
     with pytest.raises(ValueError, match=r"^bag_compression: must be one of zstd, lz4, none \(got 'gzip'\)$"):
         SweepNode(context=ros_context, parameter_overrides=[Parameter("bag_path", value=str(tmp_path / "b")),

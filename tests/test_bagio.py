@@ -1,4 +1,4 @@
-"""Tests of saq_sweep.bagio (rosbag2 MCAP bags) and saq_sweep.encoding."""
+"""Tests of saq_sweep.io.bags (rosbag2 MCAP bags) and saq_sweep.io.encoding."""
 from __future__ import annotations
 
 import os
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 import yaml
 
-from saq_sweep import encoding as enc
-from saq_sweep.bagio import (
+from saq_sweep.io import encoding as enc
+from saq_sweep.io.bags import (
     BagError,
     BagExistsError,
     BagReader,
@@ -322,7 +322,7 @@ def test_rclpy_empty_float64_array_finding():
     ser = rclpy_or_skip()
     from rosbags.serde import SerdeError
     from sensor_msgs.msg import JointState
-    from saq_sweep.bagio import deserialize_cdr
+    from saq_sweep.io.bags import deserialize_cdr
 
     m = JointState(name=['a', 'b', 'c'], position=[1.0, 2.0, 3.0], velocity=[4.0, 5.0, 6.0])
     raw = ser.serialize_message(m)
@@ -385,8 +385,8 @@ CHILD = textwrap.dedent('''
     # a test run started in the background of a non-interactive shell ignores SIGINT,
     # and children inherit that: restore Python's KeyboardInterrupt
     signal.signal(signal.SIGINT, signal.default_int_handler)
-    from saq_sweep.bagio import BagWriter
-    from saq_sweep import encoding as enc
+    from saq_sweep.io.bags import BagWriter
+    from saq_sweep.io import encoding as enc
     with BagWriter(sys.argv[1]) as bag:
         h = bag.add_topic(enc.TOPIC_CLOCK, enc.CLOCK)
         i = 0

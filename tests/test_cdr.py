@@ -1,4 +1,4 @@
-"""saq_plant.cdr: packed lockstep messages decode like rclpy's own serialization.
+"""saq_plant.shared.cdr: packed lockstep messages decode like rclpy's own serialization.
 
 Bytes are compared through decoding and length: CDR alignment padding is unspecified
 (Fast CDR leaves it uninitialised), so two serializations of one message may differ there.
@@ -14,7 +14,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from saq_plant.cdr import FixedLayout, LayoutError, read_float64_array, read_joint_state_position
+from saq_plant.shared.cdr import FixedLayout, LayoutError, read_float64_array, read_joint_state_position
 
 RNG = random.Random(20261214)
 

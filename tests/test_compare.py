@@ -1,4 +1,4 @@
-"""``saq compare`` and ``saq_sweep.offline.compare``: every law on one car, the band
+"""``saq compare`` and ``saq_sweep.analysis.compare``: every law on one car, the band
 table, the literature's claims (Savaresi et al. 2005; Savaresi & Spelta 2007; Valášek
 et al. 1997)."""
 
@@ -16,7 +16,7 @@ import yaml
 from saq_controller.laws import LAWS, LawChoice
 from saq_plant.model.params import preset
 from saq_plant.model.steady import log_omegas, steady_state
-from saq_sweep.offline.compare import (BANDS, COMPARE_CASES, CompareCase, Comparison, band_rows, check_claims,
+from saq_sweep.analysis.compare import (BANDS, COMPARE_CASES, CompareCase, Comparison, band_rows, check_claims,
                                        compare_laws)
 
 P = preset("chalasani")

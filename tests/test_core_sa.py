@@ -435,7 +435,7 @@ def test_statuses_and_nan_contract():
                 assert r.reason == ""
                 if r.sliding_fraction > 0.0:
                     seen.add("sliding")
-                    assert lw.kind == "on-off" and r.sliding_fraction < 1.0, (name, w)
+                    assert lw.kind.name == "on-off" and r.sliding_fraction < 1.0, (name, w)
             else:
                 assert all(math.isnan(v) for v in vals), (name, w, r.status, vals)
                 assert r.reason, (name, w, r.status)

@@ -1,4 +1,4 @@
-"""Tests for saq_sweep.offline.damper_fit (Rengarajan 1991, Appendix 1, Tables A.1-A.4).
+"""Tests for saq_sweep.thesis.damper_fit (Rengarajan 1991, Appendix 1, Tables A.1-A.4).
 
 Run from the repo root:  PYTHONPATH=src/saq_plant python -m pytest tests/test_damper_fit.py -q
 """
@@ -16,7 +16,7 @@ _SRC = Path(__file__).resolve().parents[1] / "src" / "saq_plant"
 if str(_SRC) not in sys.path:
     sys.path.insert(0, str(_SRC))
 
-from saq_sweep.offline import damper_fit as dfit  # noqa: E402
+from saq_sweep.thesis import damper_fit as dfit  # noqa: E402
 
 
 @pytest.fixture(scope="module")

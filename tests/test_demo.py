@@ -41,8 +41,8 @@ def test_demo_plot_draws_dense_ideal_curves_with_markers(tmp_path) -> None:
     matplotlib.use("Agg")
     from saq_plant.model.params import preset
     from saq_plant.model.steady import log_omegas, sweep
-    from saq_sweep.demo import DEMO_CASES, DENSE_OMEGA
-    from saq_sweep.plotting import plot_transmissibility
+    from saq_sweep.runs.demo import DEMO_CASES, DENSE_OMEGA
+    from saq_sweep.plots.transmissibility import plot_transmissibility
 
     assert DENSE_OMEGA[2] >= 150
     p = preset("chalasani")

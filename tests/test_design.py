@@ -320,7 +320,7 @@ def test_each_task_s_rows_arrive_together_and_are_made_durable_with_one_fsync(tm
     ``DesignSink.append_rows`` writes them with one fsync (per-row fsyncs would cap a
     1 000-worker search on a network file system; README, design).  Every row
     is on disk, readable by ``--resume``, when the call returns."""
-    import saq_sweep.progress as progress
+    import saq_sweep.io.progress as progress
     from saq_plant.model.params import preset
     from saq_sweep.design.execute import Executor
     from saq_sweep.design.problem import DesignProblem

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from saq_sweep.offline import figures as FG
+from saq_sweep.thesis import figures as FG
 LISTED = (
     ["3.2a", "3.2b", "3.2c"]
     + [f"3.{n}" for n in range(3, 9)]

@@ -1,4 +1,4 @@
-"""Thesis findings SAQ reproduces (or explains), from small sweeps (see saq_sweep.offline.findings)."""
+"""Thesis findings SAQ reproduces (or explains), from small sweeps (see saq_sweep.thesis.findings)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from saq_sweep.offline import findings as F
-from saq_sweep.offline.figures import Curve, HistoryKey, SweepKey, params_for, probe_omegas
+from saq_sweep.thesis import findings as F
+from saq_sweep.thesis.figures import Curve, HistoryKey, SweepKey, grid, params_for, probe_omegas
 
 #: One xdist worker runs both findings files: they share the session fixture
 #: ``finding_inputs``, the suite's slowest setup (``--dist loadgroup``, scripts/test.sh).
@@ -46,8 +46,8 @@ def test_type1_best_at_sprung_mass_frequency(run) -> None:
 def test_type1_and_type2star_better_than_passive_at_wn1_worse_at_wn2(finding_inputs) -> None:
     inp = {n: finding_inputs[n] for n in ("probe_p025", "probe_t1", "probe_t2s")}
     for k in ("probe_t1", "probe_t2s"):
-        assert F._band(inp[k], "n1") < F._band(inp["probe_p025"], "n1")
-        assert F._band(inp[k], "n2") > F._band(inp["probe_p025"], "n2")
+        assert F.band_value(inp[k], "n1") < F.band_value(inp["probe_p025"], "n1")
+        assert F.band_value(inp[k], "n2") > F.band_value(inp["probe_p025"], "n2")
 
 
 def test_type3_best_between_natural_frequencies(run) -> None:
@@ -93,10 +93,10 @@ def test_type3_alpha_above_one_loses_its_stable_periodic_orbit_below_wn1() -> No
     """Issue 14: at 6.3 rad/s (0.8 ω_n1) type 3 with α = 1.5 reaches no periodic orbit from
     rest or from 2 probe starts -- the orbit shooting finds there repels (|μ| > 1) -- and
     stays bounded; with α = 1 the same starts reach one stable orbit."""
-    w = F.grid(F.T3_BAND)[7]
+    w = grid(F.T3_BAND)[7]
     assert 6.0 < w < 6.6
-    a15 = SweepKey("chalasani", F._T3_15_BAND, (w,), 0.01).compute().results[0]
-    a10 = SweepKey("chalasani", F._T3_1_BAND, (w,), 0.01).compute().results[0]
+    a15 = SweepKey("chalasani", F.T3_15_BAND, (w,), 0.01).compute().results[0]
+    a10 = SweepKey("chalasani", F.T3_1_BAND, (w,), 0.01).compute().results[0]
     assert a15.status == "not_converged" and a15.n_orbits == 0
     assert a15.unstable_floquet_radius > 1.05
     assert "unstable" in a15.reason
@@ -112,7 +112,7 @@ def test_rig_highly_damped_single_peak_and_firm_worst() -> None:
     peaks = {}
     for mode in ("firm", "normal", "soft"):
         sw = SweepKey("rig", Curve("passive", damper=mode), om, 0.00635).compute()
-        assert F._n_peaks(sw.T_acc) == 1
+        assert F.n_peaks(sw.T_acc) == 1
         wpk = sw.omega_rad_s[int(np.nanargmax(sw.T_acc))]
         assert wn1 < wpk < wn2
         peaks[mode] = float(np.nanmax(sw.T_acc))
@@ -146,7 +146,7 @@ def test_every_marked_finding_is_listed_once():
     inputs it needs is in it, once."""
     import inspect
 
-    from saq_sweep.offline import findings as fmod
+    from saq_sweep.thesis import findings as fmod
 
     marked = {n for n, fn in inspect.getmembers(fmod, inspect.isfunction) if hasattr(fn, "needs")}
     listed = [fn.__name__ for fn in fmod.FINDINGS]

@@ -1,7 +1,7 @@
 """The findings table of ``saq figures`` (§3.7, §4.6, §5.2, §4.4) as a regression test.
 
 Each verdict is computed by an explicit rule from numbers SAQ computes (see
-``saq_sweep.offline.findings``); this test pins the verdicts of the full-resolution inputs, so
+``saq_sweep.thesis.findings``); this test pins the verdicts of the full-resolution inputs, so
 that a change in the physics or numerics that flips a statement flips a test, not just a
 line of the report.  Every finding that is not an agreement must carry its reason.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from saq_sweep.offline.findings import compute_findings
+from saq_sweep.thesis.findings import compute_findings
 
 #: With test_findings.py on one xdist worker: the shared ``finding_inputs`` is computed once.
 pytestmark = pytest.mark.xdist_group("findings")

@@ -1,4 +1,4 @@
-"""saq_sweep.forkmap: the pooled map equals the serial map, in order, and fails loudly."""
+"""saq_sweep.runs.forkmap: the pooled map equals the serial map, in order, and fails loudly."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from saq_sweep.forkmap import fork_map
+from saq_sweep.runs.forkmap import fork_map
 
 
 def _square_with_pid(x: int) -> tuple[int, int]:
@@ -46,7 +46,7 @@ def test_a_worker_exception_is_raised_in_the_parent():
 def test_fork_imap_yields_in_order_as_results_come():
     import time
 
-    from saq_sweep.forkmap import fork_imap
+    from saq_sweep.runs.forkmap import fork_imap
 
     def slow_first(x: int) -> tuple[int, int]:
         if x == 0:
@@ -62,7 +62,7 @@ def test_fork_imap_yields_in_order_as_results_come():
 
 
 def test_fork_imap_reraises_and_reaps_its_workers():
-    from saq_sweep.forkmap import fork_imap
+    from saq_sweep.runs.forkmap import fork_imap
 
     def boom(x: int) -> int:
         if x == 5:

@@ -64,7 +64,7 @@ def test_graph_reproduces_ideal_engine_at_1kHz(ros_context, law_name, omegas):
     otherwise <= 3.4e-5); where
     it does not (chattering / not_converged) the graph reports no converged number."""
     from saq_plant.model.params import preset
-    from saq_sweep.graph import run_graph
+    from saq_sweep.nodes.graph import run_graph
     from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
@@ -103,7 +103,7 @@ def test_start_rest_repeats_a_lone_frequency_and_continuous_carries_the_state(ro
     is 16 rad/s, not the body resonance: its transient from rest is 59 periods of 0.39 s
     against 171 of 0.77 s at 8.16 rad/s, and the point is the same."""
     from saq_plant.model.params import preset
-    from saq_sweep.graph import GraphOptions, run_graph
+    from saq_sweep.nodes.graph import GraphOptions, run_graph
 
     p = preset("chalasani")
     law = _law(law_name)
@@ -129,7 +129,7 @@ def test_graph_stepped_sine_shows_the_type4_jump_as_the_ideal_engine(ros_context
     agreement (observed 8.0e-5, T_acc stepping up)."""
     from saq_plant.model.params import preset
     from saq_plant.model.steady import steady_state
-    from saq_sweep.graph import GraphOptions, run_graph
+    from saq_sweep.nodes.graph import GraphOptions, run_graph
 
     p = preset("chalasani")
     law = _law("type4")
@@ -147,7 +147,7 @@ def test_graph_stepped_sine_shows_the_type4_jump_as_the_ideal_engine(ros_context
 
 
 def test_sweep_start_parameter_is_checked_and_says_which_segments_start_from_rest():
-    from saq_sweep.node import SWEEP_STARTS, SweepConfig
+    from saq_sweep.nodes.sweep import SWEEP_STARTS, SweepConfig
 
     with pytest.raises(ValueError, match=r"^start: must be one of rest, continuous \(got 'sideways'\)$"):
         SweepConfig.from_values({"omegas": "8,9", "start": "sideways"})
@@ -167,7 +167,7 @@ def test_sampling_error_shrinks_with_control_rate_and_predicted_switching_remove
     error at most, and within 0.05 % (observed: sampled 3.4e-2 at 1 kHz, 8.8e-3 at 4 kHz;
     predicted 9.3e-5 at 1 kHz)."""
     from saq_plant.model.params import preset
-    from saq_sweep.graph import GraphOptions, run_graph
+    from saq_sweep.nodes.graph import GraphOptions, run_graph
     from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
@@ -194,7 +194,7 @@ def test_rig_switching_time_loses_the_sa_benefit_at_high_frequency(ros_context):
     little at 0.5-1 Hz and costs a lot above the switching limit; completed switches per
     period can never exceed T / 0.18 s."""
     from saq_plant.model.params import preset
-    from saq_sweep.graph import GraphOptions, run_graph
+    from saq_sweep.nodes.graph import GraphOptions, run_graph
 
     p = preset("rig")
     law = _rig_type4()
@@ -267,7 +267,7 @@ def _check_bag(bag_dir):
     """Finalized: rosbags AnyReader (BagReader) and mcap + mcap-ros2-support decode all."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
-    from saq_sweep.bagio import BagReader
+    from saq_sweep.io.bags import BagReader
 
     assert (bag_dir / "metadata.yaml").exists()
     with BagReader(bag_dir) as bag:
@@ -283,7 +283,7 @@ def _check_bag(bag_dir):
 
 def test_three_processes_write_the_same_csv_as_one(ros_context, tmp_path):
     from saq_plant.model.params import preset
-    from saq_sweep.graph import run_graph
+    from saq_sweep.nodes.graph import run_graph
     from saq_plant.model.steady import Transmissibility
 
     p = preset("chalasani")
@@ -339,7 +339,7 @@ def _wait_for_windows(context, n: int, timeout_s: float = 120.0) -> int:
     is past discovery and in lockstep), or the timeout; returns how many were seen."""
     from std_msgs.msg import Float64MultiArray
 
-    from saq_plant.protocol import TOPIC_PERIOD_PEAKS
+    from saq_plant.shared.protocol import TOPIC_PERIOD_PEAKS
 
     return _wait_for_messages(context, TOPIC_PERIOD_PEAKS, Float64MultiArray, n, timeout_s=timeout_s)
 
@@ -369,8 +369,8 @@ def test_sigint_on_the_sweep_leaves_a_finalized_bag(tmp_path, ros_context):
 
 
 def test_killing_the_controller_mid_sweep_enters_failsafe_and_the_bag_stays_complete(tmp_path, ros_context):
-    from saq_plant.protocol import PERIOD_PEAKS_FIELDS, TOPIC_PERIOD_PEAKS
-    from saq_sweep.bagio import BagReader
+    from saq_plant.shared.protocol import PERIOD_PEAKS_FIELDS, TOPIC_PERIOD_PEAKS
+    from saq_sweep.io.bags import BagReader
 
     # long enough that a loaded 2-core CI machine never stalls the controller past it in
     # lockstep (0.3 s once tripped there at t = 4.4 s and resumed 27 ms later)
@@ -421,7 +421,7 @@ def test_losing_the_plant_mid_sweep_is_reported_and_keeps_the_finished_rows(tmp_
     from std_msgs.msg import String
 
     from saq_plant.model.steady import Transmissibility
-    from saq_plant.protocol import TOPIC_SEGMENT
+    from saq_plant.shared.protocol import TOPIC_SEGMENT
 
     logs = [open(tmp_path / f"{n}.log", "w") for n in ("plant", "controller")]
     plant = _start([_exe("plant"), "--ros-args", "-p", "failsafe_timeout_s:=0.3"], logs[0])

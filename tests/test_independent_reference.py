@@ -21,7 +21,7 @@ from reference_ivp import Reference, si_gains
 from saq_controller.laws import make_law
 from saq_plant.model.params import preset
 from saq_plant.model.steady import log_omegas, steady_state
-from saq_sweep.offline.ride import passive_transmissibility
+from saq_sweep.analysis.ride import passive_transmissibility
 
 P = preset("chalasani")
 A = 0.01

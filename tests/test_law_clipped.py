@@ -302,7 +302,7 @@ def test_graph_matches_the_ideal_engine(name, ros_context):
     T_acc within 3 % (observed at most 8.6e-3, clipped-lqr and active-lqr at 30 rad/s:
     the held force steps x1''; the former 1 % bar was too thin), T_susp within 3e-3
     (observed <= 7.3e-4) and T_tire within 1.5e-2 (observed <= 3.5e-3, add/pdd at 30)."""
-    from saq_sweep.graph import run_graph
+    from saq_sweep.nodes.graph import run_graph
 
     run = run_graph(P, LawChoice.of(name), [8.16, 30.0], 0.01, context=ros_context, timeout_s=800)
     law = build(name)

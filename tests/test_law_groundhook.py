@@ -36,7 +36,7 @@ def max_rel(a, b) -> float:
 
 def test_registered_with_its_gain():
     cls = LAWS["groundhook"]
-    assert cls.kind == "continuous" and cls.factors == ("v2", "vr") and cls.phi_sign == -1.0
+    assert cls.kind.name == "continuous" and cls.factors == ("v2", "vr") and cls.phi_sign == -1.0
     lw = groundhook(zeta=0.5)
     assert lw.c_Ns_m == pytest.approx(2 * 0.5 * W1 * P.m1_kg, rel=1e-15)
     # Phi = -x2' vr: on where the groundhook force -c x2' dissipates
@@ -151,7 +151,7 @@ def test_graph_controller_computes_it_from_measured_signals(ros_context):
     """The controller node takes x2' = x1' - vr (the plant's x1' and the LVT) and the
     graph at 1 kHz matches the ideal engine within 1 % at 15 and 30 rad/s (observed
     1.7e-3 and 3.0e-3, T_acc: the held force)."""
-    from saq_sweep.graph import run_graph
+    from saq_sweep.nodes.graph import run_graph
 
     choice = LawChoice.of("groundhook")
     run = run_graph(P, choice, [15.0, 30.0], 0.01, context=ros_context, timeout_s=500)

@@ -109,7 +109,7 @@ def test_graph_matches_the_ideal_engine(ros_context):
     F+ while vr > 0, F- while vr < 0 and locks in between.  The graph at 1 kHz matches
     the ideal engine within 2 % at 8.16 and 30 rad/s (observed 1.6e-4 and 5.0e-3, T_acc
     at 30 rad/s: the held forces; the former 1 % bar was only 2x that)."""
-    from saq_sweep.graph import run_graph
+    from saq_sweep.nodes.graph import run_graph
 
     choice = LawChoice.of("hybrid")
     run = run_graph(P, choice, [8.16, 30.0], 0.01, context=ros_context, timeout_s=500)

@@ -117,7 +117,7 @@ def test_saq_laws_json_is_the_registry():
         assert [(g["name"], g["default"], g["unit"], tuple(g["range"])) for g in d["gains"]] == \
             [(g.name, g.default, g.unit, (g.low, g.high)) for g in cls.gain_schema]
         assert d["condition"] == {"factors": list(cls.factors), "sign": cls.phi_sign}
-        assert d["dissipative"] is (cls.kind != "active")
+        assert d["dissipative"] is (cls.kind.name != "active")
 
 
 def test_sweep_flags_are_generated_from_the_registry():
@@ -160,7 +160,7 @@ def test_one_process_graph_nodes_declare_the_values_in_use(ros_context, tmp_path
     import rclpy
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter_client import AsyncParameterClient
-    from saq_sweep.graph import GraphOptions, build_graph, graph_parameters
+    from saq_sweep.nodes.graph import GraphOptions, build_graph, graph_parameters
 
     rig = preset("rig").with_friction(8.6)
     choice = LawChoice.of("type4", {"zeta_on": 0.5, "zeta_off": 0.1})

@@ -1,4 +1,4 @@
-"""The Foxglove live view (``saq_sweep.live``, ``saq_sweep.live_node``, ``saq live``).
+"""The Foxglove live view (``saq_sweep.nodes.foxglove``, ``saq_sweep.nodes.live``, ``saq live``).
 
 A WebSocket client (tornado's, which the environment already has through Dask) connects
 to the server on 127.0.0.1 with the Foxglove subprotocol, checks the advertised channels
@@ -22,7 +22,7 @@ from typing import Any
 
 import pytest
 
-from saq_sweep.live import (
+from saq_sweep.nodes.foxglove import (
     CHANNELS, LiveBridge, damper_cmd_message, foxglove_layout, layout_json, period_peaks_message, states_message)
 
 REPO = Path(__file__).resolve().parents[1]
@@ -97,7 +97,7 @@ def _listening_addresses(port: int) -> list[str]:
 
 def test_the_shipped_layout_is_the_generated_one_and_plots_advertised_fields() -> None:
     shipped = (REPO / "config" / "foxglove" / "saq_layout.json").read_text()
-    assert shipped == layout_json(), "regenerate config/foxglove/saq_layout.json from saq_sweep.live.layout_json()"
+    assert shipped == layout_json(), "regenerate config/foxglove/saq_layout.json from saq_sweep.nodes.foxglove.layout_json()"
     layout = foxglove_layout()
 
     def leaves(node: Any) -> list[str]:
@@ -214,9 +214,9 @@ def test_live_node_forwards_the_graph_topics(ros_context: Any) -> None:
     from sensor_msgs.msg import Imu, JointState
     from std_msgs.msg import Float64MultiArray, String
 
-    from saq_plant import protocol as P
-    from saq_plant.ros_support import excitation_qos, lockstep_qos
-    from saq_sweep.live_node import LiveNode
+    from saq_plant.shared import protocol as P
+    from saq_plant.shared.ros_support import excitation_qos, lockstep_qos
+    from saq_sweep.nodes.live import LiveNode
 
     live = LiveNode(context=ros_context, parameter_overrides=[Parameter("port", value=0),
                                                               Parameter("max_rate_hz", value=0.0)])
@@ -300,7 +300,7 @@ def test_saq_live_command_states_its_url_and_refuses_a_bad_port() -> None:
 
 def test_a_host_name_is_refused_before_any_lookup() -> None:
     """A name would be resolved through DNS (traffic off the machine): only IP literals."""
-    from saq_sweep.live import LiveBridge, check_host
+    from saq_sweep.nodes.foxglove import LiveBridge, check_host
 
     assert check_host("127.0.0.1") == "127.0.0.1" and check_host("::1") == "::1"
     with pytest.raises(ValueError, match="^host: must be an IP address"):

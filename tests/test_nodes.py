@@ -32,9 +32,9 @@ def _built(choice, params):
 
 def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
     from saq_plant.model.params import preset
-    from saq_sweep.bagio import BagReader
-    from saq_plant.protocol import TOPIC_DAMPER_CMD, TOPICS
-    from saq_sweep.graph import run_graph
+    from saq_sweep.io.bags import BagReader
+    from saq_plant.shared.protocol import TOPIC_DAMPER_CMD, TOPICS
+    from saq_sweep.nodes.graph import run_graph
     from saq_plant.model.steady import steady_state
 
     p = preset("chalasani")
@@ -66,13 +66,13 @@ def test_graph_sweep_matches_ideal_and_bag_is_complete(ros_context, tmp_path):
 
 def test_one_process_recording_keeps_every_lockstep_exchange(ros_context, tmp_path):
     """In one process the recorder takes the plant's and the controller's messages from
-    their publishers (``saq_plant.ros_support.raw_sender``), not through DDS subscriptions:
+    their publishers (``saq_plant.shared.ros_support.raw_sender``), not through DDS subscriptions:
     every control period's measurement and its answering command are in the bag, and
     ``/saq/joint_states`` every ``publish_every`` periods."""
     from saq_plant.model.params import preset
-    from saq_plant.protocol import TOPIC_DAMPER_CMD, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS
-    from saq_sweep.bagio import BagReader
-    from saq_sweep.graph import IN_PROCESS_TOPICS, run_graph
+    from saq_plant.shared.protocol import TOPIC_DAMPER_CMD, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS
+    from saq_sweep.io.bags import BagReader
+    from saq_sweep.nodes.graph import IN_PROCESS_TOPICS, run_graph
 
     p = preset("chalasani")
     run = run_graph(p, _law("type2star"), [30.0], 0.01, bag_dir=tmp_path / "bag", context=ros_context,
@@ -98,8 +98,8 @@ def test_nodes_parameters_messages_and_failsafe(ros_context):
     from rclpy.parameter import Parameter
     from saq_controller.node import ControllerNode
     from saq_plant.node import PlantNode
-    from saq_plant.protocol import MEASUREMENT_CHANNELS, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_MEASUREMENTS
-    from saq_plant.ros_support import excitation_qos
+    from saq_plant.shared.protocol import MEASUREMENT_CHANNELS, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_MEASUREMENTS
+    from saq_plant.shared.ros_support import excitation_qos
     from sensor_msgs.msg import Imu, JointState
     from std_msgs.msg import Float64MultiArray
 
@@ -278,7 +278,7 @@ def test_cli_rejects_unknown_law_in_one_line(repo_root, tmp_path):
 
 def test_lockstep_is_deterministic(ros_context):
     from saq_plant.model.params import preset
-    from saq_sweep.graph import GraphOptions, run_graph
+    from saq_sweep.nodes.graph import GraphOptions, run_graph
 
     p = preset("chalasani")
     law = _law("type4")
@@ -336,8 +336,8 @@ def test_controller_answers_a_new_at_rest_state_at_the_stamp_it_answered(ros_con
     another force); the same channels again are a re-send and get the same answer."""
     from rclpy.parameter import Parameter
     from saq_controller.node import ControllerNode
-    from saq_plant.cdr import read_float64_array
-    from saq_plant.ros_support import measurement_layout
+    from saq_plant.shared.cdr import read_float64_array
+    from saq_plant.shared.ros_support import measurement_layout
 
     ctl = ControllerNode(context=ros_context, parameter_overrides=[Parameter("law", value="active-lqr")])
     layout = measurement_layout()
@@ -368,7 +368,7 @@ def test_controller_restarts_its_estimates_where_the_plant_says_the_car_is_at_re
     answer without another restart."""
     from rclpy.parameter import Parameter
     from saq_controller.node import ControllerNode
-    from saq_plant.ros_support import measurement_layout
+    from saq_plant.shared.ros_support import measurement_layout
 
     ctl = ControllerNode(context=ros_context, parameter_overrides=[
         Parameter("law", value="type1"), Parameter("v1_source", value="accelerometer")])

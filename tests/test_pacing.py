@@ -64,8 +64,8 @@ def test_plant_holds_without_a_schedule_and_starts_with_one(ros_context):
     from rclpy.parameter import Parameter
     from saq_controller.node import ControllerNode
     from saq_plant.node import PlantNode
-    from saq_plant.protocol import TOPIC_EXCITATION
-    from saq_plant.ros_support import excitation_qos
+    from saq_plant.shared.protocol import TOPIC_EXCITATION
+    from saq_plant.shared.ros_support import excitation_qos
     from std_msgs.msg import Float64MultiArray
 
     plant = PlantNode(context=ros_context, parameter_overrides=[
@@ -98,7 +98,7 @@ def test_plant_holds_without_a_schedule_and_starts_with_one(ros_context):
 def _graph_values(rtf: float, max_periods: int):
     from saq_controller.laws import LawChoice
     from saq_plant.model.params import preset
-    from saq_sweep.graph import GraphOptions, graph_parameters
+    from saq_sweep.nodes.graph import GraphOptions, graph_parameters
 
     values = graph_parameters(preset("chalasani"), LawChoice.of("type4"), [30.0], 0.01,
                               GraphOptions(max_periods=max_periods, min_segment_s=0.0, tol=0.0, block_tol=1e-12))
@@ -114,8 +114,8 @@ def test_paced_plant_reports_late_periods_and_keeps_the_lockstep_result(ros_cont
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from rclpy.experimental import EventsExecutor
     from saq_plant.pacing import DIAGNOSTIC_NAME
-    from saq_plant.protocol import TOPIC_DIAGNOSTICS
-    from saq_sweep.graph import _spin_graph, build_graph
+    from saq_plant.shared.protocol import TOPIC_DIAGNOSTICS
+    from saq_sweep.nodes.graph import _spin_graph, build_graph
 
     fast = _spin_graph(_graph_values(0.0, 12), None, context=ros_context, timeout_s=200)
     sweep, plant, ctl = build_graph(ros_context, _graph_values(1.0, 12))

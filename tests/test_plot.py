@@ -1,5 +1,5 @@
-"""``saq plot``: CSVs that SAQ writes overlaid in one figure (``saq_sweep.offline.csvplot``
-computes the overlay, ``saq_sweep.plotting.draw_overlay`` draws it).  The figure's data
+"""``saq plot``: CSVs that SAQ writes overlaid in one figure (``saq_sweep.plots.csv_overlay``
+computes the overlay, ``saq_sweep.plots.transmissibility.draw_overlay`` draws it).  The figure's data
 are checked, not only that a file exists."""
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from saq_sweep.offline.csvplot import overlay, read_table, table_kind
-from saq_sweep.plotting import draw_overlay
+from saq_sweep.plots.csv_overlay import overlay, read_table, table_kind
+from saq_sweep.plots.transmissibility import draw_overlay
 
 
 def saq(*args: str, cwd: Path | None = None, timeout: float = 120.0) -> subprocess.CompletedProcess:
@@ -118,7 +118,7 @@ def test_history_and_road_time_history_default_to_acceleration_vs_time(two_runs:
 
 
 def test_metrics_are_bars_and_compare_groups_by_label(tmp_path: Path) -> None:
-    from saq_sweep.offline.ride import METRICS_HEADER
+    from saq_sweep.analysis.ride import METRICS_HEADER
 
     m = tmp_path / "metrics.csv"
     cols = METRICS_HEADER.split(",")
@@ -202,7 +202,7 @@ def test_natural_frequency_labels_never_meet_a_title(natural: tuple[float, float
     from matplotlib.text import Text
 
     from saq_plant.model.steady import Transmissibility
-    from saq_sweep.plotting import draw_transmissibility
+    from saq_sweep.plots.transmissibility import draw_transmissibility
 
     w = np.geomspace(1.0, 150.0, 30)
     run = Transmissibility(omega_rad_s=w, T_acc=1.0 + 10.0 / (1.0 + (w - 8.0) ** 2), T_susp=1.0 / w,

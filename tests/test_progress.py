@@ -1,4 +1,4 @@
-"""Progress of long commands (``saq_sweep.progress_bar``): a tqdm bar on a terminal
+"""Progress of long commands (``saq_sweep.runs.progress_bar``): a tqdm bar on a terminal
 (checked under a pseudo-terminal), plain lines otherwise."""
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import select
 import subprocess
 import sys
 
-from saq_sweep import progress_bar
-from saq_sweep.progress_bar import Progress
+from saq_sweep.runs import progress_bar
+from saq_sweep.runs.progress_bar import Progress
 
 
 def test_plain_lines_at_each_tenth_without_a_terminal(monkeypatch):

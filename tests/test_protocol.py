@@ -1,4 +1,4 @@
-"""saq_plant.protocol: the one home of topic names, layouts, mode codes and the command codec."""
+"""saq_plant.shared.protocol: the one home of topic names, layouts, mode codes and the command codec."""
 
 from __future__ import annotations
 
@@ -7,12 +7,12 @@ import sys
 
 import pytest
 
-from saq_plant import protocol as proto
-from saq_plant.protocol import DamperMode, decode_damper_cmd, encode_damper_cmd
+from saq_plant.shared import protocol as proto
+from saq_plant.shared.protocol import DamperMode, decode_damper_cmd, encode_damper_cmd
 
 
 def test_protocol_imports_no_ros_rosbags_or_numpy():
-    code = ("import sys, saq_plant.protocol; "
+    code = ("import sys, saq_plant.shared.protocol; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosbags', 'numpy')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
     assert out.stdout.strip() == "[]"
@@ -25,13 +25,13 @@ def test_mode_codes_are_the_readme_table():
     assert DamperMode.FAILSAFE is DamperMode.FAIL_SAFE
     assert dict(proto.SETTING_OF_MODE) == {0: "soft", 1: "firm", 2: "normal"}
     assert {m: s for s, m in proto.MODE_OF_SETTING.items()} == dict(proto.SETTING_OF_MODE)
-    from saq_sweep.offline.rigbag import MODE_CODES
+    from saq_sweep.thesis.rigbag import MODE_CODES
 
     assert dict(MODE_CODES) == dict(proto.MODE_OF_SETTING)  # the rig bags use the same codes
 
 
 def test_labels_and_names_have_one_home():
-    from saq_sweep import encoding as enc
+    from saq_sweep.io import encoding as enc
 
     assert enc.TOPICS is proto.TOPICS and enc.DamperMode is DamperMode
     assert enc.MEASUREMENT_NAMES == proto.MEASUREMENT_CHANNELS[:3]
@@ -45,12 +45,18 @@ def test_labels_and_names_have_one_home():
         proto.TOPICS["/x"] = "y"  # type: ignore[index]
 
 
-def test_readme_topic_table_lists_every_topic(repo_root):
-    text = (repo_root / "README.md").read_text(encoding="utf-8")
-    table = text.split("## Topics and message encoding", 1)[1].split("\n### ", 1)[0]
-    assert "saq_plant/protocol.py" in table
+def test_docs_topic_table_lists_every_topic(repo_root):
+    """The ROS interface page's topic table is generated from this module at build time
+    (docs/hooks/generate.py): every topic with its type, and the page carries the marker."""
+    import importlib.util
+
+    assert "<!-- generated: ros-topics -->" in (repo_root / "docs" / "ros-interface.md").read_text(encoding="utf-8")
+    spec = importlib.util.spec_from_file_location("saq_docs_hooks", repo_root / "docs" / "hooks" / "generate.py")
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)
+    table = hooks.ros_topics()
     for topic, msgtype in proto.GRAPH_TOPICS.items():
-        assert f"| `{topic}` | `{msgtype}` |" in table
+        assert topic in table and msgtype in table, topic
 
 
 def test_command_codec_round_trip():

@@ -27,10 +27,10 @@ def test_controller_replay_reproduces_logged_commands(tmp_path, ros_context) -> 
     from rclpy.parameter import Parameter
 
     from saq_controller.node import ControllerNode
-    from saq_plant.protocol import TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS
-    from saq_sweep.bagio import BagReader
-    from saq_sweep.graph import GraphOptions, run_graph
-    from saq_sweep.replay_node import ReplayConfig, ReplayNode
+    from saq_plant.shared.protocol import TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS
+    from saq_sweep.io.bags import BagReader
+    from saq_sweep.nodes.graph import GraphOptions, run_graph
+    from saq_sweep.nodes.replay import ReplayConfig, ReplayNode
 
     p = preset("chalasani")
     law = LawChoice.of("type4", {"zeta_on": 0.707, "zeta_off": 0.05})
@@ -92,10 +92,10 @@ def test_model_validation_against_synthetic_rig_recording(tmp_path, ros_context)
     """(b): the recorded base motion drives the plant; with the model that made the
     (noise-free) recording, the model's transmissibility matches the measured one within
     0.3 % (observed <= 6.0e-4, T_susp at the second frequency)."""
-    from saq_sweep.graph import GraphOptions
-    from saq_sweep.offline.mapping import TopicMapping
-    from saq_sweep.offline.rigbag import NoiseLevels, RigRun, generate_rig_bag
-    from saq_sweep.offline.validate import validate_model
+    from saq_sweep.nodes.graph import GraphOptions
+    from saq_sweep.analysis.mapping import TopicMapping
+    from saq_sweep.thesis.rigbag import NoiseLevels, RigRun, generate_rig_bag
+    from saq_sweep.analysis.validate import validate_model
 
     from pathlib import Path
 
@@ -124,10 +124,10 @@ def test_replay_console_script_errors_and_runs(tmp_path) -> None:
     import subprocess
     import sys
 
-    from saq_sweep.bagio import BagWriter
-    from saq_sweep.encoding import TOPIC_EXCITATION, encode_excitation
+    from saq_sweep.io.bags import BagWriter
+    from saq_sweep.io.encoding import TOPIC_EXCITATION, encode_excitation
 
-    cmd = [sys.executable, "-c", "import sys; from saq_sweep.replay_node import main; sys.exit(main(sys.argv[1:]))"]
+    cmd = [sys.executable, "-c", "import sys; from saq_sweep.nodes.replay import main; sys.exit(main(sys.argv[1:]))"]
     bad = subprocess.run([*cmd, str(tmp_path)], capture_output=True, text=True, timeout=60, env=os.environ.copy())
     assert bad.returncode == 2
     lines = [ln for ln in bad.stderr.splitlines() if "error" in ln]

@@ -1,5 +1,5 @@
 """``saq replay-check``: the controller node on the shipped synthetic type 4 rig bag,
-against the damper setting the bag recorded (``saq_sweep.offline.replaycheck``)."""
+against the damper setting the bag recorded (``saq_sweep.analysis.replaycheck``)."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def rows(path: Path) -> list[dict[str, str]]:
 
 
 def test_valve_model_waits_for_each_move():
-    from saq_sweep.offline.replaycheck import valve_states
+    from saq_sweep.analysis.replaycheck import valve_states
 
     t = np.arange(10) * 0.1
     cmd = np.array([0, 1, 0, 0, 0, 1, 1, 1, 1, 1], dtype=float)

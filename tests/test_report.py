@@ -1,4 +1,4 @@
-"""Tests of ``saq report`` (saq_sweep.offline.report, report_cmd, history_plots).
+"""Tests of ``saq report`` (saq_sweep.analysis.report, cli.bags_cmd, plots.history).
 
 Synthetic bags are written with BagWriter: the exact linear passive steady state of
 the chalasani quarter car (closed form, plus a decaying transient at the start of
@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from saq_sweep import encoding as enc
-from saq_sweep.bagio import BagTruncatedWarning, BagWriter, NotABagError
-from saq_sweep.offline.mapping import MappingError, ReportError, TopicMapping
-from saq_sweep.offline.report import analyze_bag, write_report
+from saq_sweep.io import encoding as enc
+from saq_sweep.io.bags import BagTruncatedWarning, BagWriter, NotABagError
+from saq_sweep.analysis.mapping import MappingError, ReportError, TopicMapping
+from saq_sweep.analysis.report import analyze_bag, write_report
 from saq_plant.model.steady import Transmissibility
 
 REPO = Path(__file__).resolve().parents[1]
@@ -353,7 +353,7 @@ def test_write_report_and_plots(bags, tmp_path):
 def test_history_plots(tmp_path):
     from saq_controller.laws import make_law
     from saq_plant.model.params import preset
-    from saq_sweep.offline.history_plots import plot_lissajous, plot_time_history
+    from saq_sweep.plots.history import plot_lissajous, plot_time_history
     from saq_plant.model.steady import steady_state
 
     p = preset('chalasani')
@@ -400,9 +400,9 @@ def test_cli_several_bags_overlaid(bags, tmp_path):
 
 
 def test_report_cmd_imports_light():
-    """report_cmd's top level (with the CLI's shared helpers) imports no numerics."""
-    code = ('import sys; import saq_sweep.cli.report_cmd; '
-            'bad = [m for m in ("numpy", "rosbags", "matplotlib", "saq_sweep.offline.report") if m in sys.modules]; '
+    """bags_cmd's top level (saq report) (with the CLI's shared helpers) imports no numerics."""
+    code = ('import sys; import saq_sweep.cli.bags_cmd; '
+            'bad = [m for m in ("numpy", "rosbags", "matplotlib", "saq_sweep.analysis.report") if m in sys.modules]; '
             'print(bad); sys.exit(1 if bad else 0)')
     r = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                        env=dict(os.environ, PYTHONPATH=PYTHONPATH))
@@ -429,10 +429,10 @@ def test_progress_bar_only_on_a_tty(bags, tmp_path, monkeypatch, capsys):
 
 def test_quasi_periodic_block_test():
     """Peaks wandering by 0.3 % from period to period (sampled controller): the block test."""
-    from saq_sweep.offline.bagdata import Series
-    from saq_sweep.offline.mapping import AnalysisSettings
-    from saq_sweep.offline.report import analyze_segment
-    from saq_sweep.offline.segmentation import SegmentSpan
+    from saq_sweep.analysis.bagdata import Series
+    from saq_sweep.analysis.mapping import AnalysisSettings
+    from saq_sweep.analysis.report import analyze_segment
+    from saq_sweep.analysis.segmentation import SegmentSpan
 
     w = 20.0
     t = np.arange(0, 40 * 2 * math.pi / w, 1e-3)

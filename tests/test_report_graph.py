@@ -11,8 +11,8 @@ from saq_plant.model.params import preset
 
 @pytest.mark.timeout(600)
 def test_report_of_graph_bag_reproduces_the_run(tmp_path, ros_context) -> None:
-    from saq_sweep.graph import run_graph
-    from saq_sweep.offline.report import analyze_bag
+    from saq_sweep.nodes.graph import run_graph
+    from saq_sweep.analysis.report import analyze_bag
     from saq_plant.model.steady import Transmissibility
 
     p = preset("chalasani")

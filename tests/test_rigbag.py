@@ -1,4 +1,4 @@
-"""SYNTHETIC shaker-rig bags (saq_sweep.offline.rigbag, saq make-rig-bag) and the shipped bags."""
+"""SYNTHETIC shaker-rig bags (saq_sweep.thesis.rigbag, saq make-rig-bag) and the shipped bags."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 import yaml
 
-from saq_sweep.offline import rigbag
-from saq_sweep.bagio import BagReader
-from saq_sweep.offline.rigbag import MODE_CODES, TOPICS, NoiseLevels, RigRun, generate_rig_bag
+from saq_sweep.thesis import rigbag
+from saq_sweep.io.bags import BagReader
+from saq_sweep.thesis.rigbag import MODE_CODES, TOPICS, NoiseLevels, RigRun, generate_rig_bag
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED = REPO / 'bags' / 'rig_synthetic'
@@ -134,8 +134,8 @@ def test_report_recovers_ideal_transmissibility(small):
     from saq_controller.laws import make_law
     from saq_plant.model.dampers import damper_model
     from saq_plant.model.params import preset
-    from saq_sweep.offline.mapping import TopicMapping
-    from saq_sweep.offline.report import analyze_bag
+    from saq_sweep.analysis.mapping import TopicMapping
+    from saq_sweep.analysis.report import analyze_bag
     from saq_plant.model.steady import sweep
 
     rep = analyze_bag(small[0].bags[0], TopicMapping.from_yaml(MAPPING))
@@ -165,7 +165,7 @@ def test_generate_refuses_non_empty_out(tmp_path):
 
 def test_make_rig_bag_command(tmp_path, monkeypatch, capsys):
     from saq_sweep import cli
-    from saq_sweep.cli.rigbag_cmd import register, run
+    from saq_sweep.cli.bags_cmd import register_make_rig_bag as register, run_make_rig_bag as run
 
     small_runs = (RigRun('passive_soft', 'passive', (3.0,), setting='soft'),)
     monkeypatch.setattr(rigbag, 'generate_rig_bag', functools.partial(generate_rig_bag, runs=small_runs))
@@ -177,7 +177,7 @@ def test_make_rig_bag_command(tmp_path, monkeypatch, capsys):
     assert info['seed'] == 3 and info['synthetic'] is True
     with pytest.raises(cli.CliError, match='not empty'):
         run(argparse.Namespace(out=out, seed=0))
-    assert cli.COMMANDS['make-rig-bag'] == 'rigbag_cmd'
+    assert cli.COMMANDS['make-rig-bag'] == 'bags_cmd:register_make_rig_bag'
     assert cli.main(['make-rig-bag', '--out', str(out)]) == 2
     assert 'saq make-rig-bag: error: --out:' in capsys.readouterr().err
     assert callable(register)

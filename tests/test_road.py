@@ -1,4 +1,4 @@
-"""Roads (``saq_plant.model.road``) and ride metrics (``saq_sweep.offline.ride``):
+"""Roads (``saq_plant.model.road``) and ride metrics (``saq_sweep.analysis.ride``):
 ISO 8608 profiles, ISO 2631-1 Wk, the exact ride, ``saq road``."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from saq_controller.laws import LawChoice
 from saq_plant.model.params import preset
 from saq_plant.model.road import (ROAD_CLASSES, RoadError, RoadSpec, event_profile, iso8608_profile, parse_road,
                                   ride)
-from saq_sweep.offline.ride import METRICS_HEADER, passive_closed_form, ride_metrics, wk_response
+from saq_sweep.analysis.ride import METRICS_HEADER, passive_closed_form, ride_metrics, wk_response
 
 from road_reference import ride_reference
 

@@ -1,7 +1,7 @@
 """Roads in the node graph (``saq road --engine graph``): the road node drives the
 profile (ISO 8608 / events, ``saq_plant.model.road``) as the plant's base, the bag
-records it, the ride is read back from the bag (``saq_sweep.offline.road_bag``) into
-the ISO 2631-1 metrics of ``saq_sweep.offline.ride``.
+records it, the ride is read back from the bag (``saq_sweep.io.road_bag``) into
+the ISO 2631-1 metrics of ``saq_sweep.analysis.ride``.
 
 In-process tests compose the three nodes on a fresh Context (``ros_context``); the CLI
 tests run ``saq road`` as a subprocess with the DDS environment of ``conftest.py``.
@@ -22,15 +22,15 @@ pytestmark = pytest.mark.timeout(300)
 from saq_controller.laws import LawChoice  # noqa: E402
 from saq_plant.model.params import preset  # noqa: E402
 from saq_plant.model.road import RoadError, graph_grid, parse_road, ride  # noqa: E402
-from saq_sweep.offline.ride import METRICS_HEADER, passive_closed_form, ride_metrics  # noqa: E402
-from saq_sweep.road_drive import RoadDriveConfig  # noqa: E402
+from saq_sweep.analysis.ride import METRICS_HEADER, passive_closed_form, ride_metrics  # noqa: E402
+from saq_sweep.nodes.road_drive import RoadDriveConfig  # noqa: E402
 
 P = preset("chalasani")
 
 
 def _graph_ride(ctx, tmp_path, law_name, road, speed, length, seed=1):
-    from saq_sweep.graph import run_road_graph
-    from saq_sweep.offline.road_bag import read_road_bag
+    from saq_sweep.nodes.graph import run_road_graph
+    from saq_sweep.io.road_bag import read_road_bag
 
     drive = RoadDriveConfig.from_values({"road": road, "speed_m_s": speed, "length_m": length, "seed": seed,
                                          "control_period_s": 0.001})
@@ -157,7 +157,7 @@ def test_road_node_in_three_processes_rides_the_same_road(tmp_path):
     import os
     import signal
 
-    from saq_sweep.offline.road_bag import read_road_bag
+    from saq_sweep.io.road_bag import read_road_bag
 
     bindir = os.path.dirname(sys.executable)
     logs = {name: open(tmp_path / f"{name}.log", "w") for name in ("plant", "controller")}
@@ -177,7 +177,7 @@ def test_road_node_in_three_processes_rides_the_same_road(tmp_path):
             try:
                 p.wait(timeout=30)
             except subprocess.TimeoutExpired:
-                p.send_signal(signal.SIGUSR1)  # its threads' stacks to its log (saq_plant.ros_support.run_node)
+                p.send_signal(signal.SIGUSR1)  # its threads' stacks to its log (saq_plant.shared.ros_support.run_node)
                 try:
                     p.wait(timeout=2)  # (it goes on after the dump: the wait only gives it time)
                 except subprocess.TimeoutExpired:

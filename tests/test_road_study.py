@@ -1,4 +1,4 @@
-"""``saq road-study`` / ``saq_sweep.offline.road_study``: laws on ISO 8608 roads."""
+"""``saq road-study`` / ``saq_sweep.analysis.road_study``: laws on ISO 8608 roads."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import pytest
 from saq_controller.laws import LawChoice
 from saq_plant.model.params import preset
 from saq_plant.model.road import DEFAULT_N_BAND, iso8608_profile, ride
-from saq_sweep.offline.compare import COMPARE_CASES
-from saq_sweep.offline.ride import passive_closed_form, ride_metrics
-from saq_sweep.offline.road_study import THESIS_CASES, rankings, road_study, road_study_markdown, sweep_road_rms
+from saq_sweep.analysis.compare import COMPARE_CASES
+from saq_sweep.analysis.ride import passive_closed_form, ride_metrics
+from saq_sweep.analysis.road_study import THESIS_CASES, rankings, road_study, road_study_markdown, sweep_road_rms
 
 P = preset("chalasani")
 

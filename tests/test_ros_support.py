@@ -1,4 +1,4 @@
-"""saq_plant.ros_support.declare_and_read: what users type, one clear line when it is wrong."""
+"""saq_plant.shared.ros_support.declare_and_read: what users type, one clear line when it is wrong."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ TABLE = {
 def _declare(ctx, **overrides):
     import rclpy
     from rclpy.parameter import Parameter
-    from saq_plant.ros_support import declare_and_read
+    from saq_plant.shared.ros_support import declare_and_read
 
     node = rclpy.create_node("params_probe", context=ctx,
                              parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
@@ -91,7 +91,7 @@ def test_cli_prints_the_bad_parameter_once(tmp_path):
 WEDGED_TEARDOWN = """
 import time
 import rclpy.node
-from saq_plant import ros_support
+from saq_plant.shared import ros_support
 
 class Wedged(rclpy.node.Node):
     def __init__(self):

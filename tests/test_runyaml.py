@@ -1,4 +1,4 @@
-"""saq_sweep.runyaml: run.yaml written without PyYAML loads back identically with it."""
+"""saq_sweep.io.runyaml: run.yaml written without PyYAML loads back identically with it."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import random
 import pytest
 import yaml
 
-from saq_sweep.runyaml import dump_yaml
+from saq_sweep.io.runyaml import dump_yaml
 
 
 def _random_value(rng: random.Random, depth: int):

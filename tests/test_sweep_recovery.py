@@ -56,7 +56,7 @@ def kill_after_rows(args: list[str], out: Path, rows: int, timeout: float = 240.
                     workers: int = 0) -> list[str]:
     """Start ``saq ARGS --out OUT``, SIGKILL it once its CSV holds ``rows`` data rows;
     the rows on disk right after the kill.  ``workers``: the ``--jobs`` worker processes
-    it has then, which must die with it (``saq_sweep.forkmap``; before, they stayed
+    it has then, which must die with it (``saq_sweep.runs.forkmap``; before, they stayed
     blocked on the task queue for good)."""
     import psutil
 
@@ -161,7 +161,7 @@ def test_reindex_makes_the_killed_bag_readable_by_rosbags_and_mcap(graph_runs, t
         assert summary.statistics.message_count == n_rosbags
         assert sum(1 for _ in reader.iter_messages()) == n_rosbags
     # the stream of the unfinalized file holds exactly these messages
-    from saq_sweep.bagio import BagReader
+    from saq_sweep.io.bags import BagReader
 
     with pytest.warns(Warning):
         src = BagReader(inner)
@@ -261,8 +261,8 @@ def _one_line(proc: subprocess.CompletedProcess, kind: str) -> str:
 
 
 def test_report_of_a_bag_without_messages_writes_the_header_and_one_warning(tmp_path):
-    from saq_plant.protocol import GRAPH_TOPICS
-    from saq_sweep.bagio import BagWriter
+    from saq_plant.shared.protocol import GRAPH_TOPICS
+    from saq_sweep.io.bags import BagWriter
 
     with BagWriter(tmp_path / "empty") as bag:
         for topic, msgtype in GRAPH_TOPICS.items():
@@ -278,9 +278,9 @@ def test_report_of_a_bag_killed_before_its_first_segment_ended(tmp_path):
     """A recording whose writer dies inside its first segment: the MCAP on disk (copied
     while the writer is open, as a kill leaves it) has schemas, channels and a start
     marker in complete chunks, no summary and no end marker -- zero complete segments."""
-    from saq_plant.protocol import GRAPH_TOPICS, TOPIC_SEGMENT
-    from saq_sweep.bagio import BagWriter
-    from saq_sweep.encoding import encode_segment
+    from saq_plant.shared.protocol import GRAPH_TOPICS, TOPIC_SEGMENT
+    from saq_sweep.io.bags import BagWriter
+    from saq_sweep.io.encoding import encode_segment
 
     bag = BagWriter(tmp_path / "rec" / "bag")
     handles = {topic: bag.add_topic(topic, msgtype) for topic, msgtype in GRAPH_TOPICS.items()}

@@ -12,7 +12,8 @@ from saq_controller.node import ControllerConfig, ControllerCore
 from saq_plant.core import PlantConfig, PlantCore, command_from_data, switch_from_data
 from saq_plant.model.engine import V1, V2, X1, X2
 from saq_plant.model.params import preset
-from saq_plant.model.stepper import SWITCH_SUBSTEPS, DamperCommand
+from saq_plant.model.stepper import DamperCommand
+from saq_plant.shared.protocol import SWITCH_SUBSTEPS
 
 DT = 1e-3
 NS = 1_000_000

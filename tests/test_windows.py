@@ -1,4 +1,4 @@
-"""Steady-state rule on per-period peak windows (saq_sweep.windows), on synthetic peak
+"""Steady-state rule on per-period peak windows (saq_sweep.analysis.windows), on synthetic peak
 sequences whose limit is known exactly: the graph engine and ``saq report`` accept a
 frequency only when its peaks are near their limit, not when they merely change slowly."""
 
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from saq_sweep.windows import WindowCriteria, _to_go, judge_windows
+from saq_sweep.analysis.windows import WindowCriteria, _to_go, judge_windows
 
 #: criteria as recorded in a segment marker before the drift / extrapolation tests
 LEGACY = WindowCriteria.from_mapping({"tol": 1e-4, "block": 10, "block_tol": 2e-3, "block_spread": 0.02,

@@ -27,7 +27,7 @@ setup(
         'rosbags>=0.9.20',
         'tqdm>=4.60',
         'distributed>=2024.1',
-        'cloudpickle>=2.0',  # saq_sweep.forkmap (also Dask's)
+        'cloudpickle>=2.0',  # saq_sweep.runs.forkmap (also Dask's)
         'foxglove-sdk>=0.30',
         'saq_plant',
         'saq_controller',

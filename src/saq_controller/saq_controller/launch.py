@@ -1,8 +1,8 @@
-"""Entry point of the ``controller`` executable (stop signals deferred: ``saq_plant.launch``)."""
+"""Entry point of the ``controller`` executable (stop signals deferred: ``saq_plant.shared.entry_points``)."""
 
 from __future__ import annotations
 
-from saq_plant.launch import run_main
+from saq_plant.shared.entry_points import run_main
 
 __all__ = ["controller"]
 

@@ -43,7 +43,7 @@ Switch timing of on-off laws (``switch_timing``):
   grid), each part holding its own mid value, so that the device's sign test
   (F* vr > 0) sees the right sign on both sides.
 
-Output: ``/saq/damper_cmd`` (``saq_plant.protocol``): ``[mode, coefficient, force, seq]``
+Output: ``/saq/damper_cmd`` (``saq_plant.shared.protocol``): ``[mode, coefficient, force, seq]``
 with ``seq`` = the stamp (ns) of the measurement answered, which the plant uses for the
 lockstep; with ``predicted`` switch timing an on-off law appends
 ``[switch_after_s, next_mode, next_coefficient]`` (``switch_after_s`` = -1: no switch
@@ -72,28 +72,20 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from saq_plant.cdr import read_joint_state_position
-from saq_plant.protocol import (MEASUREMENT_FROM_REST, MODE_OF_SETTING, NO_SWITCH,
+from saq_plant.model.params import DEFAULT_PRESET
+from saq_plant.shared.cdr import read_joint_state_position
+from saq_plant.shared.protocol import (MEASUREMENT_FROM_REST, MODE_OF_SETTING, NO_SWITCH,
                                 PLANT_MEASUREMENT_NAMES, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS, DamperMode)
-from saq_plant.ros_support import command_layout, declare_and_read, lockstep_qos, raw_sender, run_node
-from saq_plant.model.stepper import SWITCH_SUBSTEPS
+from saq_plant.shared.ros_support import command_layout, declare_and_read, lockstep_qos, raw_sender, run_node
+from saq_plant.shared.protocol import SWITCH_SUBSTEPS
 
-from .laws import LAWS, Law, LawChoice, law_class
+from saq_controller.laws import LAWS, Law, LawChoice, law_class
 
 _FORCE = float(DamperMode.FORCE)  # a plain float in the 1 kHz command lists
 _ACTIVE = float(DamperMode.ACTIVE)
 _PAIR = float(DamperMode.FORCE_PAIR)
 _FROM_REST = PLANT_MEASUREMENT_NAMES.index(MEASUREMENT_FROM_REST)  # position of the plant's flag
 
-
-@dataclass(frozen=True)
-class _LawForce:
-    """The force of a law at signals, stage included (``Law.force``), as a force spec."""
-
-    law: Law
-
-    def evaluate(self, signals: Mapping[str, float]) -> float:
-        return self.law.force(signals)
 
 __all__ = ["ControllerConfig", "ControllerCore", "ControllerNode", "CONTROLLER_PARAMETERS", "main"]
 
@@ -102,7 +94,7 @@ RCLError = _rclpy.RCLError
 
 CONTROLLER_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
     "law": (str, "passive", f"SA law: {', '.join(LAWS)} (saq laws lists each with its gains)", None),
-    "preset": (str, "chalasani", "parameter set whose m1 and w1 scale the gains (c = 2 zeta w1 m1)", None),
+    "preset": (str, DEFAULT_PRESET, "parameter set whose m1 and w1 scale the gains (c = 2 zeta w1 m1)", None),
     "m1_kg": (float, 0.0, "sprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
     "k1_N_m": (float, 0.0, "suspension stiffness (N/m); 0 = preset value", (0.0, 1.0e8)),
     "m2_kg": (float, 0.0, "unsprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
@@ -145,7 +137,7 @@ class ControllerConfig:
         the law's gains under their registry names."""
         from saq_plant.model.params import ParameterError, V1_SOURCES, SWITCH_TIMINGS, hardware_profile, preset
 
-        name = str(values.get("preset", "chalasani"))
+        name = str(values.get("preset", DEFAULT_PRESET))
         base = preset(name)  # ParameterError naming ``preset`` if unknown
         m1 = float(values.get("m1_kg", 0.0)) or base.m1_kg
         k1 = float(values.get("k1_N_m", 0.0)) or base.k1_N_m
@@ -193,18 +185,18 @@ class ControllerCore:
         self.restart()
         self._leak = 2.0 * math.pi * config.v1_leak_hz
         self._v1_from_state = config.v1_source == "state"
-        self._predict = config.switch_timing == "predicted" and config.law.kind == "on-off"
+        self._predict = config.switch_timing == "predicted" and config.law.kind.timing == "switch"
         # the integrated x1' accounts for the force steps it commands (needs m1, m2)
         self._correct_steps = self._predict and not self._v1_from_state and config.m1_kg > 0.0
         # continuous laws: hold the force demanded at the middle of the coming period
-        self._lead = config.switch_timing == "predicted" and config.law.kind in ("continuous", "variable", "active")
+        self._lead = config.switch_timing == "predicted" and config.law.kind.timing == "lead"
         # the hybrid: both parts can act at once, one on each side of vr = 0 (force pairs)
-        self._two_sided = config.law.two_sided()
+        self.two_sided = config.law.two_sided()
 
     def restart(self) -> None:
         """Forget every estimate (the integrated x1', the input filters, the previous
         sample of the finite-difference rates): the car is at rest, as at the start
-        (``/saq/measurements``' ``from_rest`` flag, ``saq_plant.protocol``)."""
+        (``/saq/measurements``' ``from_rest`` flag, ``saq_plant.shared.protocol``)."""
         self.v1 = 0.0
         self._a_prev: float | None = None
         self._t_prev: int | None = None
@@ -255,7 +247,7 @@ class ControllerCore:
         """(force spec, mode code, coefficient) of the law's stage ``on``."""
         law = self.law
         spec = law.force_spec(on)
-        code = float(DamperMode.PASSIVE if law.kind == "passive" else (DamperMode.ON if on else DamperMode.OFF))
+        code = float(law.kind.mode_code(on))
         if spec.damper is not None:
             label = str(getattr(spec.damper, "label", "")).split("@")[0]
             return spec, float(MODE_OF_SETTING.get(label, code)), 0.0
@@ -329,34 +321,39 @@ class ControllerCore:
         used with ``v1_source`` state; without it x1' is integrated from ``acc``; ``zt``:
         the tire deflection)."""
         sig = self.signals(stamp_ns, z, vr, acc, v1, zt)
+        return self.law.kind.message(self, sig, float(stamp_ns))
+
+    # -- the messages a law kind builds (``saq_controller.laws.kinds.LawKind.message``) --
+
+    def active_message(self, sig: dict[str, float], seq: float) -> list[float]:
+        """An actuator's force F* (at mid-period with predicted timing)."""
+        spec = self.law.force_spec(True)
+        dt = self._dt_prev
+        at = sig if not self._lead or dt is None else self._ahead(sig, 0.5 * dt)
+        return [_ACTIVE, 0.0, float(spec.evaluate(at)), seq]
+
+    def force_message(self, spec: Any, sig: dict[str, float], seq: float) -> list[float]:
+        """A force command: ``spec``'s force at the sample, or with predicted timing its
+        first-order extrapolation over the coming period (``_force_command``)."""
+        dt = self._dt_prev
+        if not self._lead or dt is None:
+            return [_FORCE, 0.0, float(spec.evaluate(sig)), seq]
+        return self._force_command(spec, sig, dt, seq)
+
+    def pair_message(self, sig: dict[str, float], seq: float) -> list[float]:
+        """(F+, F-) at the middle of the coming period (predicted timing) or at the sample:
+        a force pair, or the plain force command when only one side acts."""
+        dt = self._dt_prev
+        at = sig if not self._lead or dt is None else self._ahead(sig, 0.5 * dt)
+        f_up, f_down = self.law.side_forces(at)
+        if f_up != 0.0 and f_down != 0.0:
+            return [_PAIR, 0.0, f_up, seq, f_down]
+        return [_FORCE, 0.0, f_up or f_down, seq]
+
+    def stage_message(self, sig: dict[str, float], seq: float) -> list[float]:
+        """The stage's mode code and coefficient (an orifice switched between settings),
+        with the predicted switch inside the period where the timing predicts it."""
         law = self.law
-        seq = float(stamp_ns)
-        if law.kind == "active":
-            spec = law.force_spec(True)
-            dt = self._dt_prev
-            at = sig if not self._lead or dt is None else self._ahead(sig, 0.5 * dt)
-            return [_ACTIVE, 0.0, float(spec.evaluate(at)), seq]
-        if law.kind == "variable":
-            # The clipped force itself (F vr >= 0): F* projected on [c_min vr, c_max vr].
-            spec = _LawForce(law)
-            dt = self._dt_prev
-            if not self._lead or dt is None:
-                return [_FORCE, 0.0, float(spec.evaluate(sig)), seq]
-            return self._force_command(spec, sig, dt, seq)
-        if law.kind == "continuous" and self._two_sided:
-            # (F+, F-) at the middle of the coming period (predicted timing) or at the sample
-            dt = self._dt_prev
-            at = sig if not self._lead or dt is None else self._ahead(sig, 0.5 * dt)
-            f_up, f_down = law.side_forces(at)
-            if f_up != 0.0 and f_down != 0.0:
-                return [_PAIR, 0.0, f_up, seq, f_down]
-            return [_FORCE, 0.0, f_up or f_down, seq]  # one side only: the plain force command
-        if law.kind == "continuous":
-            spec = law.force_spec(True)  # F*, unclipped: the device clips
-            dt = self._dt_prev
-            if not self._lead or dt is None:
-                return [_FORCE, 0.0, float(spec.evaluate(sig)), seq]
-            return self._force_command(spec, sig, dt, seq)
         on = law.is_on(sig)
         dt = self._dt_prev
         tau = self._crossing(sig, dt) if self._predict and dt is not None else None
@@ -389,7 +386,7 @@ class ControllerNode(Node):
 
     def __init__(self, *, context: Any = None, parameter_overrides: list | None = None,
                  node_name: str = "saq_controller", tap: Any = None) -> None:
-        """``tap``: in-process recording (``saq_plant.ros_support.raw_sender``), one-process graph only."""
+        """``tap``: in-process recording (``saq_plant.shared.ros_support.raw_sender``), one-process graph only."""
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
         values = declare_and_read(self, CONTROLLER_PARAMETERS)
         values.update(declare_and_read(self, law_parameters(law_class(str(values["law"])))))
@@ -401,11 +398,11 @@ class ControllerNode(Node):
         self._answered_t = -1
         self._answered_from_rest = False  # whether the answered measurement said "at rest"
         self._answered_p: tuple[float, ...] = ()  # its channels (a re-send repeats them)
-        self._layouts = {n: command_layout(n) for n in (4, 5, 7)}  # packed CDR (saq_plant.cdr)
+        self._layouts = {n: command_layout(n) for n in (4, 5, 7)}  # packed CDR (saq_plant.shared.cdr)
         self._cmd_raw = self._layouts[4].pack((0.0, 0.0, 0.0, -1.0))  # seq -1: answers no measurement
         self.commands_sent = 0
         self._warned_no_v1 = False
-        timing = f", switch timing {self.config.switch_timing}" if self.config.law.kind != "passive" else ""
+        timing = f", switch timing {self.config.switch_timing}" if self.config.law.kind.switches else ""
         absolute = {"v1", "v2"} & set(self.config.law.signals)
         source = f", x1' from {self.config.v1_source}" if absolute else ""
         self.get_logger().info(f"controller: law {self.config.law_name} {self.config.law.gains()}{timing}{source}")
@@ -414,7 +411,7 @@ class ControllerNode(Node):
         """One measurement in, one command out (the lockstep exchange of ``saq_plant.node``).
 
         Raw subscription: stamp and ``position`` are read from the CDR bytes
-        (``saq_plant.cdr.read_joint_state_position``)."""
+        (``saq_plant.shared.cdr.read_joint_state_position``)."""
         t, p = read_joint_state_position(raw)
         if t < self._answered_t:
             return  # older than what was answered: a late duplicate

@@ -3,7 +3,7 @@ integrates the quarter car one control period at a time (``PlantCore``).
 
 ``saq_plant.node.PlantNode`` is the thin ROS wrapper around it; see that module's
 docstring for the lockstep protocol.  The one-process graph and the tests drive the
-core through the node, ``saq_sweep.offline`` tools drive the engine directly.
+core through the node, ``saq_sweep.analysis`` and ``saq_sweep.thesis`` tools drive the engine directly.
 """
 
 from __future__ import annotations
@@ -14,35 +14,66 @@ from typing import Any
 
 import numpy as np
 
-from .model.engine import C, ONE, S, V1, X1, X2
-from .model.params import PRESETS, ParameterError, QuarterCarParams, hardware_profile, preset
-from .model.peaks import hermite_peaks, peak_forms
-from .model.stepper import FAILSAFE_KINDS, SWITCH_SUBSTEPS, DamperCommand, PlantStepper
-from .protocol import SETTING_OF_MODE, DamperCmd, DamperMode, RoadExcitation, decode_damper_cmd
+from saq_plant.model.engine import C, ONE, S, V1, X1, X2
+from saq_plant.model.params import DEFAULT_PRESET, PRESETS, ParameterError, QuarterCarParams, hardware_profile, preset
+from saq_plant.model.peaks import hermite_peaks, peak_forms
+from saq_plant.model.stepper import FAILSAFE_KINDS, DamperCommand, PlantStepper
+from saq_plant.shared.parameters import defaults, with_defaults
+from saq_plant.shared.protocol import (CONTROL_PERIOD_S, CONTROL_RATE_HZ, TOPIC_CLOCK, TOPIC_DIAGNOSTICS, TOPIC_IMU,
+                                       TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS)
+from saq_plant.shared.protocol import SETTING_OF_MODE, SWITCH_SUBSTEPS, DamperCmd, DamperMode, RoadExcitation, decode_damper_cmd
 
 __all__ = [
+    "PLANT_PARAMETERS",
     "DAMPER_MODELS", "PlantConfig", "PlantCore", "Actuator", "WindowReport", "StepSample",
     "CommandDecoder", "command_from_data", "switch_from_data",
 ]
 
 DAMPER_MODELS = ("viscous", "table_a4")
 
+#: The plant node's ROS parameters (``saq_plant.shared.parameters``): declared from this
+#: table, and ``PlantConfig`` takes its defaults from it.
+PLANT_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
+    "preset": (str, DEFAULT_PRESET, "parameter set: chalasani (Table 3.1), rig (Table 4.1), vehicle (§4.5)", None),
+    "m1_kg": (float, 0.0, "sprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
+    "m2_kg": (float, 0.0, "unsprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
+    "k1_N_m": (float, 0.0, "suspension stiffness K1 (N/m); 0 = preset value", (0.0, 1.0e8)),
+    "k2_N_m": (float, 0.0, "tire stiffness K2 (N/m); 0 = preset value", (0.0, 1.0e9)),
+    "friction_N": (float, 0.0, "total guide dry friction F_f of Eqs. 5.1-5.4 (N)", (0.0, 1.0e4)),
+    "damper_model": (str, "viscous", "how on/off commands are realised: viscous (coefficient) or table_a4 (Nissan 300ZX settings)", None),
+    "capacity": (float, 1.0, "Table A.4 damper capacity scale (Figs. 4.10-4.21)", (0.01, 1.0)),
+    "integration_step_s": (float, 0.0, "max internal integration step (s); 0 = automatic (the engine splits the control period as needed)", (0.0, 0.1)),
+    "control_period_s": (float, CONTROL_PERIOD_S, f"control period: one lockstep exchange (s); {CONTROL_RATE_HZ:g} Hz default", (1.0e-5, 1.0)),
+    "switch_time_s": (float, -1.0, "damper switching time (s); -1 = the preset's hardware (rig 0.18 s, §4.2; else 0)", (-1.0, 10.0)),
+    "failsafe_mode": (str, "normal", "damper when commands stop: normal, soft, firm (Table A.4) or passive", None),
+    "failsafe_zeta": (float, 0.25, "damping ratio of the passive fail-safe coefficient", (0.0, 10.0)),
+    "failsafe_timeout_s": (float, 0.5, "wall-clock time without commands before fail-safe (s)", (0.001, 3600.0)),
+    "republish_s": (float, 0.05, "wall-clock interval to re-send unanswered measurements (s)", (0.001, 10.0)),
+    "publish_every": (int, 10, f"publish {TOPIC_CLOCK}, {TOPIC_IMU}, {TOPIC_JOINT_STATES} every N control periods "
+                      f"(1 = every period); {TOPIC_MEASUREMENTS} and {TOPIC_PERIOD_PEAKS} are never decimated",
+                      (1, 1000000)),
+    "real_time_factor": (float, 0.0, "sim seconds per wall second: 0 = lockstep as fast as possible; r > 0 = paced "
+                         f"(1.0: wall clock), late periods reported on {TOPIC_DIAGNOSTICS}", (0.0, 100.0)),
+}
+_DEFAULTS = defaults(PLANT_PARAMETERS)
+
+
 @dataclass(frozen=True)
 class PlantConfig:
     """The plant's parameters, read once at start-up and validated (ParameterError)."""
 
     params: QuarterCarParams
-    damper_model: str = "viscous"
-    capacity: float = 1.0
-    integration_step_s: float = 0.0
-    control_period_s: float = 0.001
-    switch_time_s: float = 0.0
-    failsafe_mode: str = "normal"
-    failsafe_zeta: float = 0.25
-    failsafe_timeout_s: float = 0.5
-    republish_s: float = 0.05
-    publish_every: int = 10
-    real_time_factor: float = 0.0  # 0: lockstep as fast as possible; r > 0: paced (saq_plant.pacing)
+    damper_model: str = _DEFAULTS["damper_model"]
+    capacity: float = _DEFAULTS["capacity"]
+    integration_step_s: float = _DEFAULTS["integration_step_s"]
+    control_period_s: float = _DEFAULTS["control_period_s"]
+    switch_time_s: float = 0.0  # resolved: the parameter's -1 means the preset's hardware
+    failsafe_mode: str = _DEFAULTS["failsafe_mode"]
+    failsafe_zeta: float = _DEFAULTS["failsafe_zeta"]
+    failsafe_timeout_s: float = _DEFAULTS["failsafe_timeout_s"]
+    republish_s: float = _DEFAULTS["republish_s"]
+    publish_every: int = _DEFAULTS["publish_every"]
+    real_time_factor: float = _DEFAULTS["real_time_factor"]  # 0: lockstep as fast as possible; r > 0: paced
 
     def __post_init__(self) -> None:
         if self.damper_model not in DAMPER_MODELS:
@@ -74,7 +105,7 @@ class PlantConfig:
         """The node parameters that give this configuration (the one-process graph): the
         masses and stiffnesses explicitly, so that parameters of no preset are exact."""
         p = self.params
-        return {"preset": p.name if p.name in PRESETS else "chalasani", "m1_kg": p.m1_kg, "m2_kg": p.m2_kg,
+        return {"preset": p.name if p.name in PRESETS else DEFAULT_PRESET, "m1_kg": p.m1_kg, "m2_kg": p.m2_kg,
                 "k1_N_m": p.k1_N_m, "k2_N_m": p.k2_N_m, "friction_N": p.friction_N,
                 "damper_model": self.damper_model, "capacity": float(self.capacity),
                 "integration_step_s": float(self.integration_step_s), "control_period_s": float(self.control_period_s),
@@ -90,38 +121,40 @@ class PlantConfig:
 
     @classmethod
     def from_values(cls, values: dict[str, Any]) -> "PlantConfig":
-        """Build from a name -> value mapping (the ROS parameters); validates everything."""
-        name = str(values.get("preset", "chalasani"))
+        """Build from a name -> value mapping (the ROS parameters; a missing one takes its
+        default from ``PLANT_PARAMETERS``); validates everything."""
+        v = with_defaults(PLANT_PARAMETERS, values)
+        name = str(v["preset"])
         base = preset(name)  # ParameterError naming ``preset`` if unknown
         kw = {}
         for key in ("m1_kg", "m2_kg", "k1_N_m", "k2_N_m"):
-            v = float(values.get(key, 0.0))
-            kw[key] = v if v > 0.0 else getattr(base, key)
-        params = QuarterCarParams(**kw, friction_N=float(values.get("friction_N", 0.0)), name=name)
-        st = float(values.get("switch_time_s", -1.0))
+            x = float(v[key])
+            kw[key] = x if x > 0.0 else getattr(base, key)
+        params = QuarterCarParams(**kw, friction_N=float(v["friction_N"]), name=name)
+        st = float(v["switch_time_s"])
         if st < 0.0:
             st = hardware_profile(name).switch_time_s
         return cls(
             params=params,
-            damper_model=str(values.get("damper_model", "viscous")),
-            capacity=float(values.get("capacity", 1.0)),
-            integration_step_s=float(values.get("integration_step_s", 0.0)),
-            control_period_s=float(values.get("control_period_s", 0.001)),
+            damper_model=str(v["damper_model"]),
+            capacity=float(v["capacity"]),
+            integration_step_s=float(v["integration_step_s"]),
+            control_period_s=float(v["control_period_s"]),
             switch_time_s=st,
-            failsafe_mode=str(values.get("failsafe_mode", "normal")),
-            failsafe_zeta=float(values.get("failsafe_zeta", 0.25)),
-            failsafe_timeout_s=float(values.get("failsafe_timeout_s", 0.5)),
-            republish_s=float(values.get("republish_s", 0.05)),
-            publish_every=int(values.get("publish_every", 10)),
-            real_time_factor=float(values.get("real_time_factor", 0.0)),
+            failsafe_mode=str(v["failsafe_mode"]),
+            failsafe_zeta=float(v["failsafe_zeta"]),
+            failsafe_timeout_s=float(v["failsafe_timeout_s"]),
+            republish_s=float(v["republish_s"]),
+            publish_every=int(v["publish_every"]),
+            real_time_factor=float(v["real_time_factor"]),
         )
 
 
 class CommandDecoder:
     """The plant's side of the command codec: ``/saq/damper_cmd`` data -> DamperCommand.
 
-    Fields by :func:`saq_plant.protocol.decode_damper_cmd`; mode codes
-    (:class:`~saq_plant.protocol.DamperMode`): FORCE is a force command (ACTIVE: at any sign; FORCE_PAIR:
+    Fields by :func:`saq_plant.shared.protocol.decode_damper_cmd`; mode codes
+    (:class:`~saq_plant.shared.protocol.DamperMode`): FORCE is a force command (ACTIVE: at any sign; FORCE_PAIR:
     one force per side of vr = 0, each clipped to dissipate), SOFT/FIRM/NORMAL
     (0/1/2) the coefficient (``viscous`` plant) or the Table A.4 setting of
     ``SETTING_OF_MODE`` (``table_a4`` plant; an unknown code is normal), FAILSAFE the
@@ -202,7 +235,7 @@ class Actuator:
         self.switches = 0
 
     def serve(self, cmd: DamperCommand) -> DamperCommand:
-        if cmd.kind in ("force", "force-pair", "active") or self.switch_steps == 0 or self.current is None:
+        if cmd.spec.instant or self.switch_steps == 0 or self.current is None:
             if self.current is not None and _setting_key(self.current) != _setting_key(cmd):
                 self.switches += 1
             self.current = cmd
@@ -223,11 +256,7 @@ class Actuator:
 
 
 def _setting_key(cmd: DamperCommand) -> tuple[Any, ...]:
-    if cmd.kind == "force":
-        return ("force", cmd.force_N > 0.0, cmd.force_N < 0.0)
-    if cmd.kind == "active":
-        return ("active",)
-    return (cmd.kind, cmd.coefficient_Ns_m, cmd.setting)
+    return cmd.spec.setting_key(cmd)
 
 
 @dataclass(frozen=True)
@@ -395,7 +424,7 @@ class PlantCore:
         self._reset_window()
 
     def start_road(self, window: RoadExcitation) -> None:
-        """A road from the next control period on (``saq_plant.protocol``, road form of
+        """A road from the next control period on (``saq_plant.shared.protocol``, road form of
         ``/saq/excitation``): the base is linear in time between the window's samples,
         ``periods_per_sample`` control periods apart; the car is translated so that the
         base starts at the first sample without a jump (at rest at 0: at rest on it)."""

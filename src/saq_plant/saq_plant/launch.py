@@ -1,46 +1,10 @@
-"""Entry points of the node executables, with SIGINT/SIGTERM deferred from their first line.
-
-A stop signal that arrives while a node starts -- importing rclpy and numpy (about a
-second), ``rclpy.init``, building the node (which may open a bag) -- would otherwise
-interrupt whatever runs: a ``KeyboardInterrupt`` traceback from deep inside an import,
-or rcl's "Failed to publish log message to rosout" from a node whose context the
-signal shut down mid-construction.  So the console scripts and the ``ros2 run``
-launchers (``lib/<pkg>/<exe>``) enter here: :func:`run_main` blocks both signals
-(``pthread_sigmask``: a blocked signal stays pending, it is not lost) before importing
-the node's module, and ``saq_plant.ros_support.run_node`` releases them once the node
-is built, where the Jazzy shutdown path (quiet ``KeyboardInterrupt`` /
-``ExternalShutdownException``, node destroyed, bag finalized) handles them.  Threads
-started meanwhile (DDS, BLAS) inherit the mask, so the signal reaches the main thread.
-
-Python's own start-up (about 0.1 s before the first line of the entry point) is
-outside SAQ's reach.  This module imports nothing heavy.
-"""
+"""Entry point of the ``plant`` executable (stop signals deferred: ``saq_plant.shared.entry_points``)."""
 
 from __future__ import annotations
 
-import importlib
-import signal
+from saq_plant.shared.entry_points import run_main
 
-__all__ = ["STOP_SIGNALS", "defer_stop_signals", "release_stop_signals", "run_main", "plant"]
-
-#: What stops a node: Ctrl-C (``ros2 run``, ``kill -INT``) and ``kill`` / systemd / launch.
-STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
-
-
-def defer_stop_signals() -> None:
-    """Block SIGINT and SIGTERM in this thread (pending until released)."""
-    signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
-
-
-def release_stop_signals() -> None:
-    """Unblock them: a pending one is delivered now (Python runs its handler next)."""
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
-
-
-def run_main(module: str) -> int:
-    """Import ``module`` with the stop signals deferred and return its ``main()``."""
-    defer_stop_signals()
-    return int(importlib.import_module(module).main() or 0)
+__all__ = ["plant"]
 
 
 def plant() -> int:

@@ -8,7 +8,7 @@ the sprung mass (x1'', 4th channel) -- and waits for the damper command that ans
 integrates the next control period exactly under the held command with
 :class:`saq_plant.model.stepper.PlantStepper` (event handling, SA clipping and lock-up,
 Eq. 2.16).  ``/clock``, ``/saq/imu`` and the full state with the damper force on
-``/saq/joint_states`` (layout: ``saq_plant.protocol``) follow every ``publish_every``
+``/saq/joint_states`` (layout: ``saq_plant.shared.protocol``) follow every ``publish_every``
 control periods (default 10; 1 = every period): transmissibilities come from the
 continuous window maxima on ``/saq/period_peaks`` and do not depend on it.
 
@@ -40,8 +40,8 @@ Lockstep protocol (deterministic, independent of DDS timing)
   measurement's answer (same ``seq``) could otherwise still be in flight when the next
   sweep resets the car at that stamp, and drive its first step from rest.  (Before the
   first answer it re-sends, for discovery; an answer to that can still be in flight.)
-* Road (the road form of ``/saq/excitation``, ``saq_plant.protocol``; sent by
-  ``saq_sweep.road_node``): each message is one window of profile samples; the base is
+* Road (the road form of ``/saq/excitation``, ``saq_plant.shared.protocol``; sent by
+  ``saq_sweep.nodes.road``): each message is one window of profile samples; the base is
   linear in time between them (``PlantCore.start_road``: the exact ``ramp`` base of the
   ideal engine's ``saq_plant.model.road.ride``), the plant reports the window on
   ``/saq/period_peaks`` and waits for the next one -- without the fail-safe time-out of
@@ -77,7 +77,7 @@ earlier than its release time on the wall clock, so sim time advances at r times
 time (1.0: live viewing, hardware in the loop).  The step is integrated when the
 command arrives; a steady-clock timer ticking every dt / r only releases (publishes)
 the integrated period when it is due.  Late periods (released after the next period's
-release time) are counted, and ``/diagnostics`` (``saq_plant.protocol.TOPIC_DIAGNOSTICS``)
+release time) are counted, and ``/diagnostics`` (``saq_plant.shared.protocol.TOPIC_DIAGNOSTICS``)
 carries a ``diagnostic_msgs/DiagnosticArray`` about once a second: one status named
 ``saq_plant.pacing.DIAGNOSTIC_NAME``, level WARN when periods were late since the last
 report, with the values of ``saq_plant.pacing.DIAGNOSTIC_KEYS``.
@@ -97,45 +97,22 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from .cdr import FixedLayout, read_float64_array
-from .core import CommandDecoder, PlantConfig, PlantCore, WindowReport
-from .model.engine import V1, V2, X1, X2
-from .model.stepper import DamperCommand
-from .pacing import DIAGNOSTIC_NAME, Pacer
-from .protocol import (
+from saq_plant.shared.cdr import FixedLayout, read_float64_array
+from saq_plant.core import PLANT_PARAMETERS, CommandDecoder, PlantConfig, PlantCore, WindowReport
+from saq_plant.model.engine import V1, V2, X1, X2
+from saq_plant.model.stepper import DamperCommand
+from saq_plant.pacing import DIAGNOSTIC_NAME, Pacer
+from saq_plant.shared.protocol import (
     JOINT_NAMES, PERIOD_PEAKS_FIELDS, PERIOD_PEAKS_LABEL, TOPIC_CLOCK, TOPIC_DAMPER_CMD,
     TOPIC_DIAGNOSTICS, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS,
     RoadExcitation, decode_road_excitation, excitation_from_rest)
-from .ros_support import (RecorderTap, declare_and_read, excitation_qos, lockstep_qos, measurement_layout, raw_sender,
+from saq_plant.shared.ros_support import (RecorderTap, declare_and_read, excitation_qos, lockstep_qos, measurement_layout, raw_sender,
                           run_node)
 
 __all__ = ["PLANT_PARAMETERS", "PlantNode", "main"]
 
 RCLError = _rclpy.RCLError
 
-# name -> (type, default, description, (lo, hi) or None for strings/bools)
-PLANT_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
-    "preset": (str, "chalasani", "parameter set: chalasani (Table 3.1), rig (Table 4.1), vehicle (§4.5)", None),
-    "m1_kg": (float, 0.0, "sprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
-    "m2_kg": (float, 0.0, "unsprung mass (kg); 0 = preset value", (0.0, 1.0e5)),
-    "k1_N_m": (float, 0.0, "suspension stiffness K1 (N/m); 0 = preset value", (0.0, 1.0e8)),
-    "k2_N_m": (float, 0.0, "tire stiffness K2 (N/m); 0 = preset value", (0.0, 1.0e9)),
-    "friction_N": (float, 0.0, "total guide dry friction F_f of Eqs. 5.1-5.4 (N)", (0.0, 1.0e4)),
-    "damper_model": (str, "viscous", "how on/off commands are realised: viscous (coefficient) or table_a4 (Nissan 300ZX settings)", None),
-    "capacity": (float, 1.0, "Table A.4 damper capacity scale (Figs. 4.10-4.21)", (0.01, 1.0)),
-    "integration_step_s": (float, 0.0, "max internal integration step (s); 0 = automatic (the engine splits the control period as needed)", (0.0, 0.1)),
-    "control_period_s": (float, 0.001, "control period: one lockstep exchange (s); 1 kHz default", (1.0e-5, 1.0)),
-    "switch_time_s": (float, -1.0, "damper switching time (s); -1 = the preset's hardware (rig 0.18 s, §4.2; else 0)", (-1.0, 10.0)),
-    "failsafe_mode": (str, "normal", "damper when commands stop: normal, soft, firm (Table A.4) or passive", None),
-    "failsafe_zeta": (float, 0.25, "damping ratio of the passive fail-safe coefficient", (0.0, 10.0)),
-    "failsafe_timeout_s": (float, 0.5, "wall-clock time without commands before fail-safe (s)", (0.001, 3600.0)),
-    "republish_s": (float, 0.05, "wall-clock interval to re-send unanswered measurements (s)", (0.001, 10.0)),
-    "publish_every": (int, 10, f"publish {TOPIC_CLOCK}, {TOPIC_IMU}, {TOPIC_JOINT_STATES} every N control periods "
-                      f"(1 = every period); {TOPIC_MEASUREMENTS} and {TOPIC_PERIOD_PEAKS} are never decimated",
-                      (1, 1000000)),
-    "real_time_factor": (float, 0.0, "sim seconds per wall second: 0 = lockstep as fast as possible; r > 0 = paced "
-                         f"(1.0: wall clock), late periods reported on {TOPIC_DIAGNOSTICS}", (0.0, 100.0)),
-}
 
 #: Seconds between two pacing reports on ``/diagnostics`` (about 1 Hz, as REP 107's updaters).
 DIAGNOSTICS_PERIOD_S = 1.0
@@ -173,7 +150,7 @@ class PlantNode(Node):
         self._last_progress = time.monotonic()
         self._last_publish = 0.0
         # Message templates: every period's messages are packed into the CDR bytes of a
-        # fixed layout (saq_plant.cdr: decodes like rclpy's serializer, 5-8x faster)
+        # fixed layout (saq_plant.shared.cdr: decodes like rclpy's serializer, 5-8x faster)
         self._m_peaks = Float64MultiArray()
         n_peaks = len(PERIOD_PEAKS_FIELDS)
         self._m_peaks.layout.dim = [MultiArrayDimension(label=PERIOD_PEAKS_LABEL, size=n_peaks, stride=n_peaks)]

@@ -16,7 +16,7 @@ average (the lateness is reported, not hidden).
 
 This is bookkeeping only, without ROS: ``saq_plant.node.PlantNode`` calls
 :meth:`Pacer.due` before publishing, :meth:`Pacer.started` when it publishes, and
-reports :meth:`Pacer.status` on ``/diagnostics`` (``saq_plant.protocol.TOPIC_DIAGNOSTICS``;
+reports :meth:`Pacer.status` on ``/diagnostics`` (``saq_plant.shared.protocol.TOPIC_DIAGNOSTICS``;
 keys: :data:`DIAGNOSTIC_KEYS`).
 """
 

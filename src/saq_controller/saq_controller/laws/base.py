@@ -4,12 +4,12 @@ A law is one frozen dataclass subclass of :class:`Law` whose *class* attributes 
 
 * ``name``, ``title``, ``reference`` -- the registry key, a one-line title and the
   equation or paper it comes from ("Eq. 2.9", "Savaresi et al. 2005");
-* ``kind`` -- ``"passive"``, ``"continuous"`` (a servo valve produces a demanded force,
-  so holding the masses together at vr = 0 -- lock-up, Eq. 2.16 -- is physical),
-  ``"on-off"`` (an orifice switched between two settings), ``"variable"`` (a
-  continuously variable coefficient c in [c_min, c_max]: the force c vr is continuous
-  in the state, ``saq_controller.laws.clipped``) or ``"active"`` (an actuator: any
-  force, not dissipative -- a bound to compare against, never a semi-active law);
+* ``kind`` -- a :class:`~saq_controller.laws.kinds.LawKind`: what kind of device the
+  law drives (``PASSIVE``, ``CONTINUOUS``: a servo valve producing a demanded force, so
+  lock-up at vr = 0 -- Eq. 2.16 -- is physical; ``ON_OFF``: an orifice switched between
+  two settings; ``VARIABLE``: a continuously variable coefficient; ``ACTIVE``: an
+  actuator, a bound to compare against), and so how its force reaches the car
+  (``saq_controller.laws.kinds``);
 * ``factors`` / ``phi_sign`` -- the condition function Phi = phi_sign * prod(factors)
   of Table 2.1, each factor a signal of ``saq_plant.model.signals.SIGNALS`` or, where
   ``factor_terms`` says so, a linear combination of them (e.g. F* - c_max vr);
@@ -31,19 +31,19 @@ a semi-active law only dissipates, F_d * vr >= 0.
 
 from __future__ import annotations
 
-import itertools
-
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol
 
+from saq_controller.laws.kinds import ON_OFF, LawKind
 from saq_plant.model.signals import SIGNALS, condition_on
+from saq_plant.shared.errors import SaqError
 
 __all__ = ["LawError", "DamperCharacteristic", "ForceSpec", "Gain", "Law", "GAIN_SCALES"]
 
 
-class LawError(ValueError):
+class LawError(SaqError):
     """Bad law name or gain; the message starts with the parameter's name."""
 
 
@@ -129,7 +129,7 @@ class Law:
     name: ClassVar[str] = ""
     title: ClassVar[str] = ""
     reference: ClassVar[str] = ""
-    kind: ClassVar[str] = "on-off"
+    kind: ClassVar[LawKind] = ON_OFF
     factors: ClassVar[tuple[str, ...]] = ()
     phi_sign: ClassVar[float] = 1.0
     signals: ClassVar[tuple[str, ...]] = ("vr",)
@@ -184,7 +184,7 @@ class Law:
     def side_forces(self, signals: Mapping[str, float]) -> tuple[float, float]:
         """(F+, F-): the force on each side of vr = 0 at ``signals`` -- the stage with vr's
         sign set to +1 and to -1, every other factor's sign from the signals.  What a
-        two-sided law's force-pair command carries (``saq_plant.protocol``, mode
+        two-sided law's force-pair command carries (``saq_plant.shared.protocol``, mode
         FORCE_PAIR); ``LawError`` for a law without vr among its factors."""
         if "vr" not in self.factors:
             raise LawError(f"law: {self.name} has no factor vr: it has no sides of vr = 0")
@@ -198,19 +198,10 @@ class Law:
         return out[0], out[1]
 
     def two_sided(self) -> bool:
-        """True when some stage acts on both sides of vr = 0 at once (a continuous law
-        whose parts are clipped by their own conditions: the hybrid), so that one held
-        force cannot carry it to the damper (``side_forces``)."""
-        if self.kind != "continuous" or "vr" not in self.factors:
-            return False
-        k = self.factors.index("vr")
-        others = [(1, -1)] * (len(self.factors) - 1)
-        for rest in itertools.product(*others):
-            up = self.stage_spec(tuple([*rest[:k], 1, *rest[k:]]))
-            down = self.stage_spec(tuple([*rest[:k], -1, *rest[k:]]))
-            if up.linear and down.linear:
-                return True
-        return False
+        """True when some stage acts on both sides of vr = 0 at once, so that one held
+        force cannot carry it to the damper (``side_forces``; the kind decides:
+        ``ContinuousKind.two_sided``)."""
+        return self.kind.two_sided(self)
 
     def derived(self) -> dict[str, Any]:
         """What the law derived from the car (``finish``), for ``run.yaml``; {} if nothing."""
@@ -221,28 +212,11 @@ class Law:
         return {g.field: getattr(self, g.field) for g in self.gain_schema}
 
     def command(self, signals: Mapping[str, float]) -> tuple[str, float, Any]:
-        """What a controller sends the damper: ``(kind, value, damper)``.
-
-        * continuous laws: ``("force", F_d*, None)`` -- the *demanded* force in every
-          stage.  The semi-active valve itself delivers it only while F_d* vr > 0, which
-          is exactly Phi > 0 for these laws, and holds the masses at vr = 0 (lock-up).
-          Sending 0 in the "off" stage instead would release every lock-up as soon as
-          round-off flips the sign of Phi at vr = 0.
-        * variable-coefficient laws: ``("force", F, None)`` -- the clipped force itself,
-          which a continuously variable damper delivers (F vr >= 0 by construction).
-        * active laws: ``("active", F*, None)`` -- any force.
-        * on-off laws: ``("viscous", c, None)`` or ``("setting", 0.0, damper)``.
-        """
-        if self.kind == "continuous":
-            return "force", self.reference_force_spec().evaluate(signals), None
-        if self.kind == "variable":
-            return "force", self.force(signals), None
-        if self.kind == "active":
-            return "active", self.reference_force_spec().evaluate(signals), None
-        spec = self.force_spec(self.is_on(signals))
-        if spec.damper is not None:
-            return "setting", 0.0, spec.damper
-        return "viscous", float(spec.linear.get("vr", 0.0)), None
+        """What a controller sends the damper: ``(kind, value, damper)`` -- the law's kind
+        decides (``LawKind.command``): the demanded force of a continuous law in every
+        stage, the clipped force of a variable-coefficient law, any force of an active
+        one, the stage's coefficient or Table A.4 setting of an on-off or passive law."""
+        return self.kind.command(self, signals)
 
     @classmethod
     def require_graph(cls) -> None:
@@ -302,8 +276,8 @@ class Law:
             "name": cls.name,
             "title": cls.title,
             "reference": cls.reference,
-            "kind": cls.kind,
-            "dissipative": cls.kind != "active",
+            "kind": cls.kind.name,
+            "dissipative": cls.kind.dissipative,
             "needs_frictionless": cls.needs_frictionless,
             "condition": {"factors": list(cls.factors), "sign": cls.phi_sign},
             "signals": [{"name": s, "symbol": SIGNALS[s].symbol, "unit": SIGNALS[s].unit} for s in cls.signals],

@@ -57,7 +57,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from .base import ForceSpec, Gain, Law, LawError
+from saq_controller.laws.base import ForceSpec, Gain, Law, LawError
+from saq_controller.laws.kinds import VARIABLE
 
 __all__ = ["ClippedDemand", "AccelerationDriven", "MixedSkyHookADD", "PowerDriven", "range_gains", "LAWS"]
 
@@ -81,7 +82,7 @@ class ClippedDemand(Law):
 
     c_max_Ns_m: float = 0.0
     c_min_Ns_m: float = 0.0
-    kind = "variable"
+    kind = VARIABLE
     factors = ("f_hi", "f_lo", "vr")
     needs_frictionless: ClassVar[bool] = True
 

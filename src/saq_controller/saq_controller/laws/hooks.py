@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .base import ForceSpec, Gain, Law
+from saq_controller.laws.base import ForceSpec, Gain, Law
+from saq_controller.laws.kinds import CONTINUOUS
 
 __all__ = ["GroundHook", "Hybrid", "LAWS"]
 
@@ -31,7 +32,7 @@ class GroundHook(Law):
     name = "groundhook"
     title = "groundhook: force −c·x2' where it dissipates (continuous)"
     reference = "Valášek et al. 1997; the mirror of Eq. 2.9"
-    kind = "continuous"
+    kind = CONTINUOUS
     factors = ("v2", "vr")
     phi_sign = -1.0
     signals = ("v2", "vr")
@@ -53,7 +54,7 @@ class Hybrid(Law):
     damper locks up while the holding force lies between the forces on the two sides of
     vr = 0, here [-(1 - B) c v, B c v] for the common velocity v > 0 (both signs).  In the
     node graph the controller sends both sides' forces (``Law.side_forces``; the
-    FORCE_PAIR command of ``saq_plant.protocol``) whenever both act.
+    FORCE_PAIR command of ``saq_plant.shared.protocol``) whenever both act.
     """
 
     c_Ns_m: float = 0.0
@@ -61,7 +62,7 @@ class Hybrid(Law):
     name = "hybrid"
     title = "hybrid: B·sky-hook + (1−B)·groundhook, each where it dissipates (continuous)"
     reference = "Ahmadian et al. 2004; B = 1: Eq. 2.9, B = 0: groundhook"
-    kind = "continuous"
+    kind = CONTINUOUS
     factors = ("v1", "v2", "vr")
     signals = ("v1", "v2", "vr")
     gain_schema = (

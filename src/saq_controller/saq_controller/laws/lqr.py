@@ -30,8 +30,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .base import ForceSpec, Gain, Law, LawError
-from .clipped import ClippedDemand, range_gains
+from saq_controller.laws.base import ForceSpec, Gain, Law, LawError
+from saq_controller.laws.kinds import ACTIVE
+from saq_controller.laws.clipped import ClippedDemand, range_gains
 
 __all__ = ["lqr_gain", "designed", "design_record", "STATE_SIGNALS", "ClippedLQR", "ActiveLQR", "LAWS"]
 
@@ -120,7 +121,7 @@ class ActiveLQR(Law):
     name = "active-lqr"
     title = "active LQR force −K·x (an actuator: not dissipative, the bound)"
     reference = "LQR by python-control (Hrovat 1997)"
-    kind = "active"
+    kind = ACTIVE
     signals = ("z", "v1", "zt", "v2")
     gain_schema = _WEIGHTS
 

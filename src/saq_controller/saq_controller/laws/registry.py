@@ -1,7 +1,8 @@
 """The law registry: every law SAQ knows, and what is generated from it.
 
 ``LAWS`` maps a law's name to its class (``saq_controller.laws.base.Law``), collected
-from the law modules in listing order.  From it come the CLI's ``--law`` choices and gain
+from the law modules in listing order; ``register_law`` adds one from outside SAQ (a
+plugin, a test) and ``unregister_law`` takes it out again.  From it come the CLI's ``--law`` choices and gain
 flags, the controller node's ROS parameters, ``run.yaml``'s gain options, the figures' unit of Phi
 and ``saq laws``.  A new law is one class in a law module (listed in that module's
 ``LAWS`` tuple) plus its tests.
@@ -14,13 +15,42 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
-from . import clipped, hooks, lqr, thesis
-from .base import DamperCharacteristic, Gain, Law, LawError
+from saq_controller.laws import clipped, hooks, lqr, thesis
+from saq_controller.laws.base import DamperCharacteristic, Gain, Law, LawError
+from saq_controller.laws.kinds import LawKind
 
 __all__ = ["LAWS", "law_class", "make_law", "gain_table", "table_dampers", "LawChoice", "describe_laws",
-           "format_laws"]
+           "format_laws", "register_law", "unregister_law"]
 
-LAWS: Mapping[str, type[Law]] = MappingProxyType({cls.name: cls for cls in (*thesis.LAWS, *hooks.LAWS, *clipped.LAWS, *lqr.LAWS)})
+#: The registry itself; read it through ``LAWS`` (read-only), change it only through
+#: ``register_law`` / ``unregister_law``.
+_REGISTERED: dict[str, type[Law]] = {cls.name: cls for cls in (*thesis.LAWS, *hooks.LAWS, *clipped.LAWS, *lqr.LAWS)}
+LAWS: Mapping[str, type[Law]] = MappingProxyType(_REGISTERED)
+_BUILT_IN = frozenset(_REGISTERED)
+
+
+def register_law(cls: type[Law]) -> type[Law]:
+    """Add law class ``cls`` to the registry (usable as a class decorator) and return it.
+
+    From then on the CLI's ``--law`` (parsers built afterwards), the controller node's
+    parameters, both engines and ``saq laws`` know it.  ``LawError`` naming ``law`` when
+    the name is empty or taken, or the class is no ``Law`` of a ``LawKind``."""
+    if not (isinstance(cls, type) and issubclass(cls, Law)):
+        raise LawError(f"law: {cls!r} is not a subclass of saq_controller.laws.Law")
+    if not cls.name or cls.name in _REGISTERED:
+        raise LawError(f"law: the name {cls.name!r} is {'taken' if cls.name else 'empty'}")
+    if not isinstance(cls.kind, LawKind):
+        raise LawError(f"law: {cls.name}'s kind {cls.kind!r} is not a saq_controller.laws.kinds.LawKind")
+    _REGISTERED[cls.name] = cls
+    return cls
+
+
+def unregister_law(name: str) -> None:
+    """Take law ``name`` out of the registry again; SAQ's own laws stay (``LawError``)."""
+    if name in _BUILT_IN:
+        raise LawError(f"law: {name} is one of SAQ's own laws and stays registered")
+    if _REGISTERED.pop(name, None) is None:
+        raise LawError(f"law: {name!r} is not registered")
 
 
 def law_class(name: str) -> type[Law]:
@@ -122,7 +152,7 @@ def format_laws() -> str:
         lines.append(f"{cls.name:<10} {cls.title}  [{cls.reference}]")
         cond = (" · ".join(cls.factors) if cls.factors else "none")
         sign = "-" if cls.phi_sign < 0 and cls.factors else ""
-        lines.append(f"{'':<10} kind {cls.kind}; Φ = {sign}{cond}; signals {', '.join(cls.signals)}")
+        lines.append(f"{'':<10} kind {cls.kind.name}; Φ = {sign}{cond}; signals {', '.join(cls.signals)}")
         for g in cls.gain_schema:
             unit = "" if g.unit == "1" else f" {g.unit}"
             lines.append(f"{'':<10} {g.flag:<12} {g.symbol} = {g.default:g}{unit} in [{g.low:g}, {g.high:g}]"

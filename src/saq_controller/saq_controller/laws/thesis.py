@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .base import DamperCharacteristic, ForceSpec, Gain, Law
+from saq_controller.laws.base import DamperCharacteristic, ForceSpec, Gain, Law
+from saq_controller.laws.kinds import CONTINUOUS, PASSIVE
 
 __all__ = ["Passive", "SkyHookType1", "OnOffType2", "OnOffType2Star", "SpringCancelType3", "OnOffType4", "LAWS"]
 
@@ -29,7 +30,7 @@ class Passive(Law):
     name = "passive"
     title = "passive damper F_d = c·vr"
     reference = "Fig. 3.1; Table A.4 with --damper"
-    kind = "passive"
+    kind = PASSIVE
     gain_schema = (_zeta(0.25, "damping ratio, c = 2ζω₁m₁"),)
     table_a4 = {"damper": None}
 
@@ -47,7 +48,7 @@ class SkyHookType1(Law):
     name = "type1"
     title = "SA type 1: sky-hook force c·x1' where it dissipates (continuous)"
     reference = "Eq. 2.9 (Karnopp & Crosby)"
-    kind = "continuous"
+    kind = CONTINUOUS
     factors = ("v1", "vr")
     signals = ("v1", "vr")
     gain_schema = (_zeta(0.707, "sky-hook damping ratio, c = 2ζω₁m₁"),)
@@ -100,7 +101,7 @@ class SpringCancelType3(Law):
     name = "type3"
     title = "SA type 3: spring-force cancelling −αK₁z where it dissipates (continuous)"
     reference = "Eq. 2.11"
-    kind = "continuous"
+    kind = CONTINUOUS
     factors = ("z", "vr")
     phi_sign = -1.0
     signals = ("z", "vr")

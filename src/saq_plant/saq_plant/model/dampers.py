@@ -116,7 +116,7 @@ class BilinearDamper:
 Damper = LinearDamper | BilinearDamper
 
 #: Table A.4, read with the section headings as printed (see module docstring): the one
-#: copy of the table in SAQ (``saq_sweep.offline.damper_fit.load_table_a4`` reads it from here).
+#: copy of the table in SAQ (``saq_sweep.thesis.damper_fit.load_table_a4`` reads it from here).
 #:
 #: Table A.4 of Rengarajan (1991), Appendix 1: "Experimentally evaluated damping values
 #: for Nissan 300ZX Adjustable Rear Shock Absorber [70]", values as printed (velocity

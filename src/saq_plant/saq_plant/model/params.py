@@ -25,10 +25,12 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
+from saq_plant.shared.errors import ParameterError
 
 __all__ = [
     "QuarterCarParams",
     "PRESETS",
+    "DEFAULT_PRESET",
     "HardwareProfile",
     "hardware_profile",
     "switch_timing_for",
@@ -44,10 +46,6 @@ __all__ = [
 RIG_GUIDE_FRICTION_N = 8.6
 #: Width of the viscous band of the regularised friction law, Eq. 5.1 (m/s).
 FRICTION_EPS_M_S = 0.001
-
-
-class ParameterError(ValueError):
-    """A parameter is out of its physical range; the message names it."""
 
 
 @dataclass(frozen=True)
@@ -113,6 +111,8 @@ PRESETS: Mapping[str, QuarterCarParams] = MappingProxyType(
         "vehicle": QuarterCarParams(264.0, 44.0, 24500.0, 175000.0, name="vehicle"),
     }
 )
+#: The car every command and node uses when none is named: Table 3.1's (Chalasani).
+DEFAULT_PRESET = "chalasani"
 
 
 #: How the controller times an on-off switch: inside the control period at the predicted

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from .engine import V1, QuarterCarSystem, Segment, poly_eval, poly_root
+from saq_plant.model.engine import V1, QuarterCarSystem, Segment, poly_eval, poly_root
 
 __all__ = [
     "PEAK_QUANTITIES",

@@ -36,8 +36,9 @@ from typing import Any
 
 import numpy as np
 
-from .engine import C, NSTATE, ONE, S, V1, V2, X1, X2, QuarterCarSystem, Simulator, swings_through_zero
-from .params import QuarterCarParams
+from saq_plant.model.engine import C, NSTATE, ONE, S, V1, V2, X1, X2, QuarterCarSystem, Simulator, swings_through_zero
+from saq_plant.model.params import QuarterCarParams
+from saq_plant.shared.errors import SaqError
 
 __all__ = ["ROAD_CLASSES", "N0_CYCLES_M", "WAVINESS", "DEFAULT_N_BAND", "DEFAULT_DX_M", "RoadSpec", "RoadProfile",
            "parse_road", "iso8608_profile", "event_profile", "make_profile", "RideHistory", "ride", "graph_grid"]
@@ -54,7 +55,7 @@ DEFAULT_DX_M = 0.025
 EVENT_LEAD_M = 5.0
 
 
-class RoadError(ValueError):
+class RoadError(SaqError):
     """Bad road input; the message starts with the parameter it names."""
 
 

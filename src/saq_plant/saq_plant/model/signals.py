@@ -16,11 +16,13 @@ Pure Python: no numpy, no ROS.
 
 from __future__ import annotations
 
+from typing import Any
+
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
 
-__all__ = ["Signal", "SIGNALS", "signal_names", "friction_conflict", "product_unit", "condition_on"]
+__all__ = ["Signal", "SIGNALS", "signal_names", "friction_conflict", "friction_refusal", "product_unit", "condition_on"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,21 @@ def friction_conflict(factors: tuple[str, ...]) -> str | None:
     for name in factors:
         if name in ("v1", "v2"):
             return name
+    return None
+
+
+def friction_refusal(law: Any) -> str | None:
+    """Why Coulomb guide friction (Eqs. 5.2-5.4) cannot run with ``law``, or None: the one
+    rule (and wording) that the engine and every command apply.  A law whose rule reads
+    x1'' (``needs_frictionless``: friction makes it discontinuous) or whose switching
+    surface is a stick surface (``friction_conflict``) is refused."""
+    if getattr(law, "needs_frictionless", False):
+        return (f"Coulomb guide friction is not supported with law {law.name!r} "
+                "(its rule reads x1'', which guide friction makes discontinuous)")
+    clash = friction_conflict(tuple(law.factors))
+    if clash is not None:
+        return (f"Coulomb guide friction is not supported with law {law.name!r} "
+                f"(its switching surface {SIGNALS[clash].symbol} = 0 coincides with the friction surface)")
     return None
 
 

@@ -24,24 +24,21 @@ the period exactly.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from types import MappingProxyType
+from typing import Any, ClassVar
 
 import numpy as np
 
-from .dampers import damper_model
-from .engine import C, NSTATE, ONE, S, U, U2, V1, QuarterCarSystem, Simulator
-from .params import QuarterCarParams
-from .signals import condition_on
+from saq_plant.model.dampers import damper_model
+from saq_plant.model.engine import C, NSTATE, ONE, S, U, U2, V1, DeviceKind, QuarterCarSystem, Simulator
+from saq_plant.model.params import QuarterCarParams
+from saq_plant.model.signals import condition_on
 
-__all__ = ["DamperCommand", "PlantStepper", "StepOutput", "FAILSAFE_KINDS", "SWITCH_SUBSTEPS"]
+__all__ = ["DamperCommand", "PlantStepper", "StepOutput", "FAILSAFE_KINDS", "CommandKind", "COMMAND_KINDS",
+           "command_kind"]
 
-COMMAND_KINDS = ("viscous", "setting", "force", "force-pair", "active")
-
-#: A damper switch inside a control period (the controller's predicted switch timing)
-#: happens on this sub-grid of the period: at q dt / SWITCH_SUBSTEPS, 0 < q < 64.  The
-#: controller rounds to it too, so that it knows the instant the plant realises.
-SWITCH_SUBSTEPS = 64
 FAILSAFE_KINDS = ("soft", "normal", "firm", "passive")
 
 
@@ -57,16 +54,19 @@ class DamperCommand:
 
     def __post_init__(self) -> None:
         if self.kind not in COMMAND_KINDS:
-            raise ValueError(f"command kind must be one of {COMMAND_KINDS} (got {self.kind!r})")
+            raise ValueError(f"command kind must be one of {tuple(COMMAND_KINDS)} (got {self.kind!r})")
         if not math.isfinite(self.coefficient_Ns_m) or self.coefficient_Ns_m < 0.0:
             raise ValueError(f"coefficient_Ns_m must be >= 0 (got {self.coefficient_Ns_m!r})")
         if not math.isfinite(self.force_N):
             raise ValueError(f"force_N must be finite (got {self.force_N!r})")
         if not math.isfinite(self.force_below_N):
             raise ValueError(f"force_below_N must be finite (got {self.force_below_N!r})")
-        if self.kind == "force-pair" and (self.force_N < 0.0 or self.force_below_N > 0.0):
-            raise ValueError(f"force-pair: a damper only dissipates, force_N >= 0 >= force_below_N "
-                             f"(got {self.force_N!r}, {self.force_below_N!r})")
+        COMMAND_KINDS[self.kind].check(self)
+
+    @property
+    def spec(self) -> "CommandKind":
+        """The command kind's behaviour (``COMMAND_KINDS``)."""
+        return COMMAND_KINDS[self.kind]
 
 
 @dataclass(frozen=True)
@@ -80,7 +80,7 @@ class _ViscousDevice:
     c_Ns_m: float = 0.0
     damper: Any = None
     name: str = "device"
-    kind: str = "passive"
+    kind: DeviceKind = DeviceKind("passive", sliding="none", switches=False)
     factors: tuple[str, ...] = ()
     phi_sign: float = 1.0
 
@@ -102,7 +102,7 @@ class _ForceDevice:
 
     phi_sign: float = 1.0
     name: str = "force-device"
-    kind: str = "continuous"
+    kind: DeviceKind = DeviceKind("continuous", sliding="lock-up")
     factors: tuple[str, ...] = ("vr",)
 
     def force_spec(self, on: bool) -> _Spec:
@@ -121,7 +121,7 @@ class _ForcePairDevice:
 
     phi_sign: float = 1.0
     name: str = "force-pair-device"
-    kind: str = "continuous"
+    kind: DeviceKind = DeviceKind("continuous", sliding="lock-up")
     factors: tuple[str, ...] = ("vr",)
 
     def force_spec(self, on: bool) -> _Spec:
@@ -140,8 +140,126 @@ class _ActiveDevice(_ForceDevice):
     2.1's product rule keeps it "on" (``condition_on``)."""
 
     name: str = "active-device"
-    kind: str = "active"
+    kind: DeviceKind = DeviceKind("active")
     factors: tuple[str, ...] = ()
+
+
+class CommandKind:
+    """What the plant does with one kind of damper command (module docstring): which
+    device realises it (``device_key``, ``device``), what it holds in the state's ``u`` and
+    ``u2`` (``held``), whether the actuator serves it at once (``instant``: a force is
+    set by the valve's current, with no shutter to move) and which commands the
+    actuator counts as the same setting (``setting_key``).  A new kind is one subclass
+    registered in ``COMMAND_KINDS``."""
+
+    name: ClassVar[str] = ""
+    instant: ClassVar[bool] = False
+
+    def check(self, cmd: DamperCommand) -> None:
+        """``ValueError`` for a command this kind cannot carry; the base accepts any."""
+
+    def device_key(self, cmd: DamperCommand) -> tuple[str, Any]:
+        return (self.name, 0.0)
+
+    def device(self, value: Any, capacity: float) -> Any:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def held(self, cmd: DamperCommand) -> tuple[float, float]:
+        """(u, u2): the held command values in the state (zero for a coefficient)."""
+        return 0.0, 0.0
+
+    def setting_key(self, cmd: DamperCommand) -> tuple[Any, ...]:
+        return (self.name, cmd.coefficient_Ns_m, cmd.setting)
+
+
+class ViscousCommand(CommandKind):
+    """F = c (x1' - x2'): the orifice at coefficient c (on-off laws, passive)."""
+
+    name = "viscous"
+
+    def device_key(self, cmd: DamperCommand) -> tuple[str, Any]:
+        return ("viscous", cmd.coefficient_Ns_m)
+
+    def device(self, value: Any, capacity: float) -> Any:
+        return _ViscousDevice(c_Ns_m=value)
+
+
+class SettingCommand(CommandKind):
+    """A Table A.4 characteristic (firm / normal / soft) at a capacity scale."""
+
+    name = "setting"
+
+    def device_key(self, cmd: DamperCommand) -> tuple[str, Any]:
+        return ("setting", cmd.setting)
+
+    def device(self, value: Any, capacity: float) -> Any:
+        return _ViscousDevice(damper=damper_model(value, capacity))
+
+
+class ForceCommand(CommandKind):
+    """A valve asked for F*: delivered while F* (x1' - x2') > 0, lock-up at vr = 0."""
+
+    name = "force"
+    instant = True
+
+    def device_key(self, cmd: DamperCommand) -> tuple[str, Any]:
+        return ("force", 1.0 if cmd.force_N >= 0.0 else -1.0)
+
+    def device(self, value: Any, capacity: float) -> Any:
+        return _ForceDevice(phi_sign=value)
+
+    def held(self, cmd: DamperCommand) -> tuple[float, float]:
+        return cmd.force_N, 0.0
+
+    def setting_key(self, cmd: DamperCommand) -> tuple[Any, ...]:
+        return ("force", cmd.force_N > 0.0, cmd.force_N < 0.0)
+
+
+class ForcePairCommand(CommandKind):
+    """One force on each side of x1' - x2' = 0: F+ >= 0 (``force_N``), F- <= 0."""
+
+    name = "force-pair"
+    instant = True
+
+    def check(self, cmd: DamperCommand) -> None:
+        if cmd.force_N < 0.0 or cmd.force_below_N > 0.0:
+            raise ValueError(f"force-pair: a damper only dissipates, force_N >= 0 >= force_below_N "
+                             f"(got {cmd.force_N!r}, {cmd.force_below_N!r})")
+
+    def device(self, value: Any, capacity: float) -> Any:
+        return _ForcePairDevice()
+
+    def held(self, cmd: DamperCommand) -> tuple[float, float]:
+        return cmd.force_N, cmd.force_below_N
+
+
+class ActiveCommand(CommandKind):
+    """Any force: an actuator (the active-lqr bound), not a semi-active damper."""
+
+    name = "active"
+    instant = True
+
+    def device(self, value: Any, capacity: float) -> Any:
+        return _ActiveDevice()
+
+    def held(self, cmd: DamperCommand) -> tuple[float, float]:
+        return cmd.force_N, 0.0
+
+    def setting_key(self, cmd: DamperCommand) -> tuple[Any, ...]:
+        return ("active",)
+
+
+#: Every command kind by name (``DamperCommand.kind``).
+COMMAND_KINDS: Mapping[str, CommandKind] = MappingProxyType(
+    {k.name: k for k in (ViscousCommand(), SettingCommand(), ForceCommand(), ForcePairCommand(), ActiveCommand())})
+
+
+def command_kind(name: str) -> CommandKind:
+    """The command kind ``name``; ``ValueError`` naming the known ones otherwise."""
+    try:
+        return COMMAND_KINDS[name]
+    except KeyError:
+        raise ValueError(f"command kind must be one of {tuple(COMMAND_KINDS)} (got {name!r})") from None
 
 
 @dataclass(frozen=True)
@@ -226,27 +344,11 @@ class PlantStepper:
     def device_key(cmd: DamperCommand) -> tuple[str, Any]:
         """What identifies the device (and so the engine system) that realises ``cmd``:
         the coefficient, the Table A.4 setting, or the sign of the demanded force."""
-        if cmd.kind == "viscous":
-            return ("viscous", cmd.coefficient_Ns_m)
-        if cmd.kind == "setting":
-            return ("setting", cmd.setting)
-        if cmd.kind == "active":
-            return ("active", 0.0)
-        if cmd.kind == "force-pair":
-            return ("force-pair", 0.0)
-        return ("force", 1.0 if cmd.force_N >= 0.0 else -1.0)
+        return cmd.spec.device_key(cmd)
 
     def _device(self, key: tuple[str, Any]) -> Any:
         kind, value = key
-        if kind == "viscous":
-            return _ViscousDevice(c_Ns_m=value)
-        if kind == "setting":
-            return _ViscousDevice(damper=damper_model(value, self.capacity))
-        if kind == "active":
-            return _ActiveDevice()
-        if kind == "force-pair":
-            return _ForcePairDevice()
-        return _ForceDevice(phi_sign=value)
+        return COMMAND_KINDS[kind].device(value, self.capacity)
 
     def system_for(self, cmd: DamperCommand) -> tuple[tuple[str, Any], QuarterCarSystem, Simulator]:
         """(device key, engine system, simulator) for ``cmd`` under the current excitation
@@ -276,8 +378,7 @@ class PlantStepper:
         """
         key, system, sim = self.system_for(cmd)
         y_in = np.array(y, dtype=float)
-        y_in[U] = cmd.force_N if cmd.kind in ("force", "force-pair", "active") else 0.0
-        y_in[U2] = cmd.force_below_N if cmd.kind == "force-pair" else 0.0
+        y_in[U], y_in[U2] = cmd.spec.held(cmd)
         if key != self._device_key or self._signs is None:
             signs = system.initial_signs(y_in)
         else:

@@ -1,11 +1,12 @@
-"""``saq`` command line: one module per sub-command, shared helpers in ``common``.
+"""``saq`` command line: one module per group of sub-commands (``COMMANDS``), shared helpers
+in ``common``.
 
 Bad input gives one line ``saq <cmd>: error: <parameter>: <what is wrong>`` on stderr
 and exit status 2, before anything is written.  Outputs are written atomically
 (temporary file + rename); an existing non-empty ``--out`` is never overwritten.
 
-Each sub-command module has ``register(subparsers)`` (adds its parser with
-``set_defaults(func=run)``) and ``run(args)``; module top levels import only the
+Each sub-command has a register function (adds its parser with ``set_defaults(func=...)``)
+and a run function; module top levels import only the
 standard library and ``common``, so that building the parser stays fast.
 """
 
@@ -16,46 +17,48 @@ import os
 import sys
 from collections.abc import Sequence
 
-from .common import CliError, Parser
+from saq_sweep.cli.common import CliError, Parser
 
 __all__ = ["main", "build_parser", "CliError", "COMMANDS"]
 
-#: sub-command -> module (in ``saq --help`` order)
+#: sub-command -> ``module:register function`` (in ``saq --help`` order); each register
+#: function adds the sub-command's parser with ``set_defaults(func=...)``.
 COMMANDS = {
-    "sweep": "sweep_cmd",
-    "demo": "demo_cmd",
-    "laws": "laws_cmd",
-    "damper-fit": "damper_fit_cmd",
-    "report": "report_cmd",
-    "reindex": "reindex_cmd",
-    "figures": "figures_cmd",
-    "compare": "compare_cmd",
-    "road": "road_cmd",
-    "road-study": "road_study_cmd",
-    "design": "design_cmd",
-    "validate": "validate_cmd",
-    "replay-check": "replay_check_cmd",
-    "make-rig-bag": "rigbag_cmd",
-    "plot": "plot_cmd",
-    "live": "live_cmd",
+    "sweep": "sweep_cmd:register",
+    "demo": "thesis_cmd:register_demo",
+    "laws": "tools_cmd:register_laws",
+    "damper-fit": "thesis_cmd:register_damper_fit",
+    "report": "bags_cmd:register_report",
+    "reindex": "bags_cmd:register_reindex",
+    "figures": "thesis_cmd:register_figures",
+    "compare": "thesis_cmd:register_compare",
+    "road": "road_cmd:register_road",
+    "road-study": "road_cmd:register_road_study",
+    "design": "design_cmd:register",
+    "validate": "replay_cmd:register_validate",
+    "replay-check": "replay_cmd:register_replay_check",
+    "make-rig-bag": "bags_cmd:register_make_rig_bag",
+    "plot": "tools_cmd:register_plot",
+    "live": "tools_cmd:register_live",
 }
 
-def _user_errors() -> tuple[type[BaseException], ...]:
-    """The errors that are the user's: each message starts with the parameter it names.
-    Anything else is a bug and keeps its traceback."""
-    from saq_controller.laws import LawError
-    from saq_plant.model.params import ParameterError
 
-    return (CliError, LawError, ParameterError)
+def _user_errors() -> tuple[type[BaseException], ...]:
+    """The errors that are the user's (``saq_plant.shared.errors.SaqError``: each message
+    starts with the parameter it names).  Anything else is a bug and keeps its traceback."""
+    from saq_plant.shared.errors import SaqError
+
+    return (SaqError,)
 
 
 def build_parser(only: str | None = None) -> Parser:
     """The ``saq`` parser; ``only``: just that sub-command (start-up time)."""
     parser = Parser(prog="saq", description="SAQ: semi-active quarter-car lab (Rengarajan 1991 and after).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for name, module in COMMANDS.items():
+    for name in COMMANDS:
         if only is None or only == name:
-            importlib.import_module(f"{__name__}.{module}").register(sub)
+            module, register = COMMANDS[name].split(":")
+            getattr(importlib.import_module(f"{__name__}.{module}"), register)(sub)
     return parser
 
 

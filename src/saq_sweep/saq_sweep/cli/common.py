@@ -15,7 +15,9 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from saq_controller.laws import LAWS, LawChoice, LawError, gain_table, law_class
-from saq_plant.model.params import PRESETS, SWITCH_TIMINGS, V1_SOURCES
+from saq_plant.model.params import DEFAULT_PRESET, PRESETS, SWITCH_TIMINGS, V1_SOURCES
+from saq_plant.shared.errors import SaqError
+from saq_plant.shared.protocol import CONTROL_RATE_HZ
 
 __all__ = [
     "CliError", "Parser", "omega_spec", "nonneg", "positive", "capacity", "check_out",
@@ -29,7 +31,7 @@ __all__ = [
 DAMPER_SETTINGS = ("firm", "normal", "soft")
 
 
-class CliError(Exception):
+class CliError(SaqError):
     """A user error: printed as one line, exit status 2."""
 
 
@@ -173,14 +175,14 @@ def add_car_options(p: argparse.ArgumentParser, *, default_preset: str | None = 
 
 
 def resolve_params(args: argparse.Namespace) -> Any:
-    """The quarter car of ``--params`` or ``--preset`` (default chalasani), ``--friction`` applied."""
+    """The quarter car of ``--params`` or ``--preset`` (default ``DEFAULT_PRESET``), ``--friction`` applied."""
     from saq_plant.model.params import ParameterError, load_params_yaml, preset
 
     try:
         if args.params is not None:
             params = load_params_yaml(args.params)
         else:
-            params = preset(args.preset or "chalasani")
+            params = preset(args.preset or DEFAULT_PRESET)
         if args.friction is not None:
             params = params.with_friction(args.friction)
     except ParameterError as exc:
@@ -193,7 +195,8 @@ def resolve_params(args: argparse.Namespace) -> Any:
 
 def add_graph_options(p: argparse.ArgumentParser, *, control_rate_default: float | None = None) -> None:
     p.add_argument("--control-rate", dest="control_rate", type=positive("control-rate"),
-                   default=control_rate_default, help="graph engine: controller rate in Hz (default 1000)")
+                   default=control_rate_default,
+                   help=f"graph engine: controller rate in Hz (default {CONTROL_RATE_HZ:g})")
     p.add_argument("--switch-time", dest="switch_time", type=nonneg("switch-time"), default=None,
                    help="graph engine: damper switching time in s (default: the preset's hardware, rig 0.18)")
     p.add_argument("--switch-timing", dest="switch_timing", choices=SWITCH_TIMINGS, default=None,
@@ -220,7 +223,7 @@ def add_recording_options(p: argparse.ArgumentParser, *, mapping_required: bool)
 def recording_setup(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     """(car, law choice, topic mapping or None) of :func:`add_recording_options`, after
     refusing an existing ``--out``; one :class:`CliError` line for each bad input."""
-    from saq_sweep.offline.mapping import MappingError, TopicMapping
+    from saq_sweep.analysis.mapping import MappingError, TopicMapping
 
     check_out(args.out)
     params = resolve_params(args)
@@ -235,7 +238,7 @@ def recording_setup(args: argparse.Namespace) -> tuple[Any, Any, Any]:
 
 def add_bag_compression_option(p: argparse.ArgumentParser) -> None:
     """``--bag-compression zstd|lz4|none``: the MCAP chunk compression of recorded bags."""
-    from ..bagcompression import BAG_COMPRESSIONS, DEFAULT_BAG_COMPRESSION
+    from saq_sweep.io.compression import BAG_COMPRESSIONS, DEFAULT_BAG_COMPRESSION
 
     p.add_argument("--bag-compression", dest="bag_compression", choices=BAG_COMPRESSIONS,
                    default=DEFAULT_BAG_COMPRESSION,
@@ -245,7 +248,7 @@ def add_bag_compression_option(p: argparse.ArgumentParser) -> None:
 
 def graph_options(args: argparse.Namespace, **criteria: Any) -> Any:
     """``GraphOptions`` from the graph flags (``criteria``: steady-state overrides)."""
-    from ..graph import GraphOptions
+    from saq_sweep.nodes.graph import GraphOptions
 
     rate = args.control_rate if args.control_rate is not None else GraphOptions().control_rate_hz
     return GraphOptions(control_rate_hz=rate, switch_time_s=args.switch_time, switch_timing=args.switch_timing,

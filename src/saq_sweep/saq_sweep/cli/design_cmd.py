@@ -16,8 +16,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .common import (CliError, add_car_options, add_law_options, check_out, count, law_choice, omega_spec, positive,
-                     resolve_params, versions)
+from saq_sweep.cli.common import (CliError, add_car_options, add_law_options, check_out, count, law_choice, omega_spec, positive,
+                                  resolve_params, versions)
+from saq_plant.model.params import DEFAULT_PRESET
 
 __all__ = ["register", "run"]
 
@@ -34,7 +35,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         description="Evaluate a grid or Latin-hypercube sample of a law's gains on sweep and road metrics; "
                     "writes designs.csv (row by row), pareto.csv, marks.csv, reference.csv, run.yaml and plots.")
     add_law_options(p)
-    add_car_options(p, default_preset="chalasani")
+    add_car_options(p, default_preset=DEFAULT_PRESET)
     space = p.add_mutually_exclusive_group(required=True)
     space.add_argument("--grid", action="append", metavar="GAIN=START:STOP:N[:log]",
                        help="a grid over one gain (registry name, e.g. zeta_on): N values, linear or (:log) "
@@ -82,7 +83,7 @@ class _Complete(Exception):
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..design.problem import DesignError
+    from saq_sweep.design.problem import DesignError
 
     try:
         return _run(args)
@@ -99,7 +100,7 @@ def _problem(args: argparse.Namespace) -> tuple[Any, Any, list[tuple[str, dict[s
     from saq_plant.model.road import RoadError
     from saq_plant.model.steady import log_omegas
 
-    from ..design.problem import (DesignProblem, DesignSpace, parse_constraint, parse_gains, parse_grid,
+    from saq_sweep.design.problem import (DesignProblem, DesignSpace, parse_constraint, parse_gains, parse_grid,
                                   parse_metric, parse_sample)
 
     flag = "--grid" if args.grid else "--sample"
@@ -149,15 +150,18 @@ def _problem(args: argparse.Namespace) -> tuple[Any, Any, list[tuple[str, dict[s
         law = problem.choice([defaults[g] for g in space.gains]).build(params)
     except LawError as exc:
         raise CliError(str(exc)) from None
-    if params.friction_N > 0 and law.needs_frictionless:
-        raise CliError(f"--friction: guide friction is not supported with {args.law} (its rule reads x1'')")
+    from saq_plant.model.signals import friction_refusal
+
+    refusal = friction_refusal(law) if params.friction_N > 0 else None
+    if refusal is not None:
+        raise CliError(f"--friction: {refusal}")
     return problem, space, marks
 
 
 def _reference_space(text: str) -> Any:
     """The passive reference's ζ values (``--reference START:STOP:N``, log-spaced)."""
-    from ..design.problem import DesignSpace, parse_grid
-    from ..design.search import REFERENCE_GAIN
+    from saq_sweep.design.problem import DesignSpace, parse_grid
+    from saq_sweep.design.search import REFERENCE_GAIN
 
     if text == "none":
         return None
@@ -165,7 +169,7 @@ def _reference_space(text: str) -> Any:
 
 
 def _resume_check(out: Path, now: dict[str, Any]) -> None:
-    from ..progress import ResumeError, recorded_run
+    from saq_sweep.io.progress import ResumeError, recorded_run
 
     try:
         recorded = recorded_run(out, "saq design", now)
@@ -177,15 +181,15 @@ def _resume_check(out: Path, now: dict[str, Any]) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from saq_plant.atomic import write_atomic
+    from saq_plant.shared.atomic import write_atomic
 
-    from ..design.execute import SchedulerError, open_executor, parse_scheduler
-    from ..design.plots import plot_front, plot_gain_map
-    from ..design.problem import DesignRow
-    from ..design.search import DesignResult, marked, pareto_set, passive_reference, run_designs
-    from ..design.table import DESIGNS_CSV, PARETO_CSV, DesignSink, read_rows, rows_csv
-    from ..progress_bar import Progress
-    from ..runyaml import dump_yaml
+    from saq_sweep.design.execute import SchedulerError, open_executor, parse_scheduler
+    from saq_sweep.design.plots import plot_front, plot_gain_map
+    from saq_sweep.design.problem import DesignRow
+    from saq_sweep.design.search import DesignResult, marked, pareto_set, passive_reference, run_designs
+    from saq_sweep.design.table import DESIGNS_CSV, PARETO_CSV, DesignSink, read_rows, rows_csv
+    from saq_sweep.runs.progress_bar import Progress
+    from saq_sweep.io.runyaml import dump_yaml
 
     if not args.resume:
         check_out(args.out)

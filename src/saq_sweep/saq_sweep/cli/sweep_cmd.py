@@ -3,7 +3,7 @@
 Writes ``DIR/transmissibility.csv`` and ``DIR/run.yaml`` (and, with ``--history``, one
 steady-state period per requested frequency); the README's "saq sweep" is the contract.
 Rows reach the CSV as each frequency finishes and ``--resume`` continues an interrupted
-run (``saq_sweep.progress``).
+run (``saq_sweep.io.progress``).
 Module top level: the standard library and ``.common`` only.
 """
 
@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from .common import (CliError, add_car_options, add_graph_options, add_law_options, check_out, law_choice,
+from saq_sweep.cli.common import (CliError, add_car_options, add_graph_options, add_law_options, check_out, law_choice,
                      law_options_record, nonneg, omega_spec, positive, require_graph_law, resolve_params, versions)
 
 __all__ = ["register", "run", "history_csv"]
@@ -121,7 +121,7 @@ def _flag(path: str) -> str:
 def _resume_state(out: Path, now: dict[str, Any]) -> tuple[list[Any], list[Any]]:
     """The finished results and the earlier ``resumed`` entries of the interrupted run in
     ``out``; a CliError naming the first option that differs from ``now``."""
-    from ..progress import ResumeError, read_journal, recorded_run
+    from saq_sweep.io.progress import ResumeError, read_journal, recorded_run
 
     try:
         recorded = recorded_run(out, "saq sweep", now)
@@ -148,15 +148,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from saq_plant.atomic import write_atomic
-    from saq_plant.model.signals import SIGNALS, friction_conflict
+    from saq_plant.shared.atomic import write_atomic
+    from saq_plant.model.signals import friction_refusal
 
-    from ..runyaml import dump_yaml  # not PyYAML: its import alone is ~12 ms of start-up
+    from saq_sweep.io.runyaml import dump_yaml  # not PyYAML: its import alone is ~12 ms of start-up
     from saq_plant.model.steady import (DEFAULT_MAX_PERIODS, Transmissibility, log_omegas, steady_state, sweep_iter,
                                         sweep_order)
-    from ..windows import WindowCriteria
+    from saq_sweep.analysis.windows import WindowCriteria
 
-    from ..progress import CSV_NAME, JOURNAL_NAME, RUN_YAML, RowSink, orbit_record
+    from saq_sweep.io.progress import CSV_NAME, JOURNAL_NAME, RUN_YAML, RowSink, orbit_record
 
     if not args.resume:
         check_out(args.out)  # an existing non-empty --out is never overwritten
@@ -181,13 +181,9 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError(f"--max-periods: must be >= 2 (got {max_periods})")
     if args.steps_per_period is not None and args.steps_per_period < 8:
         raise CliError(f"--steps-per-period: must be >= 8 (got {args.steps_per_period})")
-    if params.friction_N > 0 and law.needs_frictionless:
-        raise CliError(f"--friction: guide friction is not supported with {args.law} (its rule reads x1'', "
-                       "which guide friction makes discontinuous)")
-    clash = friction_conflict(law.factors) if params.friction_N > 0 else None
-    if clash is not None:
-        raise CliError(f"--friction: guide friction is not supported with {args.law} "
-                       f"(its surface {SIGNALS[clash].symbol} = 0 is the friction surface)")
+    refusal = friction_refusal(law) if params.friction_N > 0 else None
+    if refusal is not None:
+        raise CliError(f"--friction: {refusal}")
     omegas = sweep_order(log_omegas(start, stop, n), start_mode)
     if args.engine == "graph":
         require_graph_law(choice, "--engine")
@@ -218,7 +214,7 @@ def _run(args: argparse.Namespace) -> int:
     todo = omegas[len(done):]
     bag_name = ""
     if args.engine == "graph" and todo:
-        from ..bagio import free_bag_name
+        from saq_sweep.io.bags import free_bag_name
 
         bag_name = free_bag_name(args.out, "bag")
     if args.resume:
@@ -236,7 +232,7 @@ def _run(args: argparse.Namespace) -> int:
         record_head["resumed"] = resumed  # each continuation: where it started (and its bag)
     # Written first, as incomplete, and replaced at the end: a killed run says so.
     write_atomic(args.out / RUN_YAML, dump_yaml({**record_head, "versions": versions()}), durable=True)
-    from ..progress_bar import Progress
+    from saq_sweep.runs.progress_bar import Progress
 
     with RowSink(args.out, done) as sink, Progress(len(todo), f"saq sweep {args.law}", unit="ω") as bar:
         def finished(r: Any) -> None:
@@ -244,15 +240,15 @@ def _run(args: argparse.Namespace) -> int:
             bar.step(f"ω = {r.omega_rad_s:.4g} rad/s {r.status}")
 
         if args.engine == "graph":
-            from ..graph import graph_sweep_record  # ROS imports only for the graph engine
-            from .common import graph_options
+            from saq_sweep.nodes.graph import graph_sweep_record  # ROS imports only for the graph engine
+            from saq_sweep.cli.common import graph_options
 
             options = graph_options(args, max_periods=max_periods, min_segment_s=min_segment_s,
                                     start="rest" if start_mode == "rest" else "continuous")
             result, extra = graph_sweep_record(params, choice, todo, args.amplitude, options, args.out,
                                                bag_name=bag_name or "bag", on_result=finished, earlier=done)
         else:
-            from ..forkmap import default_jobs, fork_imap
+            from saq_sweep.runs.forkmap import default_jobs, fork_imap
 
             kw: dict[str, Any] = dict(zero_finder=args.zero_finder, max_periods=max_periods,
                                       steps_per_period=args.steps_per_period, probe=args.probe)

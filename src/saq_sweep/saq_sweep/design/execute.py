@@ -28,7 +28,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from .problem import DesignError, DesignProblem, DesignRow, evaluate_chunk
+from saq_sweep.design.problem import DesignError, DesignProblem, DesignRow, evaluate_chunk
 
 __all__ = ["SchedulerError", "parse_scheduler", "chunk_size", "Executor", "open_executor", "chunks_of",
            "TARGET_CHUNK_S", "LOCAL_CONFIG"]
@@ -126,7 +126,7 @@ def open_executor(scheduler: str, workers: int | None, *, connect_timeout_s: flo
     if scheduler == "local":
         import dask
 
-        from ..forkmap import default_jobs
+        from saq_sweep.runs.forkmap import default_jobs
 
         n = workers or default_jobs()
         # The workers' statistical profiler (a stack sample every 10 ms), GIL monitor and

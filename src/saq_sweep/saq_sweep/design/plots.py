@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from .problem import DesignProblem, DesignRow
-from .search import REFERENCE_GAIN, DesignResult
+from saq_sweep.design.problem import DesignProblem, DesignRow
+from saq_sweep.design.search import REFERENCE_GAIN, DesignResult
 
 __all__ = ["plot_front", "plot_gain_map", "gains_label"]
 
@@ -27,13 +27,13 @@ MAX_LABELS = 12
 
 
 def _plt() -> Any:
-    from ..plotting import pyplot
+    from saq_sweep.plots.transmissibility import pyplot
 
     return pyplot()
 
 
 def _save(fig: Any, path: Path) -> Path:
-    from ..plotting import save_and_close
+    from saq_sweep.plots.transmissibility import save_and_close
 
     return save_and_close(fig, path, dpi=120)
 

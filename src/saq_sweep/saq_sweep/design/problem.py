@@ -10,7 +10,7 @@ A design is a point in the space of a law's gains (the registry's names,
   with a frequency of the band that did not converge gets no number (its status says
   which frequency and why): the peak over a band is not known when part of it is not.
 * **road metrics** -- ``NAME@ROAD:SPEED``, e.g. ``acc_wk_rms@iso8608:C:20``: the ISO
-  2631-1 / ride metrics of ``saq_sweep.offline.ride`` on a road of
+  2631-1 / ride metrics of ``saq_sweep.analysis.ride`` on a road of
   ``saq_plant.model.road`` (ISO 8608 class, or a bump / pothole / step) at SPEED m/s,
   ridden for the problem's road duration with its road seed (the same profile for
   every design).
@@ -31,20 +31,21 @@ import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
+from saq_plant.shared.errors import SaqError
 
 __all__ = ["DesignError", "GainAxis", "DesignSpace", "Metric", "Constraint", "DesignProblem", "DesignRow",
            "SWEEP_METRICS", "ROAD_METRICS", "DESIGN_STATUSES", "parse_grid", "parse_sample", "parse_metric",
            "parse_constraint", "parse_gains", "evaluate", "evaluate_chunk"]
 
 
-class DesignError(ValueError):
+class DesignError(SaqError):
     """A bad design specification; the message starts with the parameter it names."""
 
 
 #: sweep metric -> the SteadyState transmissibility whose peak over the band it is
 SWEEP_METRICS: Mapping[str, str] = {"acc_peak": "T_acc", "susp_peak": "T_susp", "tire_peak": "T_tire"}
 
-#: road metric -> the ``RideMetrics`` field (``saq_sweep.offline.ride``; unit in the name)
+#: road metric -> the ``RideMetrics`` field (``saq_sweep.analysis.ride``; unit in the name)
 ROAD_METRICS: Mapping[str, str] = {
     "acc_rms": "rms_acc_m_s2",
     "acc_wk_rms": "rms_acc_wk_m_s2",  # ISO 2631-1 Wk-weighted RMS
@@ -403,7 +404,7 @@ def evaluate(problem: DesignProblem, index: int, gains: Sequence[float],
     from saq_plant.model.road import ride
     from saq_plant.model.steady import steady_state
 
-    from ..offline.ride import ride_metrics
+    from saq_sweep.analysis.ride import ride_metrics
 
     gains = tuple(float(g) for g in gains)
     try:

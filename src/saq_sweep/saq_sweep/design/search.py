@@ -14,9 +14,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from .execute import Executor, chunk_size, chunks_of
-from .pareto import FrontDistance, front_distance, non_dominated
-from .problem import DesignProblem, DesignRow, evaluate
+from saq_sweep.design.execute import Executor, chunk_size, chunks_of
+from saq_sweep.design.pareto import FrontDistance, front_distance, non_dominated
+from saq_sweep.design.problem import DesignProblem, DesignRow, evaluate
 
 __all__ = ["run_designs", "pareto_set", "Mark", "marked", "passive_reference", "DesignResult",
            "REFERENCE_GAIN"]

@@ -26,10 +26,10 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import IO, Any
 
-from saq_plant.atomic import fsync_dir, write_atomic
+from saq_plant.shared.atomic import fsync_dir, write_atomic
 
-from ..progress import durable_append
-from .problem import DesignError, DesignProblem, DesignRow
+from saq_sweep.io.progress import durable_append
+from saq_sweep.design.problem import DesignError, DesignProblem, DesignRow
 
 __all__ = ["DESIGNS_CSV", "PARETO_CSV", "header", "rows_csv", "read_rows", "DesignSink"]
 
