@@ -15,7 +15,7 @@ still does.
 
 from __future__ import annotations
 
-__all__ = ["SaqError", "ParameterError"]
+__all__ = ["SaqError", "ParameterError", "RequestError"]
 
 
 class SaqError(ValueError):
@@ -31,12 +31,21 @@ class SaqError(ValueError):
         if parameter:
             args = (f"{parameter}: {args[0] if args else ''}", *args[1:])
         super().__init__(*args)
-        if parameter is None and args:
-            head, sep, _ = str(args[0]).partition(": ")
+        text = str(args[0]) if args else ""
+        if parameter is None:
+            head, sep, _ = text.partition(": ")
             parameter = head if sep and head and "\n" not in head else None
         self.parameter = parameter
+        #: The message without its ``"<parameter>: "`` prefix.
+        self.problem = text[len(parameter) + 2:] if parameter and text.startswith(parameter + ": ") else text
 
 
 class ParameterError(SaqError):
     """A parameter is out of its physical range or of the wrong type; the message names it
     (car parameters, node parameters, presets)."""
+
+
+class RequestError(SaqError):
+    """A job's request (``saq_sweep.runs``) breaks a rule; ``parameter`` is the request
+    field's name (or a dotted ``run.yaml`` key), which each front end names its own way
+    (the command line: its flag, ``saq_sweep.cli.common.flag_of``)."""

@@ -17,7 +17,7 @@ import os
 import sys
 from collections.abc import Sequence
 
-from saq_sweep.cli.common import CliError, Parser
+from saq_sweep.cli.common import CliError, Parser, user_message
 
 __all__ = ["main", "build_parser", "CliError", "COMMANDS"]
 
@@ -75,7 +75,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         return int(args.func(args))
     except _user_errors() as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
+        print(f"{prog}: error: {user_message(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)

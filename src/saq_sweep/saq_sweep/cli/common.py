@@ -16,7 +16,7 @@ from typing import Any, NoReturn
 
 from saq_controller.laws import LAWS, LawChoice, LawError, gain_table, law_class
 from saq_plant.model.params import DEFAULT_PRESET, PRESETS, SWITCH_TIMINGS, V1_SOURCES
-from saq_plant.shared.errors import SaqError
+from saq_plant.shared.errors import RequestError, SaqError
 from saq_plant.shared.protocol import CONTROL_RATE_HZ
 
 __all__ = [
@@ -33,6 +33,29 @@ DAMPER_SETTINGS = ("firm", "normal", "soft")
 
 class CliError(SaqError):
     """A user error: printed as one line, exit status 2."""
+
+
+#: Request fields and ``run.yaml`` keys whose flag is not ``--`` + the name with dashes.
+_FLAGS = {"engine": "--engine", "law": "--law", "omega": "--omega", "amplitude_m": "--amplitude",
+          "history": "--history", "control_rate_hz": "--control-rate", "switch_time_s": "--switch-time",
+          "friction_N": "--friction"}
+
+
+def flag_of(parameter: str) -> str:
+    """The command-line flag of a request field or a dotted ``run.yaml`` key
+    (``max_periods`` -> ``--max-periods``, ``options.zeta`` -> ``--zeta``)."""
+    parts = parameter.split(".")
+    if parts[0] == "params":
+        return "--friction" if parts[-1] == "friction_N" else "--preset/--params"
+    key = parts[1] if parts[0] == "options" and len(parts) > 1 else parts[0]
+    return _FLAGS.get(key, "--" + key.replace("_", "-"))
+
+
+def user_message(exc: SaqError) -> str:
+    """A user error as the command line says it: a request's field named by its flag."""
+    if isinstance(exc, RequestError) and exc.parameter:
+        return f"{flag_of(exc.parameter)}: {exc.problem}"
+    return str(exc)
 
 
 class Parser(argparse.ArgumentParser):
