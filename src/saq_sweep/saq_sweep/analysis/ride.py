@@ -35,7 +35,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["G_M_S2", "wk_response", "wk_weight", "RideMetrics", "ride_metrics", "METRICS_HEADER",
+__all__ = ["G_M_S2", "wk_response", "wk_weight", "RideMetrics", "ride_metrics", "METRICS_HEADER", "RIDE_COLUMNS",
+           "metrics_row",
            "passive_closed_form", "passive_acc_psd", "passive_transmissibility", "ClosedForm", "PSD_SEGMENT_S"]
 
 #: Welch segment length of the x1'' PSD plots (s): 0.05 Hz resolution.
@@ -47,8 +48,8 @@ G_M_S2 = 9.80665  # standard gravity (static tire load)
 _WK = {"f1": 0.4, "f2": 100.0, "q1": 1.0 / math.sqrt(2.0), "f3": 12.5, "f4": 12.5, "q4": 0.63,
        "f5": 2.37, "q5": 0.91, "f6": 3.35, "q6": 0.91}
 
-METRICS_HEADER = ("law,road,speed_m_s,length_m,seed,rms_acc_m_s2,rms_acc_wk_m_s2,vdv_m_s1_75,mtvv_m_s2,"
-                  "crest_factor,rms_susp_m,max_susp_m,rms_tire_force_N,tire_force_ratio,liftoff_fraction,status")
+#: The columns of a ``metrics.csv`` row before the metrics (``RideMetrics``' fields) and ``status``.
+RIDE_COLUMNS = ("law", "road", "speed_m_s", "length_m", "seed")
 
 
 def wk_response(f_hz: np.ndarray | float) -> np.ndarray:
@@ -89,6 +90,19 @@ class RideMetrics:
 
     def as_dict(self) -> dict[str, float]:
         return {k: float(getattr(self, k)) for k in self.__dataclass_fields__}
+
+
+#: ``metrics.csv``'s header: the ride, every metric, the status (``metrics_row``).
+METRICS_HEADER = ",".join((*RIDE_COLUMNS, *RideMetrics.__dataclass_fields__, "status"))
+
+
+def metrics_row(law: str, road: str, speed_m_s: float, length_m: float, seed: int | str,
+                metrics: RideMetrics | None, status: str) -> str:
+    """One ``metrics.csv`` row under ``METRICS_HEADER``: the metrics as ``repr`` of floats,
+    or empty cells when the ride has none (``status`` says why, e.g. ``chattering``)."""
+    values = ([repr(float(v)) for v in metrics.as_dict().values()] if metrics is not None
+              else [""] * len(RideMetrics.__dataclass_fields__))
+    return ",".join([law, road, repr(speed_m_s), repr(length_m), str(seed), *values, status])
 
 
 def ride_metrics(history: Any, params: Any, *, mtvv_window_s: float = 1.0) -> RideMetrics:

@@ -8,10 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from saq_plant.model.params import DEFAULT_PRESET
-from saq_plant.shared.protocol import CONTROL_RATE_HZ
 from saq_sweep.cli.common import (CliError, add_car_options, add_graph_options, add_law_options, check_out, count,
-                                  law_choice, law_options_record, positive, require_graph_law, resolve_params,
-                                  versions)
+                                  law_choice, law_options_record, positive, resolve_params, versions)
 
 __all__ = ["register_road", "run_road", "register_road_study", "run_road_study"]
 
@@ -57,171 +55,22 @@ def register_road(subparsers: argparse._SubParsersAction) -> argparse.ArgumentPa
     return p
 
 
-def _history_csv(h: Any, aw: Any) -> str:
-    import io
-
-    import numpy as np
-
-    cols = np.column_stack([h.t_s, h.x1_m, h.x2_m, h.x3_m, h.x1dot_m_s, h.x2dot_m_s, h.x1ddot_m_s2, aw, h.fd_N,
-                            h.z_m, h.tire_m])
-    buf = io.StringIO()
-    buf.write("t_s,x1_m,x2_m,x3_m,x1dot_m_s,x2dot_m_s,x1ddot_m_s2,a_wk_m_s2,fd_N,susp_m,tire_m\n")
-    np.savetxt(buf, cols, delimiter=",", fmt="%.17g")
-    return buf.getvalue()
-
-
-def _road_drive(args: argparse.Namespace, length_m: float) -> Any:
-    """The road node's configuration (``saq_sweep.nodes.road_drive``) for ``--engine graph``."""
-    from saq_plant.model.road import RoadError, graph_grid
-
-    from saq_sweep.nodes.road_drive import RoadDriveConfig
-
-    rate = args.control_rate if args.control_rate is not None else CONTROL_RATE_HZ
-    try:
-        dx, m = graph_grid(args.speed, 1.0 / rate, args.dx)
-    except RoadError as exc:
-        text = str(exc)
-        raise CliError("--" + text if text.startswith("dx:") else text) from None
-    return RoadDriveConfig(args.road, float(args.speed), float(length_m), int(args.seed), dx, m, 1.0 / rate)
-
-
-def _graph_ride(args: argparse.Namespace, params: Any, choice: Any, drive: Any, profile: Any
-                ) -> tuple[Any, dict[str, Any]]:
-    """One law's ride in the node graph: (the history read back from its bag, run.yaml's
-    ``graph`` entry).  The bag is ``DIR/bags/<law>/``."""
-    import numpy as np
-
-    from saq_sweep.nodes.graph import run_road_graph
-    from saq_sweep.io.road_bag import read_road_bag
-    from saq_sweep.cli.common import graph_options
-
-    bags = args.out / "bags"
-    bags.mkdir(exist_ok=True)
-    options = graph_options(args)
-    run_road = run_road_graph(params, choice, drive, options=options, bag_dir=bags / choice.name)
-    rb = read_road_bag(bags / choice.name)
-    if not np.array_equal(rb.profile_m, profile.z_m):
-        raise RuntimeError(f"the road recorded in {bags / choice.name} is not the profile of {args.road.label}")
-    o = options.resolved(params)
-    return rb.history, {
-        "bag": f"bags/{choice.name}", "control_period_s": drive.plant_period_s,
-        "periods_per_sample": drive.periods_per_sample, "switch_time_s": float(o.switch_time_s or 0.0),
-        "switch_timing": o.switch_timing, "v1_source": o.v1_source, "messages_recorded": int(run_road.recorded),
-        "control_periods": int(run_road.steps), "sim_time_s": float(run_road.sim_s), "wall_time_s": float(run_road.wall_s),
-        "realtime_factor": float(run_road.realtime_factor), "failsafe_entries": int(run_road.failsafe_entries),
-        "damper_switches": int(rb.run["switches"]),
-        "history": "read back from the bag: /saq/joint_states and /saq/measurements at every profile sample"}
-
-
 def run_road(args: argparse.Namespace) -> int:
-    from saq_controller.laws import LAWS, LawChoice, LawError
-    from saq_plant.shared.atomic import write_atomic
-    from saq_plant.model.engine import ChatteringError
-    from saq_plant.model.road import DEFAULT_DX_M, DEFAULT_N_BAND, N0_CYCLES_M, WAVINESS, RoadError, make_profile, ride
-
-    from saq_sweep.analysis.ride import METRICS_HEADER, ride_metrics, wk_weight
-    from saq_sweep.plots.road import plot_metrics_bars, plot_psd, plot_time_history
-    from saq_sweep.io.runyaml import dump_yaml
+    """Parse the flags into a ``RoadRequest``, ride it, print each law's metrics."""
+    from saq_sweep.runs.road import RoadRequest, run_road as ride_request
+    from saq_sweep.runs.sweep import GraphSettings
 
     check_out(args.out)
-    params = resolve_params(args)
-    main_choice = law_choice(args)
-    extra_names = [s.strip() for s in args.also.split(",") if s.strip()]
-    for name in extra_names:
-        if name not in LAWS:
-            raise CliError(f"--also: unknown law {name!r} (choose from {', '.join(LAWS)})")
-    choices = [main_choice] + [LawChoice.of(n) for n in extra_names if n != main_choice.name]
-    length = args.length if args.length is not None else args.speed * args.duration
-    drive = None
-    if args.engine == "graph":
-        for i, choice in enumerate(choices):
-            require_graph_law(choice, "--engine" if i == 0 else "--also")
-        drive = _road_drive(args, length)
-        dx = drive.dx_m
-    else:
-        dx = DEFAULT_DX_M if args.dx is None else args.dx
-    try:
-        profile = make_profile(args.road, length, args.seed, dx_m=dx)
-    except RoadError as exc:
-        raise CliError(str(exc)) from None
-    from saq_plant.model.signals import friction_refusal
-
-    laws = []
-    for choice in choices:
-        try:
-            law = choice.build(params)
-        except LawError as exc:
-            raise CliError(str(exc)) from None
-        refusal = friction_refusal(law) if params.friction_N > 0 else None
-        if refusal is not None:
-            raise CliError(f"--friction: {refusal}")
-        laws.append((choice, law))
-    args.out.mkdir(parents=True, exist_ok=True)
-    rows = [METRICS_HEADER]
-    runs = []
-    seed = args.seed if args.road.kind == "iso8608" else ""
-    from saq_sweep.runs.progress_bar import Progress
-
-    def ride_one(i: int, choice: Any, law: Any) -> None:
-        """One law's ride: its metrics row, its time history, its run.yaml entry."""
-        graph: dict[str, Any] = {}
-        try:
-            if drive is None:
-                h = ride(params, law, profile, args.speed)
-            else:
-                h, graph = _graph_ride(args, params, choice, drive, profile)
-        except ChatteringError as exc:
-            rows.append(f"{choice.name},{args.road.label},{args.speed!r},{profile.length_m!r},{seed},"
-                        + ",".join([""] * 10) + ",chattering")
-            runs.append({"law": choice.name, "status": "chattering", "reason": str(exc)})
-            return
-        m = ride_metrics(h, params)
-        vals = ",".join(repr(float(v)) for v in m.as_dict().values())
-        rows.append(f"{choice.name},{args.road.label},{args.speed!r},{profile.length_m!r},{seed},{vals},ok")
-        aw = wk_weight(h.x1ddot_m_s2, float(h.t_s[1] - h.t_s[0]))
-        name = "time_history.csv" if i == 0 else f"time_history_{choice.name}.csv"
-        write_atomic(args.out / name, _history_csv(h, aw))
-        runs.append({"law": choice.name, "status": "ok", "law_gains": {k: float(v) for k, v in law.gains().items()},
-                     "damper_events": int(h.n_events), "metrics": m.as_dict(), "time_history": name,
-                     **({"graph": graph} if graph else {}), "_history": h})
-
-    with Progress(len(laws), "saq road", unit="law") as bar:
-        for i, (choice, law) in enumerate(laws):
-            ride_one(i, choice, law)
-            bar.step(f"{choice.name} {runs[-1]['status']}")
-    write_atomic(args.out / "metrics.csv", "\n".join(rows) + "\n")
-    ok = [r for r in runs if r["status"] == "ok"]
-    if ok:
-        plot_time_history(ok[0]["_history"], args.out / "time_history.png", title=f"{ok[0]['law']} on "
-                          f"{args.road.label} at {args.speed:g} m/s")
-        if args.road.kind == "iso8608":
-            plot_psd([(r["law"], r["_history"]) for r in ok], params, profile, args.speed, args.out / "psd_acc.png")
-        if len(ok) > 1:
-            plot_metrics_bars([(r["law"], r["metrics"]) for r in ok], args.out / "metrics.png")
-    record = {
-        "command": "saq road",
-        "engine": args.engine,
-        "law": main_choice.name,
-        "options": {**law_options_record(args), "also": extra_names,
-                    **({"control_rate_hz": args.control_rate, "switch_time_s": args.switch_time,
-                        "switch_timing": args.switch_timing, "v1_source": args.v1_source}
-                       if drive is not None else {})},
-        "road": {"spec": args.road.label, "kind": args.road.kind, "seed": args.seed if seed != "" else None,
-                 "length_m": profile.length_m, "dx_m": profile.dx_m, "speed_m_s": args.speed,
-                 "duration_s": profile.length_m / args.speed,
-                 **({"class": args.road.road_class, "n_min": profile.n_band_cycles_m[0],
-                     "n_max": profile.n_band_cycles_m[1], "n0": N0_CYCLES_M, "w": WAVINESS, "harmonics": profile.n_harmonics,
-                     "generator": "random-phase harmonics n_k = k/L (saq_plant.model.road)"}
-                    if args.road.kind == "iso8608" else {"height_m": args.road.height_m,
-                                                         "length_of_event_m": args.road.length_m})},
-        "params": params.as_dict(),
-        "runs": [{k: v for k, v in r.items() if not k.startswith("_")} for r in runs],
-        "versions": versions(),
-    }
-    if args.road.kind == "iso8608" and tuple(profile.n_band_cycles_m or ()) != DEFAULT_N_BAND:
-        record["road"]["note"] = "non-default band"
-    write_atomic(args.out / "run.yaml", dump_yaml(record))
-    for r in runs:
+    request = RoadRequest(
+        out=args.out, params=resolve_params(args), choice=law_choice(args), road=args.road, speed_m_s=args.speed,
+        length_m=args.length if args.length is not None else args.speed * args.duration, seed=args.seed,
+        dx_m=args.dx, engine=args.engine, also=tuple(s.strip() for s in args.also.split(",") if s.strip()),
+        graph=GraphSettings(control_rate_hz=args.control_rate, switch_time_s=args.switch_time,
+                            switch_timing=args.switch_timing, v1_source=args.v1_source,
+                            bag_compression=args.bag_compression),
+        law_options=law_options_record(args))
+    record = ride_request(request, versions=versions)
+    for r in record["runs"]:
         if r["status"] == "ok":
             m = r["metrics"]
             print(f"saq road: {r['law']:<11} a_w {m['rms_acc_wk_m_s2']:.4g} m/s², VDV {m['vdv_m_s1_75']:.4g}, "

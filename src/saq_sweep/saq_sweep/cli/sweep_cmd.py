@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
                             switch_timing=args.switch_timing, v1_source=args.v1_source,
                             bag_compression=args.bag_compression),
         law_options=law_options_record(args))
-    done = run_sweep(request, versions=versions())
+    done = run_sweep(request, versions=versions)
     if done.already_complete:
         print(f"saq sweep: {args.out} is complete (run.yaml: completed: true); nothing to resume")
         return 0

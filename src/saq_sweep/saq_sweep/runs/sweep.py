@@ -12,7 +12,7 @@ its flags into a request and prints the outcome; nothing here knows argparse.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -224,9 +224,10 @@ def _resume_state(out: Path, head: dict[str, Any]) -> tuple[list[Any], list[Any]
     return read_journal(out), list(recorded.get("resumed") or [])
 
 
-def run_sweep(request: SweepRequest, *, versions: Mapping[str, str]) -> SweepRun:
+def run_sweep(request: SweepRequest, *, versions: Callable[[], Mapping[str, str]]) -> SweepRun:
     """Run ``request`` into ``request.out`` (checked first: ``request.check``).
-    ``versions``: what ``run.yaml`` records as the software versions."""
+    ``versions``: what ``run.yaml`` records as the software versions (called when it is
+    written: the modules a run imported are known only then)."""
     from saq_plant.model.steady import Transmissibility, log_omegas, steady_state, sweep_iter, sweep_order
     from saq_plant.shared.atomic import write_atomic
     from saq_sweep.io.progress import JOURNAL_NAME, RUN_YAML, RowSink, orbit_record
@@ -272,7 +273,7 @@ def run_sweep(request: SweepRequest, *, versions: Mapping[str, str]) -> SweepRun
     if resumed:
         record_head["resumed"] = resumed  # each continuation: where it started (and its bag)
     # Written first, as incomplete, and replaced at the end: a killed run says so.
-    write_atomic(out / RUN_YAML, dump_yaml({**record_head, "versions": dict(versions)}), durable=True)
+    write_atomic(out / RUN_YAML, dump_yaml({**record_head, "versions": dict(versions())}), durable=True)
     with RowSink(out, done) as sink, Progress(len(todo), f"saq sweep {request.choice.name}", unit="ω") as bar:
         def finished(r: Any) -> None:
             sink.append(r)
@@ -324,7 +325,7 @@ def run_sweep(request: SweepRequest, *, versions: Mapping[str, str]) -> SweepRun
             **law_stage_record(law, result.results),
             **subharmonic_record(result.results),
             **({"orbits": orbit_rows} if orbit_rows else {}),
-            "versions": dict(versions),
+            "versions": dict(versions()),
             **extra,
         }
         for name, text in files.items():
