@@ -59,13 +59,18 @@ from typing import Any, ClassVar
 
 from saq_controller.laws.base import ForceSpec, Gain, Law, LawError
 from saq_controller.laws.kinds import VARIABLE
+from saq_controller.laws.thesis import OnOffType4
 
 __all__ = ["ClippedDemand", "AccelerationDriven", "MixedSkyHookADD", "PowerDriven", "range_gains", "LAWS"]
 
 _ZETA_HIGH = 100.0
 
 
-def range_gains(c_max_default: float = 0.707, c_min_default: float = 0.05) -> tuple[Gain, Gain]:
+#: Type 4's zeta_on / zeta_off (Fig. 4.4): the range every two-state law here defaults to.
+_TYPE4_RANGE = (OnOffType4.gain("zeta_on").default, OnOffType4.gain("zeta_off").default)
+
+
+def range_gains(c_max_default: float = _TYPE4_RANGE[0], c_min_default: float = _TYPE4_RANGE[1]) -> tuple[Gain, Gain]:
     """The damper's range [c_min, c_max] as gains ``zeta`` and ``zeta_min``; the defaults
     are type 4's zeta_on / zeta_off (Fig. 4.4), so the two-state laws compare on one range."""
     return (

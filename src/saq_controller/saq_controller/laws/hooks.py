@@ -11,8 +11,13 @@ from dataclasses import dataclass
 
 from saq_controller.laws.base import ForceSpec, Gain, Law
 from saq_controller.laws.kinds import CONTINUOUS
+from saq_controller.laws.thesis import SkyHookType1
 
 __all__ = ["GroundHook", "Hybrid", "LAWS"]
+
+
+#: The sky-hook's thesis setting (type 1, Fig. 3.25): the default of its mirror and of the blend.
+_SKY_HOOK_ZETA = SkyHookType1.gain("zeta").default
 
 
 @dataclass(frozen=True)
@@ -36,7 +41,7 @@ class GroundHook(Law):
     factors = ("v2", "vr")
     phi_sign = -1.0
     signals = ("v2", "vr")
-    gain_schema = (Gain("zeta", "ζ", 0.707, 0.0, 100.0, "groundhook damping ratio, c = 2ζω₁m₁", "c_Ns_m"),)
+    gain_schema = (Gain("zeta", "ζ", _SKY_HOOK_ZETA, 0.0, 100.0, "groundhook damping ratio, c = 2ζω₁m₁", "c_Ns_m"),)
 
     def force_spec(self, on: bool) -> ForceSpec:
         return ForceSpec({"v2": -self.c_Ns_m}) if on else ForceSpec({})
@@ -66,7 +71,7 @@ class Hybrid(Law):
     factors = ("v1", "v2", "vr")
     signals = ("v1", "v2", "vr")
     gain_schema = (
-        Gain("zeta", "ζ", 0.707, 0.0, 100.0, "damping ratio of both parts, c = 2ζω₁m₁", "c_Ns_m"),
+        Gain("zeta", "ζ", _SKY_HOOK_ZETA, 0.0, 100.0, "damping ratio of both parts, c = 2ζω₁m₁", "c_Ns_m"),
         Gain("blend", "B", 0.5, 0.0, 1.0, "share of the sky-hook part (1: type 1, 0: groundhook)", "blend",
              scale="as_is"),
     )

@@ -20,7 +20,7 @@ from saq_controller.laws.base import DamperCharacteristic, Gain, Law, LawError
 from saq_controller.laws.kinds import LawKind
 
 __all__ = ["LAWS", "law_class", "make_law", "gain_table", "table_dampers", "LawChoice", "describe_laws",
-           "format_laws", "register_law", "unregister_law"]
+           "format_laws", "register_law", "unregister_law", "default_gains", "gains_text"]
 
 #: The registry itself; read it through ``LAWS`` (read-only), change it only through
 #: ``register_law`` / ``unregister_law``.
@@ -59,6 +59,20 @@ def law_class(name: str) -> type[Law]:
         return LAWS[name]
     except KeyError:
         raise LawError(f"law: unknown law {name!r} (choose from {', '.join(LAWS)})") from None
+
+
+def default_gains(name: str) -> tuple[tuple[str, float], ...]:
+    """Law ``name``'s gains at their registry defaults, in schema order: the one home of
+    the settings the figures, the findings, the demo and the comparisons use (for the
+    thesis' laws the Fig. 3.25 / Fig. 4.4 settings, ``saq_controller.laws.thesis``)."""
+    return tuple((g.name, float(g.default)) for g in law_class(name).gain_schema)
+
+
+def gains_text(name: str, gains: tuple[tuple[str, float], ...] | None = None) -> str:
+    """``"ζ=0.707 ζ₀=0.16"``: ``gains`` (default: ``default_gains``) by their symbols, as
+    labels write them."""
+    cls = law_class(name)
+    return " ".join(f"{cls.gain(k).symbol}={v!r}" for k, v in (default_gains(name) if gains is None else gains))
 
 
 def gain_table() -> dict[str, list[tuple[str, Gain]]]:

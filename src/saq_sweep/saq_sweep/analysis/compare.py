@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from saq_controller.laws import default_gains
 
 __all__ = ["CompareCase", "COMPARE_CASES", "Comparison", "BandRow", "Claim", "compare_laws", "band_rows",
            "check_claims", "comparison_csv", "band_table_markdown", "claims_markdown", "plot_comparison", "BANDS"]
@@ -56,13 +57,13 @@ class CompareCase:
 COMPARE_CASES: tuple[CompareCase, ...] = (
     CompareCase("passive", "passive ζ = 0.25", "passive", (("zeta", 0.25),), role="reference"),
     CompareCase("active-lqr", "active LQR (bound)", "active-lqr", role="bound"),
-    CompareCase("type1", "sky-hook, type 1", "type1", (("zeta", 0.707),), family="continuous"),
-    CompareCase("groundhook", "groundhook", "groundhook", (("zeta", 0.707),), family="continuous"),
+    CompareCase("type1", "sky-hook, type 1", "type1", default_gains("type1"), family="continuous"),
+    CompareCase("groundhook", "groundhook", "groundhook", default_gains("groundhook"), family="continuous"),
     # ζ = 0.707 leaves wheel hop without a periodic response on chalasani; 1.5 has one
     CompareCase("groundhook15", "groundhook ζ = 1.5", "groundhook", (("zeta", 1.5),), family="continuous"),
-    CompareCase("hybrid", "hybrid B = 0.5", "hybrid", (("zeta", 0.707), ("blend", 0.5)), family="continuous"),
+    CompareCase("hybrid", "hybrid B = 0.5", "hybrid", default_gains("hybrid"), family="continuous"),
     CompareCase("sh2", "two-state sky-hook", "type2star", (("zeta", 0.657), ("zeta0", 0.05)), family="two-state"),
-    CompareCase("type4", "type 4", "type4", (("zeta_on", 0.707), ("zeta_off", 0.05)), family="two-state"),
+    CompareCase("type4", "type 4", "type4", default_gains("type4"), family="two-state"),
     CompareCase("add", "ADD", "add", family="two-state"),
     CompareCase("shadd", "SH-ADD", "shadd", family="two-state"),
     CompareCase("pdd", "PDD", "pdd", family="variable"),

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from saq_sweep.analysis.compare import COMPARE_CASES, CompareCase
+from saq_controller.laws import default_gains
 
 __all__ = ["RoadRun", "RoadStudy", "road_study", "sweep_road_rms", "rankings", "road_study_csv",
            "road_study_markdown", "plot_road_study", "THESIS_CASES"]
@@ -37,10 +38,10 @@ __all__ = ["RoadRun", "RoadStudy", "road_study", "sweep_road_rms", "rankings", "
 #: The thesis laws ranked against their sweeps (their Fig. 3.25 / 4.4 settings).
 THESIS_CASES: tuple[CompareCase, ...] = (
     CompareCase("passive", "passive ζ = 0.25", "passive", (("zeta", 0.25),), role="reference"),
-    CompareCase("type1", "type 1", "type1", (("zeta", 0.707),), family="continuous"),
-    CompareCase("type2star", "type 2*", "type2star", (("zeta", 0.707), ("zeta0", 0.16)), family="two-state"),
-    CompareCase("type3", "type 3", "type3", (("alpha", 1.0),), family="continuous"),
-    CompareCase("type4", "type 4", "type4", (("zeta_on", 0.707), ("zeta_off", 0.05)), family="two-state"),
+    CompareCase("type1", "type 1", "type1", default_gains("type1"), family="continuous"),
+    CompareCase("type2star", "type 2*", "type2star", default_gains("type2star"), family="two-state"),
+    CompareCase("type3", "type 3", "type3", default_gains("type3"), family="continuous"),
+    CompareCase("type4", "type 4", "type4", default_gains("type4"), family="two-state"),
 )
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from saq_sweep.cli.common import CliError, add_bag_compression_option, add_car_options, check_out, count, omega_spec, positive, resolve_params, versions
+from saq_controller.laws import default_gains, gains_text
 from saq_plant.model.params import DEFAULT_PRESET
 
 __all__ = ["register_demo", "run_demo", "register_figures", "run_figures", "register_damper_fit", "run_damper_fit", "register_compare", "run_compare"]
@@ -109,11 +110,13 @@ def run_damper_fit(args: argparse.Namespace) -> int:
 
 
 def register_compare(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:  # type: ignore[type-arg]
+    on, off = (v for _, v in default_gains("type4"))  # the damper range of the two-state laws (Fig. 4.4)
     p = subparsers.add_parser(
-        "compare", help="every law against passive ζ = 0.25 and the active LQR bound: curves, bands, claims",
+        "compare", help=f"every law against passive {gains_text('passive').replace('=', ' = ')} and the active LQR "
+                        "bound: curves, bands, claims",
         description="Sweeps every law of saq_sweep.analysis.compare.COMPARE_CASES with the ideal engine (the two-state "
-                    "laws on one damper range, ζ in [0.05, 0.707]) and writes compare.csv, compare.md, compare.png "
-                    "and run.yaml.")
+                    f"laws on one damper range, ζ in [{off!r}, {on!r}]) and writes compare.csv, compare.md, "
+                    "compare.png and run.yaml.")
     add_car_options(p, default_preset=DEFAULT_PRESET)
     p.add_argument("--omega", type=omega_spec, default=(1.0, 150.0, 150), metavar="START:STOP:N",
                    help="log-spaced frequencies in rad/s (default 1:150:150)")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from saq_controller.laws import LawChoice
+from saq_controller.laws import LawChoice, default_gains, gains_text
 from saq_plant.shared.atomic import write_atomic
 from saq_plant.model.params import preset
 
@@ -20,10 +20,10 @@ DENSE_OMEGA = (1.0, 150.0, 150)
 
 #: (law with its gains, legend label) -- Figs. 3.25-3.27; each law's files are named after it.
 DEMO_CASES = (
-    (LawChoice("passive", (("zeta", 0.25),)), "passive ζ=0.25"),
-    (LawChoice("type1", (("zeta", 0.707),)), "SA type 1 ζ=0.707"),
-    (LawChoice("type2star", (("zeta", 0.707), ("zeta0", 0.16))), "SA type 2* ζ=0.707 ζ₀=0.16"),
-    (LawChoice("type3", (("alpha", 1.0),)), "SA type 3 α=1.0"),
+    (LawChoice("passive", default_gains("passive")), f"passive {gains_text('passive')}"),
+    (LawChoice("type1", default_gains("type1")), f"SA type 1 {gains_text('type1')}"),
+    (LawChoice("type2star", default_gains("type2star")), f"SA type 2* {gains_text('type2star')}"),
+    (LawChoice("type3", default_gains("type3")), f"SA type 3 {gains_text('type3')}"),
 )
 
 

@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from saq_controller.laws import law_class
+from saq_controller.laws import default_gains, gains_text, law_class
 from saq_plant.model.signals import product_unit
 
 __all__ = [
@@ -257,9 +257,10 @@ def _passive(z: float, label: str | None = None) -> Curve:
     return Curve("passive", (("zeta", z),), label=label or f"passive ζ={z:g}")
 
 
-T1 = Curve("type1", (("zeta", 0.707),), label="SA type 1 ζ=0.707")
-T2S_REF = Curve("type2star", (("zeta", 0.707), ("zeta0", 0.16)), label="SA type 2* ζ=0.707 ζ₀=0.16")
-T3_1 = Curve("type3", (("alpha", 1.0),), label="SA type 3 α=1.0")
+# The Fig. 3.25 settings: the registry's defaults (``default_gains``).
+T1 = Curve("type1", default_gains("type1"), label=f"SA type 1 {gains_text('type1')}")
+T2S_REF = Curve("type2star", default_gains("type2star"), label=f"SA type 2* {gains_text('type2star')}")
+T3_1 = Curve("type3", default_gains("type3"), label=f"SA type 3 {gains_text('type3')}")
 P025 = _passive(0.25)
 
 
@@ -365,7 +366,7 @@ def _build_registry() -> dict[str, FigureSpec]:
            "SA-type 2* (ζ = 0.707, ζ₀ = 0.16) and SA-type 3 (α = 1.0) suspensions", [P025, T1, T2S_REF, T3_1], panel)
 
     rig = {"preset": "rig", "grid": RIG_GRID, "amplitude_m": RIG_A_M}
-    t4z = Curve("type4", (("zeta_on", 0.707), ("zeta_off", 0.05)), label="SA type 4 ζ_on=0.707 ζ_off=0.05")
+    t4z = Curve("type4", default_gains("type4"), label=f"SA type 4 {gains_text('type4')}")  # Fig. 4.4
     for fid, panel in (("4.4", "T_acc"), ("4.5", "T_susp"), ("4.6", "T_tire")):
         tr(fid, f"Comparison of the {_PANEL_WORD[panel]} of passive and SA-type 4 (ζ_on = 0.707, ζ_off = 0.05) "
            "suspensions (rig, Table 4.1)", passive3 + [t4z], panel, **rig)

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from saq_plant.model.params import hardware_profile
 from saq_sweep.thesis.figures import CH3_A_M, CH3_GRID, RIG_A_M, RIG_GRID, VEHICLE_GRID, Curve, HistoryKey, SweepKey, grid, params_for, probe_omegas, sweep_key, zf_curve, zf_grid
+from saq_controller.laws import default_gains, gains_text
 
 __all__ = ["Finding", "required_inputs", "compute_inputs", "LongRunKey", "SWITCH_TIME_S"]
 
@@ -35,16 +36,17 @@ class Finding:
 # ----------------------------------------------------------------------------- inputs
 
 _P = {z: Curve("passive", (("zeta", z),), label=f"passive ζ={z:g}") for z in (0.05, 0.25, 1.0)}
-_T1 = Curve("type1", (("zeta", 0.707),), label="SA type 1 ζ=0.707")
-_T2 = Curve("type2", (("zeta", 0.707),), label="SA type 2 ζ=0.707")
-_T2S = Curve("type2star", (("zeta", 0.707), ("zeta0", 0.16)), label="SA type 2* ζ=0.707 ζ₀=0.16")
-_T3 = Curve("type3", (("alpha", 1.0),), label="SA type 3 α=1.0")
+# The Fig. 3.25 settings: the registry's defaults (``default_gains``).
+_T1 = Curve("type1", default_gains("type1"), label=f"SA type 1 {gains_text('type1')}")
+_T2 = Curve("type2", default_gains("type2"), label=f"SA type 2 {gains_text('type2')}")
+_T2S = Curve("type2star", default_gains("type2star"), label=f"SA type 2* {gains_text('type2star')}")
+_T3 = Curve("type3", default_gains("type3"), label=f"SA type 3 {gains_text('type3')}")
 _T3_15 = Curve("type3", (("alpha", 1.5),), opts=(("max_periods", 60),), label="SA type 3 α=1.5")
 #: The type 3 alpha > 1 check over the band (issue 14): from rest plus 2 probe starts per
 #: frequency (``steady.with_probes``), alpha = 1.5 against the thesis' alpha = 1.
 T3_BAND = (1.0, 150.0, 20)
 T3_15_BAND = Curve("type3", (("alpha", 1.5),), opts=(("probe", 2),), label="SA type 3 α=1.5, 2 probes")
-T3_1_BAND = Curve("type3", (("alpha", 1.0),), opts=(("probe", 2),), label="SA type 3 α=1.0, 2 probes")
+T3_1_BAND = Curve("type3", default_gains("type3"), opts=(("probe", 2),), label=f"SA type 3 {gains_text('type3')}, 2 probes")
 _CH3_LAWS = {"p025": _P[0.25], "t1": _T1, "t2s": _T2S, "t3": _T3}
 def _rig_curve(mode: str, cap: float = 1.0) -> Curve:
     if mode == "type4":
