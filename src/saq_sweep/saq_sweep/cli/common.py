@@ -21,7 +21,7 @@ from saq_plant.shared.protocol import CONTROL_RATE_HZ
 
 __all__ = [
     "CliError", "Parser", "omega_spec", "nonneg", "positive", "capacity", "check_out",
-    "add_law_options", "law_choice", "require_graph_law", "add_car_options", "resolve_params", "add_graph_options", "graph_options",
+    "add_law_options", "law_choice", "require_graph_law", "add_car_options", "resolve_params", "add_graph_options", "graph_options", "graph_settings",
     "add_bag_compression_option", "add_recording_options", "recording_setup",
     "versions", "DAMPER_SETTINGS",
 ]
@@ -271,11 +271,16 @@ def add_bag_compression_option(p: argparse.ArgumentParser) -> None:
 
 def graph_options(args: argparse.Namespace, **criteria: Any) -> Any:
     """``GraphOptions`` from the graph flags (``criteria``: steady-state overrides)."""
-    from saq_sweep.nodes.graph import GraphOptions
+    return graph_settings(args).options(**criteria)
 
-    rate = args.control_rate if args.control_rate is not None else GraphOptions().control_rate_hz
-    return GraphOptions(control_rate_hz=rate, switch_time_s=args.switch_time, switch_timing=args.switch_timing,
-                        v1_source=args.v1_source, bag_compression=args.bag_compression, **criteria)
+
+def graph_settings(args: argparse.Namespace) -> Any:
+    """The graph flags as given (``saq_sweep.runs.sweep.GraphSettings``)."""
+    from saq_sweep.runs.sweep import GraphSettings
+
+    return GraphSettings(control_rate_hz=args.control_rate, switch_time_s=args.switch_time,
+                         switch_timing=args.switch_timing, v1_source=args.v1_source,
+                         bag_compression=args.bag_compression)
 
 
 # ----------------------------------------------------------------------------- run.yaml

@@ -8,7 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from saq_plant.shared.protocol import CONTROL_RATE_HZ
-from saq_sweep.cli.common import CliError, add_graph_options, add_recording_options, graph_options, nonneg, recording_setup, versions
+from saq_sweep.cli.common import (CliError, add_graph_options, add_recording_options, graph_options, nonneg,
+                                  recording_setup, versions)
 
 __all__ = ["register_validate", "run_validate", "register_replay_check", "run_replay_check"]
 

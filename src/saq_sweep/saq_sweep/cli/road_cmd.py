@@ -9,7 +9,7 @@ from typing import Any
 
 from saq_plant.model.params import DEFAULT_PRESET
 from saq_sweep.cli.common import (CliError, add_car_options, add_graph_options, add_law_options, check_out, count,
-                                  law_choice, law_options_record, positive, resolve_params, versions)
+                                  graph_settings, law_choice, law_options_record, positive, resolve_params, versions)
 
 __all__ = ["register_road", "run_road", "register_road_study", "run_road_study"]
 
@@ -58,16 +58,13 @@ def register_road(subparsers: argparse._SubParsersAction) -> argparse.ArgumentPa
 def run_road(args: argparse.Namespace) -> int:
     """Parse the flags into a ``RoadRequest``, ride it, print each law's metrics."""
     from saq_sweep.runs.road import RoadRequest, run_road as ride_request
-    from saq_sweep.runs.sweep import GraphSettings
 
     check_out(args.out)
     request = RoadRequest(
         out=args.out, params=resolve_params(args), choice=law_choice(args), road=args.road, speed_m_s=args.speed,
         length_m=args.length if args.length is not None else args.speed * args.duration, seed=args.seed,
         dx_m=args.dx, engine=args.engine, also=tuple(s.strip() for s in args.also.split(",") if s.strip()),
-        graph=GraphSettings(control_rate_hz=args.control_rate, switch_time_s=args.switch_time,
-                            switch_timing=args.switch_timing, v1_source=args.v1_source,
-                            bag_compression=args.bag_compression),
+        graph=graph_settings(args),
         law_options=law_options_record(args))
     record = ride_request(request, versions=versions)
     for r in record["runs"]:

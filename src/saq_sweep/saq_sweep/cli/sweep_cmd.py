@@ -12,8 +12,9 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from saq_sweep.cli.common import (add_car_options, add_graph_options, add_law_options, check_out, law_choice,
-                                  law_options_record, nonneg, omega_spec, positive, resolve_params, versions)
+from saq_sweep.cli.common import (add_car_options, add_graph_options, add_law_options, check_out, graph_settings,
+                                  law_choice, law_options_record, nonneg, omega_spec, positive, resolve_params,
+                                  versions)
 
 __all__ = ["register", "run"]
 
@@ -60,7 +61,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Parse the flags into a ``SweepRequest``, run it, say what was written."""
     from saq_sweep.io.progress import CSV_NAME, RUN_YAML
-    from saq_sweep.runs.sweep import GraphSettings, SweepRequest, run_sweep
+    from saq_sweep.runs.sweep import SweepRequest, run_sweep
 
     if not args.resume:
         check_out(args.out)  # an existing non-empty --out is never overwritten
@@ -69,9 +70,7 @@ def run(args: argparse.Namespace) -> int:
         amplitude_m=args.amplitude, engine=args.engine, start=args.start or "rest", zero_finder=args.zero_finder,
         max_periods=args.max_periods, steps_per_period=args.steps_per_period, min_segment_s=args.min_segment_s,
         probe=args.probe, jobs=args.jobs, history=tuple(args.history), resume=args.resume,
-        graph=GraphSettings(control_rate_hz=args.control_rate, switch_time_s=args.switch_time,
-                            switch_timing=args.switch_timing, v1_source=args.v1_source,
-                            bag_compression=args.bag_compression),
+        graph=graph_settings(args),
         law_options=law_options_record(args))
     done = run_sweep(request, versions=versions)
     if done.already_complete:

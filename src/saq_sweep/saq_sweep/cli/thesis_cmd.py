@@ -8,7 +8,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from saq_sweep.cli.common import CliError, add_bag_compression_option, add_car_options, check_out, count, omega_spec, positive, resolve_params, versions
+from saq_sweep.cli.common import (CliError, add_bag_compression_option, add_car_options, check_out, count, omega_spec,
+                                  positive, resolve_params, versions)
 from saq_controller.laws import default_gains, gains_text
 from saq_plant.model.params import DEFAULT_PRESET
 

@@ -109,15 +109,6 @@ class RoadRequest:
         return RoadDriveConfig(self.road, float(self.speed_m_s), float(self.length_m), int(self.seed), dx, m,
                                1.0 / rate)
 
-    def graph_options(self) -> Any:
-        from saq_sweep.nodes.graph import GraphOptions
-
-        g = self.graph
-        rate = g.control_rate_hz if g.control_rate_hz is not None else GraphOptions().control_rate_hz
-        return GraphOptions(control_rate_hz=rate, switch_time_s=g.switch_time_s, switch_timing=g.switch_timing,
-                            v1_source=g.v1_source, bag_compression=g.bag_compression)
-
-
 def history_csv(h: Any, aw: Any) -> str:
     import io
 
@@ -142,7 +133,7 @@ def _graph_ride(request: RoadRequest, choice: Any, drive: Any, profile: Any) -> 
     params = request.params
     bags = request.out / "bags"
     bags.mkdir(exist_ok=True)
-    options = request.graph_options()
+    options = request.graph.options()
     run_road = run_road_graph(params, choice, drive, options=options, bag_dir=bags / choice.name)
     rb = read_road_bag(bags / choice.name)
     if not np.array_equal(rb.profile_m, profile.z_m):

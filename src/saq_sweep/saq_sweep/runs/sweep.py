@@ -39,6 +39,14 @@ class GraphSettings:
     v1_source: str | None = None
     bag_compression: str = "zstd"
 
+    def options(self, **criteria: Any) -> Any:
+        """The node graph's ``GraphOptions`` (``criteria``: steady-state overrides)."""
+        from saq_sweep.nodes.graph import GraphOptions
+
+        rate = self.control_rate_hz if self.control_rate_hz is not None else GraphOptions().control_rate_hz
+        return GraphOptions(control_rate_hz=rate, switch_time_s=self.switch_time_s, switch_timing=self.switch_timing,
+                            v1_source=self.v1_source, bag_compression=self.bag_compression, **criteria)
+
 
 @dataclass(frozen=True)
 class SweepRequest:
@@ -133,13 +141,8 @@ class SweepRequest:
 
     def graph_options(self) -> Any:
         """The node graph's ``GraphOptions`` for this request."""
-        from saq_sweep.nodes.graph import GraphOptions
-
-        g = self.graph
-        rate = g.control_rate_hz if g.control_rate_hz is not None else GraphOptions().control_rate_hz
-        return GraphOptions(control_rate_hz=rate, switch_time_s=g.switch_time_s, switch_timing=g.switch_timing,
-                            v1_source=g.v1_source, bag_compression=g.bag_compression, max_periods=self.periods,
-                            min_segment_s=self.segment_s, start="rest" if self.start == "rest" else "continuous")
+        return self.graph.options(max_periods=self.periods, min_segment_s=self.segment_s,
+                                  start="rest" if self.start == "rest" else "continuous")
 
 
 @dataclass(frozen=True)
