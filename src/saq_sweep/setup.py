@@ -1,4 +1,4 @@
-"""saq_sweep: ament_python package, also pip-installable (see README "Layout")."""
+"""saq_sweep: ament_python package, also pip-installable (see docs/getting-started.md, "Repository layout")."""
 from setuptools import find_packages, setup
 
 package_name = 'saq_sweep'

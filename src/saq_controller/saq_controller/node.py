@@ -5,7 +5,7 @@ Input (one message per control period, stamped with the plant's sample time):
 z = x1 - x2 and tire deflection (LVDTs), relative velocity vr = x1' - x2' (LVT) and the
 sprung-mass acceleration x1'' (accelerometer; also on the decimated ``/saq/imu`` for
 viewers).  One message each way per period keeps the lockstep exchange at one DDS round
-trip (README, "Topics and message encoding").
+trip (docs/ros-interface.md, "Topics").
 
 The absolute sprung velocity v1 that sky-hook laws need (types 1, 2, 2*, 3) comes from
 ``v1_source``: ``state`` -- the plant's exact x1' (fifth measurement channel,

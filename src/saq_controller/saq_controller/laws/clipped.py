@@ -44,7 +44,7 @@ three cases: c_min or c_max where those keep the sign of the power balance, else
 continuously varied c = -K1 z / vr that neutralises the spring force -- the same
 projection of -K1 z, so in an ideal (instant) damper PDD is ADD's Filippov solution.
 SAQ keeps both names: ``pdd`` is the continuously variable damper the paper describes,
-``add`` the two-state law whose limit it is (their numbers agree; see the README).
+``add`` the two-state law whose limit it is (their numbers agree; docs/laws.md).
 
 No Table A.4 models (the projection needs a viscous range) and no guide friction (the
 rules read x1'', which Eq. 5.3 makes discontinuous) for these laws.

@@ -2,7 +2,7 @@
 
 One home for what the plant, the controller, the sweep and replay nodes, the bag
 tools (``saq_sweep.io.encoding``, ``saq_sweep.analysis.report``) and the tests agree on.  Pure
-Python: no rclpy, rosbags or numpy, so every side can import it (the README table
+Python: no rclpy, rosbags or numpy, so every side can import it (the docs' ROS interface page
 "Topics and message encoding" is the same contract in short).  Only stock ROS 2
 Jazzy message types are used.
 

@@ -3,7 +3,7 @@
 Used by the plant, controller, sweep and replay nodes (names, types and layouts of the
 topics: :mod:`saq_plant.shared.protocol`; CDR reading and packing: :mod:`saq_plant.shared.cdr`).
 
-* :func:`lockstep_qos`, :func:`excitation_qos`: the QoS profiles of the README's
+* :func:`lockstep_qos`, :func:`excitation_qos`: the QoS profiles of the docs' ROS interface page's
   "Topics and message encoding" (every topic reliable and volatile but
   ``/saq/excitation``: transient-local, depth 1).
 * :func:`declare_and_read`: declare a node's parameter table with descriptors (ranges,
@@ -50,7 +50,7 @@ RecorderTap = Callable[[str], "Callable[[bytes], None] | None"]
 
 def lockstep_qos() -> Any:
     """Reliable, volatile, keep last 100: every SAQ topic of the plant and the controller
-    but ``/saq/excitation`` (README, "Topics and message encoding")."""
+    but ``/saq/excitation`` (docs/ros-interface.md, "Topics")."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,

@@ -4,7 +4,7 @@
 [--seed S]) --preset P --objectives O1,O2[,O3] [--constraint EXPR ...] --scheduler local|none|tcp://HOST:PORT
 [--workers N] --out DIR [--resume]`` writes ``designs.csv``, ``pareto.csv``,
 ``marks.csv``, ``reference.csv``, ``run.yaml``, ``front.png`` and ``gain_map.png``
-(``saq_sweep.design``; the README's "saq design" is the contract).
+(``saq_sweep.design``; docs/cli.md's "saq design" is the contract).
 Module top level: the standard library and ``.common`` only.
 """
 

@@ -5,7 +5,7 @@
   core (``--workers``), every address on 127.0.0.1, no dashboard, no worker profiler
   and no memory limit (``LOCAL_CONFIG``).
 * ``tcp://HOST:PORT``: a running scheduler (``dask scheduler``, dask-jobqueue,
-  dask-kubernetes; the README says how), whose workers have SAQ installed.
+  dask-kubernetes; docs/cli.md, "saq design", says how), whose workers have SAQ installed.
 
 The problem (``DesignProblem``: the car, the law, the metrics) is sent to every worker
 once (``Client.scatter(..., broadcast=True)``); a task then carries only its designs'

@@ -12,7 +12,7 @@ Topic layout
 
 The topics, their types, channel names, array labels and the mode codes are defined
 and documented in :mod:`saq_plant.shared.protocol` (imported here, so ``encoding.TOPICS``,
-``encoding.DamperMode`` ... are the same objects); the README table "Topics and message
+``encoding.DamperMode`` ... are the same objects); the docs' ROS interface page ("Topics" and the message
 encoding" is the short form.
 
 Empty arrays

@@ -9,7 +9,7 @@ back; the plant's and controller's writers are reliable, which a best-effort rea
 matches), the command from its raw CDR bytes; ``/saq/excitation`` with its own
 transient-local QoS, so the current schedule arrives on start.
 
-``saq live`` runs it (``saq_sweep.cli.live_cmd``); ``ros2 run saq_sweep live --ros-args
+``saq live`` runs it (``saq_sweep.cli.tools_cmd``); ``ros2 run saq_sweep live --ros-args
 -p port:=8765`` too (``main``: it only spins the node).
 """
 
