@@ -167,10 +167,7 @@ def add_law_options(p: argparse.ArgumentParser) -> None:
 def law_choice(args: argparse.Namespace) -> LawChoice:
     """The law the user chose, validated (a gain the law does not have is an error)."""
     gains = {name: getattr(args, name) for name in gain_table()}
-    try:
-        return LawChoice.of(args.law, gains, args.damper, args.capacity)
-    except LawError as exc:
-        raise CliError(str(exc)) from None
+    return LawChoice.of(args.law, gains, args.damper, args.capacity)  # LawError names the gain
 
 
 def require_graph_law(choice: LawChoice, flag: str) -> None:
@@ -199,17 +196,12 @@ def add_car_options(p: argparse.ArgumentParser, *, default_preset: str | None = 
 
 def resolve_params(args: argparse.Namespace) -> Any:
     """The quarter car of ``--params`` or ``--preset`` (default ``DEFAULT_PRESET``), ``--friction`` applied."""
-    from saq_plant.model.params import ParameterError, load_params_yaml, preset
+    from saq_plant.model.params import load_params_yaml, preset
 
-    try:
-        if args.params is not None:
-            params = load_params_yaml(args.params)
-        else:
-            params = preset(args.preset or DEFAULT_PRESET)
-        if args.friction is not None:
-            params = params.with_friction(args.friction)
-    except ParameterError as exc:
-        raise CliError(str(exc)) from None
+    # A ParameterError names its parameter; cli.main prints it (one home for user errors).
+    params = load_params_yaml(args.params) if args.params is not None else preset(args.preset or DEFAULT_PRESET)
+    if args.friction is not None:
+        params = params.with_friction(args.friction)
     return params
 
 

@@ -83,12 +83,8 @@ class _Complete(Exception):
 
 
 def run(args: argparse.Namespace) -> int:
-    from saq_sweep.design.problem import DesignError
-
     try:
-        return _run(args)
-    except DesignError as exc:
-        raise CliError(str(exc)) from None
+        return _run(args)  # a DesignError names its parameter; cli.main prints it
     except _Complete:
         print(f"saq design: {args.out} is complete (run.yaml: completed: true); nothing to resume")
         return 0
@@ -146,10 +142,7 @@ def _problem(args: argparse.Namespace) -> tuple[Any, Any, list[tuple[str, dict[s
             except LawError as exc:
                 raise CliError(f"--mark: {exc}") from None
         marks.append((text, {**defaults, **given}))
-    try:
-        law = problem.choice([defaults[g] for g in space.gains]).build(params)
-    except LawError as exc:
-        raise CliError(str(exc)) from None
+    law = problem.choice([defaults[g] for g in space.gains]).build(params)  # LawError names the gain
     from saq_plant.model.signals import friction_refusal
 
     refusal = friction_refusal(law) if params.friction_N > 0 else None
@@ -183,7 +176,7 @@ def _resume_check(out: Path, now: dict[str, Any]) -> None:
 def _run(args: argparse.Namespace) -> int:
     from saq_plant.shared.atomic import write_atomic
 
-    from saq_sweep.design.execute import SchedulerError, open_executor, parse_scheduler
+    from saq_sweep.design.execute import open_executor, parse_scheduler
     from saq_sweep.design.plots import plot_front, plot_gain_map
     from saq_sweep.design.problem import DesignRow
     from saq_sweep.design.search import DesignResult, marked, pareto_set, passive_reference, run_designs
@@ -207,12 +200,9 @@ def _run(args: argparse.Namespace) -> int:
     have = {r.index for r in done}
     todo = [(i, g) for i, g in enumerate(designs) if i not in have]
     with contextlib.ExitStack() as stack:  # the cluster closes before the plots are drawn
-        try:
-            executor = stack.enter_context(open_executor(scheduler, args.workers,
-                                                         connect_timeout_s=args.connect_timeout,
-                                                         workers_timeout_s=6.0 * args.connect_timeout))
-        except SchedulerError as exc:
-            raise CliError(str(exc)) from None
+        executor = stack.enter_context(open_executor(scheduler, args.workers,  # SchedulerError: cli.main
+                                                     connect_timeout_s=args.connect_timeout,
+                                                     workers_timeout_s=6.0 * args.connect_timeout))
         args.out.mkdir(parents=True, exist_ok=True)
         write_atomic(args.out / RUN_YAML, dump_yaml({**head, "completed": False, "n_designs": len(designs),
                                                      "executor": executor.record(), "versions": versions()}),

@@ -33,15 +33,11 @@ def register_validate(subparsers: Any) -> argparse.ArgumentParser:
 def run_validate(args: argparse.Namespace) -> int:
     from saq_plant.shared.atomic import write_atomic
 
-    from saq_sweep.io.bags import BagError
-    from saq_sweep.analysis.mapping import MappingError, ReportError
     from saq_sweep.analysis.validate import validate_model
 
     params, law, mapping = recording_setup(args)  # the model runs on the node graph
-    try:
-        v = validate_model(args.bag, params, law, args.out, mapping=mapping, options=graph_options(args))
-    except (BagError, ReportError, MappingError) as exc:
-        raise CliError(str(exc)) from None
+    # BagError, ReportError and MappingError name their parameter; cli.main prints them
+    v = validate_model(args.bag, params, law, args.out, mapping=mapping, options=graph_options(args))
     write_atomic(args.out / "measured_transmissibility.csv", v.measured.to_csv())
     write_atomic(args.out / "model_transmissibility.csv", v.model.to_csv())
     lines = ["omega_rad_s,rel_diff_T_acc,rel_diff_T_susp,rel_diff_T_tire"]
@@ -82,8 +78,6 @@ def run_replay_check(args: argparse.Namespace) -> int:
     from saq_plant.shared.atomic import write_atomic
     from saq_plant.model.params import hardware_profile
 
-    from saq_sweep.io.bags import BagError
-    from saq_sweep.analysis.mapping import MappingError, ReportError
     from saq_sweep.analysis.replaycheck import check_csv, compare, controller_values, plot_check, read_measurements
     from saq_sweep.io.runyaml import dump_yaml
 
@@ -92,10 +86,7 @@ def run_replay_check(args: argparse.Namespace) -> int:
     if len(set(filters)) != len(filters):
         raise CliError("--input-filter: each cut-off once")
     switch = hardware_profile(params.name).switch_time_s if args.switch_time is None else args.switch_time
-    try:
-        meas = read_measurements(args.bag, mapping)
-    except (BagError, ReportError, MappingError) as exc:
-        raise CliError(str(exc)) from None
+    meas = read_measurements(args.bag, mapping)  # BagError, ReportError, MappingError: cli.main
     if not meas.segments:
         raise CliError(f"bag: {args.bag}: no frequency segment found in its base displacement")
     from saq_sweep.nodes.replay_check import run_controller_on

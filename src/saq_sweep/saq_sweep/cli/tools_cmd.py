@@ -94,15 +94,12 @@ def run_plot(args: argparse.Namespace) -> int:
         if not all(ys):
             raise CliError(f"--y: expected COL[,COL...] (got {args.y!r})")
 
-    from saq_sweep.plots.csv_overlay import PlotInputError, overlay, read_table
+    from saq_sweep.plots.csv_overlay import overlay, read_table
     from saq_sweep.plots.transmissibility import plot_overlay
 
-    try:
-        tables = [read_table(p) for p in args.csvs]
-        data = overlay(tables, args.label or default_labels(list(args.csvs)), x=args.x, y=ys,
-                       logx=args.logx, logy=args.logy)
-    except PlotInputError as exc:
-        raise CliError(str(exc)) from None
+    tables = [read_table(p) for p in args.csvs]  # PlotInputError names its parameter: cli.main
+    data = overlay(tables, args.label or default_labels(list(args.csvs)), x=args.x, y=ys,
+                   logx=args.logx, logy=args.logy)
     plot_overlay(data, out)
     n = sum(len(p.series) for p in data.panels)
     print(f"saq plot: wrote {out} ({data.kind}: {', '.join(p.column for p in data.panels)} vs {data.x}; "
