@@ -90,7 +90,9 @@ def write_results(name: str, data: dict, *, script: str, args: Sequence[str] | N
         script_rel = path.relative_to(ROOT).as_posix()
     except ValueError:
         script_rel = path.as_posix()
-    status = _git("status", "--porcelain", "--untracked-files=no")
+    # Uncommitted changes to anything but the results files themselves (a run of several
+    # benchmarks rewrites them one after the other; that is not a change to what is timed).
+    status = _git("status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)benchmarks/results")
     record = {
         "script": script_rel,
         "date": _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z"),
