@@ -74,6 +74,7 @@ from std_msgs.msg import Float64MultiArray
 
 from saq_plant.model.params import DEFAULT_PRESET
 from saq_plant.shared.cdr import read_joint_state_position
+from saq_plant.shared.parameters import defaults, with_defaults
 from saq_plant.shared.protocol import (MEASUREMENT_FROM_REST, MODE_OF_SETTING, NO_SWITCH,
                                 PLANT_MEASUREMENT_NAMES, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS, DamperMode)
 from saq_plant.shared.ros_support import command_layout, declare_and_read, lockstep_qos, raw_sender, run_node
@@ -92,6 +93,9 @@ __all__ = ["ControllerConfig", "ControllerCore", "ControllerNode", "CONTROLLER_P
 _NAN = float("nan")
 RCLError = _rclpy.RCLError
 
+#: The controller node's ROS parameters (``saq_plant.shared.parameters``; the law's gains are
+#: declared after the law is read, ``law_parameters``): declared from this table, and
+#: ``ControllerConfig`` takes its defaults from it.
 CONTROLLER_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | None]] = {
     "law": (str, "passive", f"SA law: {', '.join(LAWS)} (saq laws lists each with its gains)", None),
     "preset": (str, DEFAULT_PRESET, "parameter set whose m1 and w1 scale the gains (c = 2 zeta w1 m1)", None),
@@ -110,6 +114,7 @@ CONTROLLER_PARAMETERS: dict[str, tuple[type, Any, str, tuple[float, float] | Non
                       "force laws hold F* of mid-period; 'sampled': plain zero-order hold; '' = the preset's "
                       "hardware (sampled with the rig's 180 ms damper)", None),
 }
+_DEFAULTS = defaults(CONTROLLER_PARAMETERS)
 
 
 def law_parameters(law: type[Law]) -> dict[str, tuple[type, Any, str, tuple[float, float] | None]]:
@@ -124,39 +129,40 @@ class ControllerConfig:
     law: Law
     law_name: str
     table_dampers: bool = False
-    input_filter_hz: float = 0.0
-    v1_leak_hz: float = 0.0
-    switch_timing: str = "predicted"
+    input_filter_hz: float = _DEFAULTS["input_filter_hz"]
+    v1_leak_hz: float = _DEFAULTS["v1_leak_hz"]
+    switch_timing: str = "predicted"  # resolved: the parameter's '' means the preset's hardware
     m1_kg: float = 0.0  # sprung mass: force steps -> x1'' steps (predicted timing, accelerometer x1')
     m2_kg: float = 0.0  # unsprung mass: force steps -> steps of vr' (likewise)
-    v1_source: str = "state"
+    v1_source: str = "state"  # resolved likewise
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> "ControllerConfig":
-        """From ROS parameter values (or any mapping: missing keys take the defaults);
-        the law's gains under their registry names."""
+        """From ROS parameter values (or any mapping: missing keys take their defaults from
+        ``CONTROLLER_PARAMETERS``); the law's gains under their registry names."""
         from saq_plant.model.params import ParameterError, V1_SOURCES, SWITCH_TIMINGS, hardware_profile, preset
 
-        name = str(values.get("preset", DEFAULT_PRESET))
+        values = with_defaults(CONTROLLER_PARAMETERS, values)  # the gains given stay as they are
+        name = str(values["preset"])
         base = preset(name)  # ParameterError naming ``preset`` if unknown
-        m1 = float(values.get("m1_kg", 0.0)) or base.m1_kg
-        k1 = float(values.get("k1_N_m", 0.0)) or base.k1_N_m
-        m2 = float(values.get("m2_kg", 0.0)) or base.m2_kg
-        k2 = float(values.get("k2_N_m", 0.0)) or base.k2_N_m
-        law_cls = law_class(str(values.get("law", "passive")))
+        m1 = float(values["m1_kg"]) or base.m1_kg
+        k1 = float(values["k1_N_m"]) or base.k1_N_m
+        m2 = float(values["m2_kg"]) or base.m2_kg
+        k2 = float(values["k2_N_m"]) or base.k2_N_m
+        law_cls = law_class(str(values["law"]))
         law_cls.require_graph()
         gains = {g.name: values[g.name] for g in law_cls.gain_schema if g.name in values}
-        choice = LawChoice.of(law_cls.name, gains, str(values.get("damper", "")), float(values.get("capacity", 1.0)))
+        choice = LawChoice.of(law_cls.name, gains, str(values["damper"]), float(values["capacity"]))
         law = choice.build(dataclasses.replace(base, m1_kg=m1, k1_N_m=k1, m2_kg=m2, k2_N_m=k2))
         hardware = hardware_profile(name)
-        timing = str(values.get("switch_timing", "")) or hardware.switch_timing
+        timing = str(values["switch_timing"]) or hardware.switch_timing
         if timing not in SWITCH_TIMINGS:
             raise ParameterError(f"switch_timing: must be one of {', '.join(SWITCH_TIMINGS)} (got {timing!r})")
-        source = str(values.get("v1_source", "")) or hardware.v1_source
+        source = str(values["v1_source"]) or hardware.v1_source
         if source not in V1_SOURCES:
             raise ParameterError(f"v1_source: must be one of {', '.join(V1_SOURCES)} (got {source!r})")
-        return cls(law, law_cls.name, bool(choice.damper), float(values.get("input_filter_hz", 0.0)),
-                   float(values.get("v1_leak_hz", 0.0)), timing, m1, m2, source)
+        return cls(law, law_cls.name, bool(choice.damper), float(values["input_filter_hz"]),
+                   float(values["v1_leak_hz"]), timing, m1, m2, source)
 
 
 class _LowPass:
