@@ -90,6 +90,7 @@ def throughput(a: argparse.Namespace) -> int:
         print(f"  ceiling, 2 processes {cell('ceiling')}   bare rclpy ping-pong (x 1000 round trips/s), no physics, "
               "law or recorder: the most any multi-process lockstep at 1 kHz can reach here")
     from results import write_results
+    from saq_plant.shared.protocol import CONTROL_RATE_HZ
 
     labels = {"ideal": "ideal engine, periods' sim s per wall s", "one": "graph, 1 process, bag recorded",
               "one_nobag": "graph, 1 process, no bag", "three": "graph, 3 processes, bag recorded",
@@ -97,7 +98,8 @@ def throughput(a: argparse.Namespace) -> int:
     cases = [{"case": labels[k], "best": round(max(v), 3), "runs": [round(x, 3) for x in v]}
              for k, v in runs.items() if [x for x in v if math.isfinite(x)]]
     profile = Path(os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE", "")).name or None
-    write_results("bench_graph", {"law": a.law, "omega_rad_s": a.omega, "windows": a.windows, "control_rate_hz": 1000,
+    write_results("bench_graph", {"law": a.law, "omega_rad_s": a.omega, "windows": a.windows,
+                                  "control_rate_hz": CONTROL_RATE_HZ,
                                   "publish_every": a.publish_every, "repeat": a.repeat, "dds_profile": profile,
                                   "sim_s_per_wall_s": cases, "one_process_startup_s": round(startup, 3)},
                   script=__file__)

@@ -75,10 +75,9 @@ from std_msgs.msg import Float64MultiArray
 from saq_plant.model.params import DEFAULT_PRESET
 from saq_plant.shared.cdr import read_joint_state_position
 from saq_plant.shared.parameters import defaults, with_defaults
-from saq_plant.shared.protocol import (MEASUREMENT_FROM_REST, MODE_OF_SETTING, NO_SWITCH,
-                                PLANT_MEASUREMENT_NAMES, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS, DamperMode)
+from saq_plant.shared.protocol import (MEASUREMENT_FROM_REST, MODE_OF_SETTING, NO_SWITCH, PLANT_MEASUREMENT_NAMES,
+                                       SWITCH_SUBSTEPS, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS, DamperMode)
 from saq_plant.shared.ros_support import command_layout, declare_and_read, lockstep_qos, raw_sender, run_node
-from saq_plant.shared.protocol import SWITCH_SUBSTEPS
 
 from saq_controller.laws import LAWS, Law, LawChoice, law_class
 

@@ -19,9 +19,9 @@ from saq_plant.model.params import DEFAULT_PRESET, PRESETS, ParameterError, Quar
 from saq_plant.model.peaks import hermite_peaks, peak_forms
 from saq_plant.model.stepper import FAILSAFE_KINDS, DamperCommand, PlantStepper
 from saq_plant.shared.parameters import defaults, with_defaults
-from saq_plant.shared.protocol import (CONTROL_PERIOD_S, CONTROL_RATE_HZ, TOPIC_CLOCK, TOPIC_DIAGNOSTICS, TOPIC_IMU,
-                                       TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS)
-from saq_plant.shared.protocol import SETTING_OF_MODE, SWITCH_SUBSTEPS, DamperCmd, DamperMode, RoadExcitation, decode_damper_cmd
+from saq_plant.shared.protocol import (CONTROL_PERIOD_S, CONTROL_RATE_HZ, SETTING_OF_MODE, SWITCH_SUBSTEPS, TOPIC_CLOCK,
+                                       TOPIC_DIAGNOSTICS, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS,
+                                       TOPIC_PERIOD_PEAKS, DamperCmd, DamperMode, RoadExcitation, decode_damper_cmd)
 
 __all__ = [
     "PLANT_PARAMETERS",
@@ -236,7 +236,7 @@ class Actuator:
 
     def serve(self, cmd: DamperCommand) -> DamperCommand:
         if cmd.spec.instant or self.switch_steps == 0 or self.current is None:
-            if self.current is not None and _setting_key(self.current) != _setting_key(cmd):
+            if self.current is not None and self.current.setting_key() != cmd.setting_key():
                 self.switches += 1
             self.current = cmd
             self._moving_to = None
@@ -247,16 +247,12 @@ class Actuator:
                 self.current = self._moving_to
                 self._moving_to = None
                 self.switches += 1
-        if self._moving_to is None and _setting_key(cmd) != _setting_key(self.current):
+        if self._moving_to is None and cmd.setting_key() != self.current.setting_key():
             self._moving_to = cmd
             self._remaining = self.switch_steps
         elif self._moving_to is not None:
-            self._moving_to = cmd if _setting_key(cmd) != _setting_key(self.current) else self._moving_to
+            self._moving_to = cmd if cmd.setting_key() != self.current.setting_key() else self._moving_to
         return self.current
-
-
-def _setting_key(cmd: DamperCommand) -> tuple[Any, ...]:
-    return cmd.spec.setting_key(cmd)
 
 
 @dataclass(frozen=True)
@@ -509,7 +505,7 @@ class PlantCore:
         q = 0
         if switch is not None and self.actuator.switch_steps == 0 and realised is cmd:
             q = int(round(switch[0] / self.config.control_period_s * SWITCH_SUBSTEPS))
-            if not 0 < q < SWITCH_SUBSTEPS or _setting_key(switch[1]) == _setting_key(cmd):
+            if not 0 < q < SWITCH_SUBSTEPS or switch[1].setting_key() == cmd.setting_key():
                 q = 0
         if q:
             y, force, acc, peaks = self._split_step(realised, switch[1], q)  # type: ignore[index]

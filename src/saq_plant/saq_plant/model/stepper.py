@@ -36,8 +36,7 @@ from saq_plant.model.engine import C, NSTATE, ONE, S, U, U2, V1, DeviceKind, Qua
 from saq_plant.model.params import QuarterCarParams
 from saq_plant.model.signals import condition_on
 
-__all__ = ["DamperCommand", "PlantStepper", "StepOutput", "FAILSAFE_KINDS", "CommandKind", "COMMAND_KINDS",
-           "command_kind"]
+__all__ = ["DamperCommand", "PlantStepper", "StepOutput", "FAILSAFE_KINDS", "CommandKind", "COMMAND_KINDS"]
 
 FAILSAFE_KINDS = ("soft", "normal", "firm", "passive")
 
@@ -67,6 +66,10 @@ class DamperCommand:
     def spec(self) -> "CommandKind":
         """The command kind's behaviour (``COMMAND_KINDS``)."""
         return COMMAND_KINDS[self.kind]
+
+    def setting_key(self) -> tuple[Any, ...]:
+        """What the actuator counts as one setting (``CommandKind.setting_key``)."""
+        return COMMAND_KINDS[self.kind].setting_key(self)
 
 
 @dataclass(frozen=True)
@@ -149,8 +152,8 @@ class CommandKind:
     device realises it (``device_key``, ``device``), what it holds in the state's ``u`` and
     ``u2`` (``held``), whether the actuator serves it at once (``instant``: a force is
     set by the valve's current, with no shutter to move) and which commands the
-    actuator counts as the same setting (``setting_key``).  A new kind is one subclass
-    registered in ``COMMAND_KINDS``."""
+    actuator counts as the same setting (``setting_key``).  A new kind is one subclass,
+    added to the kinds ``COMMAND_KINDS`` is built from."""
 
     name: ClassVar[str] = ""
     instant: ClassVar[bool] = False
@@ -252,14 +255,6 @@ class ActiveCommand(CommandKind):
 #: Every command kind by name (``DamperCommand.kind``).
 COMMAND_KINDS: Mapping[str, CommandKind] = MappingProxyType(
     {k.name: k for k in (ViscousCommand(), SettingCommand(), ForceCommand(), ForcePairCommand(), ActiveCommand())})
-
-
-def command_kind(name: str) -> CommandKind:
-    """The command kind ``name``; ``ValueError`` naming the known ones otherwise."""
-    try:
-        return COMMAND_KINDS[name]
-    except KeyError:
-        raise ValueError(f"command kind must be one of {tuple(COMMAND_KINDS)} (got {name!r})") from None
 
 
 @dataclass(frozen=True)

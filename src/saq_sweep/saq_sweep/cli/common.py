@@ -21,7 +21,8 @@ from saq_plant.shared.protocol import CONTROL_RATE_HZ
 
 __all__ = [
     "CliError", "Parser", "omega_spec", "nonneg", "positive", "capacity", "check_out",
-    "add_law_options", "law_choice", "require_graph_law", "add_car_options", "resolve_params", "add_graph_options", "graph_options", "graph_settings",
+    "add_law_options", "law_choice", "require_graph_law", "add_car_options", "resolve_params", "add_graph_options",
+    "graph_options", "graph_settings", "flag_of", "user_message",
     "add_bag_compression_option", "add_recording_options", "recording_setup",
     "versions", "DAMPER_SETTINGS",
 ]

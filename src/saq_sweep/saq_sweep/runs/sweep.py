@@ -22,11 +22,10 @@ from saq_plant.model.params import QuarterCarParams
 from saq_plant.shared.errors import RequestError
 
 __all__ = ["RequestError", "GraphSettings", "SweepRequest", "SweepRun", "run_sweep", "history_csv",
-           "law_stage_record", "subharmonic_record", "ENGINES", "ZERO_FINDERS", "SWEEP_STARTS"]
+           "law_stage_record", "subharmonic_record", "ENGINES"]
 
+#: What a job runs on: the exact engine in this process, or the node graph.
 ENGINES = ("ideal", "graph")
-ZERO_FINDERS = ("exact", "secant", "none")
-SWEEP_STARTS = ("rest", "up", "down")
 
 
 @dataclass(frozen=True)
@@ -90,6 +89,7 @@ class SweepRequest:
         """Every rule of the request, before anything runs; returns the law built for the
         car.  ``RequestError`` naming the field that breaks one."""
         from saq_plant.model.signals import friction_refusal
+        from saq_plant.model.steady import SWEEP_STARTS
 
         if self.engine not in ENGINES:
             raise RequestError(f"must be one of {', '.join(ENGINES)} (got {self.engine!r})", parameter="engine")
