@@ -169,3 +169,27 @@ def test_forget_signs_steps_like_a_fresh_stepper() -> None:
     np.testing.assert_array_equal(a.y, b.y)
     assert (a.damper_force_N, a.x1ddot_m_s2, a.locked) == (b.damper_force_N, b.x1ddot_m_s2, b.locked)
     assert PlantStepper.device_key(cmd) == ("force", -1.0)
+
+
+
+def test_a_damper_break_on_a_factor_surface_is_that_surface() -> None:
+    """Type 4 with Table A.4 dampers: the damper's break at vr = 0 lies on the law's factor
+    vr, so it is read from that factor's sign instead of being a second guard -- with two,
+    a crossing could switch one of them only and keep the other stroke's coefficient for
+    the rest of the step (found by ``tests/test_reference_friction.py``, which checks the
+    motion).  The breaks at -vb_comp and vb_ext stay surfaces of their own."""
+    from saq_plant.model.dampers import damper_model
+    from saq_plant.model.engine import NSTATE, ONE, QuarterCarSystem
+
+    p = preset("rig")
+    firm, soft = damper_model("firm"), damper_model("soft")
+    law = make_law("type4", omega1_rad_s=p.omega1_rad_s, m1_kg=p.m1_kg, dampers={"damper_on": firm, "damper_off": soft})
+    system = QuarterCarSystem(p, law, 8.0, 6.35e-3)
+    ch = system.law_channel
+    assert 0.0 in ch.breakpoints and len(ch.surfaces) == len(law.factors) + len(ch.breakpoints) - 1
+    assert ch.break_sign_index[ch.breakpoints.index(0.0)] == law.factors.index("vr")
+    for vr, damper in ((0.01, soft), (-0.01, firm), (0.3, soft), (-0.3, firm)):  # z > 0: "on" where vr < 0
+        y = np.zeros(NSTATE)
+        y[X1], y[V1], y[ONE] = 1e-3, vr, 1.0
+        signs = system.channel_signs(system.initial_signs(y), 0)
+        assert float(ch.force_form(signs) @ y) == pytest.approx(damper.force(vr), rel=1e-14), (vr, signs)

@@ -55,7 +55,19 @@ class LawChannel(Channel):
                 breaks.update(spec.damper.breakpoints_m_s())
         self.breakpoints = sorted(breaks)
         vr = signal_forms["vr"]
-        self.break_forms = [vr - b * unit_vector(ONE) for b in self.breakpoints]
+        # A break on a surface a factor already has (vr = 0 under type 4's factor vr) is
+        # read from that factor's sign, not guarded twice: two guards on one surface may be
+        # crossed one at a time, and the stroke's coefficient then lags the stroke.
+        self.break_sign_index: list[int] = []  # per breakpoint: its sign's index in the channel's signs
+        self.break_forms: list[np.ndarray] = []
+        for b in self.breakpoints:
+            form = vr - b * unit_vector(ONE)
+            same = [i for i, f in enumerate(self.factor_forms) if np.array_equal(f, form)]
+            if same:
+                self.break_sign_index.append(same[0])
+            else:
+                self.break_sign_index.append(self.n_factors + len(self.break_forms))
+                self.break_forms.append(form)
         self.surfaces = self.factor_forms + self.break_forms
         self._cache: dict[tuple[int, ...], np.ndarray] = {}
 
@@ -67,16 +79,25 @@ class LawChannel(Channel):
         for name, coeff in spec.linear.items():
             form += coeff * self.signal_forms[name]
         if spec.damper is not None:
-            v_signs = signs[self.n_factors :]
-            # Region among this damper's own breakpoints, from the global break signs.
+            # Region among this damper's own breakpoints, from the channel's break signs.
             own = spec.damper.breakpoints_m_s()
             region = 0
-            for b, s in zip(self.breakpoints, v_signs):
-                if b in own and s > 0:
+            for b, k in zip(self.breakpoints, self.break_sign_index):
+                if b in own and signs[k] > 0:
                     region += 1
             slope, intercept = spec.damper.piece(region)
             form += slope * self.signal_forms["vr"] + intercept * unit_vector(ONE)
         return form
+
+    def region_signs(self) -> list[tuple[int, ...]]:
+        """One sign pattern per velocity region of the breakpoints (factors otherwise +)."""
+        out = []
+        for r in range(len(self.breakpoints) + 1):
+            signs = [1] * self.n_factors + [-1] * len(self.break_forms)
+            for k, index in enumerate(self.break_sign_index):
+                signs[index] = 1 if k < r else -1
+            out.append(tuple(signs))
+        return out
 
     def force_form(self, signs: Sequence[int]) -> np.ndarray:
         key = tuple(signs)

@@ -183,20 +183,12 @@ class QuarterCarSystem:
         ch = self.law_channel
         worst = np.zeros(NSTATE)
         for spec in ch.stage_specs.values():
-            for signs in self._all_break_regions():
+            for signs in ch.region_signs():
                 form = ch._spec_form(spec, signs)
                 if np.abs(form[:4]).sum() > np.abs(worst[:4]).sum():
                     worst = form
         M += np.outer(ch.beta, worst)
         return M
-
-    def _all_break_regions(self) -> list[tuple[int, ...]]:
-        ch = self.law_channel
-        nb = len(ch.breakpoints)
-        out = []
-        for r in range(nb + 1):
-            out.append(tuple([1] * ch.n_factors + [1] * r + [-1] * (nb - r)))
-        return out
 
     def channel_signs(self, signs: Sequence[int], ci: int) -> tuple[int, ...]:
         """The part of ``signs`` that belongs to channel ``ci``'s surfaces."""
