@@ -4,6 +4,14 @@ At import time (before any test imports rclpy) this points Fast DDS at the proje
 default loopback-only profile (``saq_sweep.dds``: shared memory for data, UDPv4 on
 127.0.0.1 for discovery) and picks a per-run ROS_DOMAIN_ID, unless the caller (e.g.
 scripts/test.sh) already set them.
+
+Under CI (``CI=true`` in the environment, as CI services set it) a skipped test is a
+failure: the suite has no legitimate skip, only ones for something missing (rclpy,
+``pytest.importorskip``; a console script not installed), and a CI run that skipped the
+graph tests must not pass.  A test's skip (in setup or call) is reported as a failure
+naming the skip's reason; a module skipped while collected (a module-level
+``importorskip``) is collected as one failing item, ``<module>::skipped_while_collected``,
+so the rest of the suite still runs.  Without ``CI=true`` skips stay skips.
 """
 import os
 from pathlib import Path
@@ -26,6 +34,58 @@ XDIST_DOMAIN_STRIDE = 101
 if os.environ.get('PYTEST_XDIST_WORKER', '').startswith('gw'):
     _worker = int(os.environ['PYTEST_XDIST_WORKER'][2:])
     os.environ['ROS_DOMAIN_ID'] = str((int(os.environ['ROS_DOMAIN_ID']) + XDIST_DOMAIN_STRIDE * _worker) % 233)
+
+
+#: ``CI=true``: skips fail the run (see the module docstring).
+CI = os.environ.get('CI', '').strip().lower() == 'true'
+
+
+def _ci_skip_message(reason: str) -> str:
+    return (f"CI=true: a skip fails under CI (every test must run there), and this one was skipped: {reason} "
+            "-- install what it names (scripts/setup_env.sh installs rclpy and the console scripts)")
+
+
+def _skip_reason(longrepr) -> str:
+    if isinstance(longrepr, tuple) and len(longrepr) == 3:  # (path, line, "Skipped: reason")
+        return str(longrepr[2]).removeprefix('Skipped: ')
+    return str(longrepr)
+
+
+class _SkippedWhileCollected(pytest.Item):
+    """Stands, under CI, for a module that skipped itself while collected; fails when run."""
+
+    def __init__(self, *, reason: str, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.reason = reason
+
+    def runtest(self) -> None:
+        pytest.fail(_ci_skip_message(f"{self.parent.nodeid} (the whole module): {self.reason}"), pytrace=False)
+
+    def reportinfo(self):
+        return self.path, None, f"{self.parent.nodeid}: skipped while collected"
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_make_collect_report(collector):
+    report = yield
+    if CI and report.skipped and isinstance(collector, pytest.Module):
+        item = _SkippedWhileCollected.from_parent(collector, name='skipped_while_collected',
+                                                  reason=_skip_reason(report.longrepr))
+        report = pytest.CollectReport(report.nodeid, 'passed', None, [item], report.sections)
+    return report
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item, call):
+    report = yield
+    if CI and report.skipped and not hasattr(report, 'wasxfail'):  # an xfail is reported as skipped
+        report.outcome = 'failed'
+        report.longrepr = _ci_skip_message(_skip_reason(report.longrepr))
+    return report
+
+
+def pytest_report_header(config):
+    return 'CI=true: a skipped test fails the run' if CI else None
 
 
 def pytest_configure(config) -> None:

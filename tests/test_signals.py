@@ -57,14 +57,18 @@ def test_one_process_graph_stops_quietly_and_finalizes_its_bag(tmp_path, signum)
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=node_env(int(os.environ["ROS_DOMAIN_ID"])), start_new_session=True,
                             preexec_fn=interruptible)
+    csv = out / "transmissibility.csv"
+
+    def recording() -> bool:  # recording has begun once the first frequency's row is on disk
+        return csv.exists() and len(csv.read_text().splitlines()) >= 2
+
     try:
         deadline = time.monotonic() + 120
-        # recording has begun once the first frequency's row is on disk
-        while time.monotonic() < deadline and proc.poll() is None and not (
-                (out / "transmissibility.csv").exists()
-                and len((out / "transmissibility.csv").read_text().splitlines()) >= 2):
+        while time.monotonic() < deadline and proc.poll() is None and not recording():
             time.sleep(0.05)
-        assert proc.poll() is None
+        # the stop must land while the sweep records: still running, a frequency's row written
+        assert proc.poll() is None, f"saq sweep exited ({proc.returncode}) before it was signalled"
+        assert recording(), f"no frequency row in {csv} within 120 s: the signal would not test a recording sweep"
         proc.send_signal(signum)
         text, _ = proc.communicate(timeout=60)
     finally:
