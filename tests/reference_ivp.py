@@ -10,7 +10,14 @@ the new stage (a stage is the sign pattern of the factors).  A continuous law (t
 1, 3, groundhook, hybrid) locks the masses together at vr = 0 (§2.5) while the holding
 force F_h = -(K1 z + m1 v') with v' = K2 (x3 - x2) / (m1 + m2) (Eq. 2.16) lies between
 the law's forces just above and just below vr = 0 (for type 1: between 0 and c x1');
-the locked system is integrated until F_h reaches either end.  Periods are
+the locked system is integrated until F_h reaches either end.  The on-off laws of
+Eq. 2.10 (types 2 and 2*) switch their force across x1' = 0, where it does not vanish:
+where the flows on both sides push the state into the surface they slide on it, by
+Filippov's construction (the convex combination of the two flows that keeps x1' = 0;
+leaves where either side's x1'' turns outwards) -- the motion SAQ's engine reports above
+11.5 rad/s.  The laws with a continuous force (ADD, SH-ADD, PDD, clipped and active
+LQR) take their force from ``tests/reference_valves.py``, written from their papers,
+and restart at its kinks.  Periods are
 integrated until the state at two successive period boundaries agrees (``tol``,
 relative to A and A w -- ``Reference.steady``): what a competent solve_ivp user
 would test; the peaks (§3.2: max|x1''|, max|x1 - x2|, max|x2 - x3|) are computed once, on
@@ -20,9 +27,8 @@ of the state's scale, A and A w); ``benchmarks/bench_sweep.py`` times this refer
 against ``saq sweep`` and chooses its rtol for the 1e-6 acceptance test.
 
 A frequency that does not settle within ``max_periods``, or whose period needs more
-than ``max_events`` restarts (an on-off law sliding on a switching surface -- type 2 on
-x1' = 0 -- restarts without end: this reference has no sliding mode), is reported with
-``settled = False`` and NaN transmissibilities and the reason, not raised.
+than ``max_events`` restarts (a chattering orbit), is reported with ``settled = False``
+and NaN transmissibilities and the reason, not raised.
 """
 
 from __future__ import annotations
@@ -34,10 +40,14 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
+from reference_valves import VALVE_LAWS, ValveLaw
+
 LAW_FACTORS = {"passive": (), "type1": ("v1", "vr"), "type2star": ("v1", "vr"), "type2": ("v1", "vr"), "type3": ("z", "vr"),
                "type4": ("z", "vr"), "groundhook": ("v2", "vr"), "hybrid": ("v1", "v2", "vr")}
 LAW_SIGN = {"type1": 1.0, "type2star": 1.0, "type2": 1.0, "type3": -1.0, "type4": -1.0, "groundhook": -1.0}
 CONTINUOUS = {"type1", "type3", "groundhook", "hybrid"}
+#: The on-off laws whose force jumps across x1' = 0 (Eq. 2.10): Filippov sliding there.
+SLIDES_ON_V1 = {"type2", "type2star"}
 
 
 #: DOP853's relative tolerance unless told otherwise (the tests' tight default).
@@ -49,7 +59,8 @@ DEFAULT_MAX_EVENTS = 400
 
 #: The law registry's SI gain fields under this reference's names.
 GAIN_NAMES = {"c_Ns_m": "c", "c0_Ns_m": "c0", "alpha_k1_N_m": "alpha_k1", "c_on_Ns_m": "c_on",
-              "c_off_Ns_m": "c_off", "blend": "blend"}
+              "c_off_Ns_m": "c_off", "blend": "blend", "c_max_Ns_m": "c_max", "c_min_Ns_m": "c_min",
+              "alpha_rad_s": "alpha", "rho_z": "rho_z", "rho_t": "rho_t", "rho_f": "rho_f"}
 
 
 def si_gains(law: object) -> dict[str, float]:
@@ -65,6 +76,8 @@ class Result:
     periods: int
     settled: bool = True
     reason: str = ""
+    #: The kinds of motion of the final period's segments ("free", "locked", "sliding").
+    kinds: frozenset[str] = frozenset()
 
 
 class Reference:
@@ -78,16 +91,27 @@ class Reference:
         self.rtol = rtol
         self.atol = 1e-3 * rtol * amp * np.array([1.0, omega, 1.0, omega])
         self.max_events = max_events
+        self.valve = (ValveLaw(law, gains, m1, m2, k1, k2, lambda t: amp * np.sin(omega * t))
+                      if law in VALVE_LAWS else None)
 
     # -- the law ---------------------------------------------------------------------
     def factor(self, name: str, y: np.ndarray) -> float:
         return {"v1": y[1], "v2": y[3], "z": y[0] - y[2], "vr": y[1] - y[3]}[name]
 
-    def signs(self, y: np.ndarray) -> tuple[int, ...]:
-        return tuple(1 if self.factor(f, y) > 0.0 else -1 for f in LAW_FACTORS[self.law])
+    def factor_values(self, t: float, y: np.ndarray) -> list[float]:
+        """The switching factors (for a continuous-force law: its kink functions)."""
+        if self.valve is not None:
+            return self.valve.kink_functions(t, y)
+        return [self.factor(f, y) for f in LAW_FACTORS[self.law]]
 
-    def force(self, y: np.ndarray, stage: tuple[int, ...]) -> float:
-        """F_d in the stage whose factors have the signs ``stage``."""
+    def signs(self, t: float, y: np.ndarray) -> tuple[int, ...]:
+        return tuple(1 if v > 0.0 else -1 for v in self.factor_values(t, y))
+
+    def force(self, t, y: np.ndarray, stage: tuple[int, ...]):
+        """F_d in the stage whose factors have the signs ``stage`` (vectorised over
+        columns of ``y``, ``t`` alike, for the peaks)."""
+        if self.valve is not None:
+            return self.valve.force(t, y)
         vr = y[1] - y[3]
         if self.law == "passive":
             return self.g["c"] * vr
@@ -114,7 +138,7 @@ class Reference:
     def rhs(self, t: float, y: np.ndarray, stage: tuple[int, ...]) -> np.ndarray:
         z = y[0] - y[2]
         x3 = self.a * math.sin(self.w * t)
-        f = self.force(y, stage)
+        f = self.force(t, y, stage)
         return np.array([y[1], (-self.k1 * z - f) / self.m1, y[3],
                          (self.k1 * z - self.k2 * (y[2] - x3) + f) / self.m2])
 
@@ -128,15 +152,41 @@ class Reference:
         v = self.locked_accel(t, y)
         return np.array([y[1], v, y[3], v])
 
-    def side_forces(self, y: np.ndarray) -> tuple[float, float]:
+    def side_forces(self, t: float, y: np.ndarray) -> tuple[float, float]:
         """The forces just above and just below vr = 0 (the other factors' signs as at y)."""
-        base = self.signs(y)[:-1]  # vr is the last factor of every continuous law here
-        return self.force(y, base + (1,)), self.force(y, base + (-1,))
+        base = self.signs(t, y)[:-1]  # vr is the last factor of every continuous law here
+        return self.force(t, y, base + (1,)), self.force(t, y, base + (-1,))
 
     def lock_holds(self, t: float, y: np.ndarray) -> bool:
         h = self.holding(t, y)
-        fp, fm = self.side_forces(y)
+        fp, fm = self.side_forces(t, y)
         return min(fp, fm) <= h <= max(fp, fm)
+
+    # -- Filippov sliding on x1' = 0 (types 2 and 2*) -----------------------------------
+    def side_stages(self, y: np.ndarray) -> tuple[tuple[int, int], tuple[int, int]]:
+        """The stages on the x1' > 0 and the x1' < 0 side (factors (x1', vr))."""
+        s_vr = 1 if y[1] - y[3] > 0.0 else -1
+        return (1, s_vr), (-1, s_vr)
+
+    def side_accels(self, t: float, y: np.ndarray) -> tuple[float, float]:
+        """x1'' under the flow of either side of x1' = 0."""
+        plus, minus = self.side_stages(y)
+        return float(self.rhs(t, y, plus)[1]), float(self.rhs(t, y, minus)[1])
+
+    def rhs_sliding(self, t: float, y: np.ndarray) -> np.ndarray:
+        """Filippov's flow on x1' = 0: lam f+ + (1 - lam) f- with lam chosen so that
+        x1'' = 0 (both flows differ in the damper force only)."""
+        plus, minus = self.side_stages(y)
+        a_plus, a_minus = self.side_accels(t, y)
+        lam = a_minus / (a_minus - a_plus)
+        f = lam * self.force(t, y, plus) + (1.0 - lam) * self.force(t, y, minus)
+        x3 = self.a * math.sin(self.w * t)
+        return np.array([0.0, 0.0, y[3], (self.k1 * (y[0] - y[2]) - self.k2 * (y[2] - x3) + f) / self.m2])
+
+    def slides(self, t: float, y: np.ndarray) -> bool:
+        """Both sides' flows push into x1' = 0."""
+        a_plus, a_minus = self.side_accels(t, y)
+        return a_plus < 0.0 < a_minus
 
     # -- one period --------------------------------------------------------------------
     def period(self, t0: float, y0: np.ndarray, state: tuple[str, tuple[int, ...]]) -> tuple[np.ndarray, tuple, list]:
@@ -149,19 +199,25 @@ class Reference:
                 raise _TooManyEvents(f"more than {self.max_events} restarts in one period at t = {t:.6g} s")
             if kind == "locked":
                 def ev_plus(tt, yy):
-                    return self.holding(tt, yy) - self.side_forces(yy)[0]
+                    return self.holding(tt, yy) - self.side_forces(tt, yy)[0]
 
                 def ev_minus(tt, yy):
-                    return self.holding(tt, yy) - self.side_forces(yy)[1]
+                    return self.holding(tt, yy) - self.side_forces(tt, yy)[1]
 
                 for e in (ev_plus, ev_minus):
                     e.terminal = True
                 sol = solve_ivp(self.rhs_locked, (t, t_end), y, events=(ev_plus, ev_minus), **opts)
+            elif kind == "sliding":
+                evs = [lambda tt, yy: self.side_accels(tt, yy)[0], lambda tt, yy: self.side_accels(tt, yy)[1],
+                       lambda tt, yy: yy[1] - yy[3]]  # either side turns outwards; vr changes the stages
+                for e in evs:
+                    e.terminal = True
+                sol = solve_ivp(self.rhs_sliding, (t, t_end), y, events=evs, **opts)
             else:
                 evs = []
-                for name in LAW_FACTORS[self.law]:
-                    def ev(tt, yy, name=name):
-                        return self.factor(name, yy)
+                for k in range(len(self.factor_values(t, y))):
+                    def ev(tt, yy, k=k):
+                        return self.factor_values(tt, yy)[k]
 
                     ev.terminal = True
                     evs.append(ev)
@@ -169,36 +225,49 @@ class Reference:
             segs.append((kind, on, sol.sol, t, sol.t[-1]))
             t_new, y_new = sol.t[-1], sol.y[:, -1].copy()
             if sol.status == 1 and t_new < t_end:
-                if t_new - t < 1e-13 and kind != "locked":
+                if t_new - t < 1e-13 and kind == "free":
                     # re-triggered at the start: step over the surface with the old stage
                     sol = solve_ivp(lambda tt, yy: self.rhs(tt, yy, on), (t, min(t + 1e-9, t_end)), y, **opts)
                     t_new, y_new = sol.t[-1], sol.y[:, -1].copy()
-                kind, on = self.after_event(t_new, y_new, kind, on)
+                kind, on = self.after_event(t_new, y_new, kind, on, sol)
                 if kind == "locked":
                     y_new[3] = y_new[1]  # exactly together
+                elif kind == "sliding":
+                    y_new[1] = 0.0  # exactly on the surface
             t, y = t_new, y_new
         return y, (kind, on), segs
 
-    def after_event(self, t: float, y: np.ndarray, kind: str, stage: tuple[int, ...]) -> tuple[str, tuple[int, ...]]:
+    def after_event(self, t: float, y: np.ndarray, kind: str, stage: tuple[int, ...],
+                    sol) -> tuple[str, tuple[int, ...]]:
         if kind == "locked":
             return "free", self.stage_just_after(t, y)
+        if kind == "sliding":
+            fired = [len(e) > 0 for e in sol.t_events]
+            if fired[2]:  # vr = 0 on the surface: the side stages change, the sliding goes on
+                return ("sliding", stage) if self.slides(t, y) else ("free", self.stage_just_after(t, y))
+            plus, minus = self.side_stages(y)
+            return "free", plus if fired[0] else minus  # leaves to the side whose flow turned outwards
         vr = y[1] - y[3]
         if self.law in CONTINUOUS and abs(vr) < 1e-10 * max(1.0, abs(y[1])) and self.lock_holds(t, y):
             return "locked", stage
+        if self.law in SLIDES_ON_V1 and abs(y[1]) < 1e-10 * self.a * self.w and self.slides(t, y):
+            return "sliding", stage
         return "free", self.stage_just_after(t, y)
 
     def stage_just_after(self, t: float, y: np.ndarray) -> tuple[int, ...]:
         """The stage an instant after ``t``: a stage whose own flow keeps it (factors at
         zero move with their rate)."""
         h = 1e-9 * self.T
+        if self.valve is not None:  # the force does not depend on the stage
+            return self.signs(t + h, y + h * self.rhs(t, y, ()))
         n = len(LAW_FACTORS[self.law])
         stages = [()]
         for _ in range(n):
             stages = [st + (s,) for st in stages for s in (1, -1)]
-        for stage in [self.signs(y)] + stages:
-            if self.signs(y + h * self.rhs(t, y, stage)) == stage:
+        for stage in [self.signs(t, y)] + stages:
+            if self.signs(t + h, y + h * self.rhs(t, y, stage)) == stage:
                 return stage
-        return self.signs(y + h * self.rhs(t, y, self.signs(y)))
+        return self.signs(t + h, y + h * self.rhs(t, y, self.signs(t, y)))
 
     # -- steady state ------------------------------------------------------------------
     def peaks(self, segs: list) -> np.ndarray:
@@ -216,8 +285,10 @@ class Reference:
                 x3 = self.a * np.sin(self.w * np.asarray(tt))
                 if kind == "locked":
                     acc = self.k2 * (x3 - yy[2]) / (self.m1 + self.m2)
+                elif kind == "sliding":
+                    acc = 0.0 * x3  # x1' held at 0
                 else:
-                    acc = (-self.k1 * (yy[0] - yy[2]) - self.force(yy, on)) / self.m1
+                    acc = (-self.k1 * (yy[0] - yy[2]) - self.force(tt, yy, on)) / self.m1
                 return np.array([np.abs(acc), np.abs(yy[0] - yy[2]), np.abs(yy[2] - x3)])
 
             ts = np.linspace(ta, tb, 200)
@@ -252,7 +323,7 @@ class Reference:
                 return Result(nan, nan, nan, k, settled=False, reason=str(exc))
             if k > 1 and float(np.max(np.abs(y_new - y) / scale)) <= tol:
                 p = self.peaks(segs) / (self.a * self.w)
-                return Result(float(p[0]), float(p[1]), float(p[2]), k)
+                return Result(float(p[0]), float(p[1]), float(p[2]), k, kinds=frozenset(sg[0] for sg in segs))
             y = y_new
         return Result(nan, nan, nan, max_periods, settled=False,
                       reason=f"no steady state in {max_periods} periods (tol {tol:g})")

@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from saq_controller.laws import LAWS, LawChoice
+from saq_controller.laws import LawChoice
 from saq_controller.laws.base import LawError
 from saq_plant.model.engine import QuarterCarSystem
 from saq_plant.model.params import preset
@@ -172,20 +172,22 @@ def _two_state_with_lagging_valve(name: str, law, omega: float, tau_s: float, ep
     return float(np.max(np.abs(acc)) / (A * omega))
 
 
-@pytest.mark.parametrize("name,omega", [("add", 8.16), ("shadd", 20.0)])
-def test_filippov_solution_is_the_limit_of_a_lagging_two_state_valve(name, omega):
+@pytest.mark.parametrize("name,omega,bar,shrink", [("add", 8.16, 2.5e-3, 5.0), ("shadd", 20.0, 2.5e-4, 1.2)])
+def test_filippov_solution_is_the_limit_of_a_lagging_two_state_valve(name, omega, bar, shrink):
     """The engine's ADD / SH-ADD (the projection of -K1 z [+ alpha m1 x1']) is the limit
     of the published two-state rule realised by a real valve: as the lag tau and the
-    switching width shrink, T_acc of the independent integration approaches the
-    engine's, to 2.5e-3 at tau = 0.1 ms (observed: ADD at 8.16 rad/s 7.9e-3 and 8.0e-4
-    for tau = 1 and 0.1 ms -- linear in tau; SH-ADD at 20 rad/s 7.3e-5 and 4.5e-5; the
-    former 1e-3 bar was 1.25x the ADD value)."""
+    switching width shrink, T_acc of this integration approaches the engine's.  Observed:
+    ADD at 8.16 rad/s 7.9e-3 and 8.0e-4 for tau = 1 and 0.1 ms (linear in tau: bar 2.5e-3
+    at 0.1 ms, and at least 5x smaller than at 1 ms); SH-ADD at 20 rad/s 7.3e-5 and 4.5e-5
+    (bar 2.5e-4, and at least 1.2x smaller).  The limit itself is checked to 1e-9 at five
+    frequencies each by ``tests/test_independent_reference.py`` (the fast-valve limit of
+    the same rules, ``tests/reference_valves.py``)."""
     law = build(name)
     engine = steady_state(P, law, omega, 0.01).T_acc
     errors = [abs(_two_state_with_lagging_valve(name, law, omega, tau, tau / 10.0, 40) / engine - 1.0)
               for tau in (1e-3, 1e-4)]
-    assert errors[-1] <= 2.5e-3, errors
-    assert errors[-1] <= errors[0] + 2e-4, errors
+    assert errors[-1] <= bar, errors
+    assert errors[-1] * shrink <= errors[0], errors
 
 
 def test_lqr_gain_solves_the_riccati_equation():
