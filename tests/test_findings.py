@@ -22,10 +22,14 @@ def run(finding_inputs):
 
 def test_lockup_types_1_and_3_at_low_frequency(run) -> None:
     f = run(F.f_lockup)
-    assert f.verdict == "agrees"
     assert f.numbers["t1 lock-up fraction @ω/ω1=0.5"] > 0
     assert f.numbers["t3 lock-up fraction @ω/ω1=0.5"] > 0
     assert f.numbers["t1 lock-up fraction @ω/ω1=5"] == 0  # "at higher frequencies ... does not lock-up"
+    # No "sharp spike" at break-away: the Filippov lock-up ends where the holding force
+    # (Eq. 2.16) meets the law's force, so x1'' is continuous there (observed ~1e-15).
+    for law in ("t1", "t3"):
+        assert f.numbers[f"{law} x1'' jump at break-away / max|x1''| @0.5"] < 1e-9
+    assert f.verdict == "partly" and "no spike at break-away" in f.reason
 
 
 def test_type1_condition_positive_most_of_period_at_high_frequency(run) -> None:

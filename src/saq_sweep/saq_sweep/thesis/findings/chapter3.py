@@ -11,6 +11,8 @@ from saq_sweep.thesis.figures import ZF_STEPS, probe_omegas
 from saq_sweep.thesis.findings.inputs import Finding
 from saq_sweep.thesis.findings.measures import band_value, count_true, needs_inputs, nmax, phi_sign_changes, rounded, spike_ratio, time_fraction
 
+#: A "sharp spike" at break-away (§3.4.1, §3.4.3): x1'' jumping by more than this share of its peak.
+SPIKE_JUMP = 0.05
 
 
 @needs_inputs("hist_t1_0.5", "hist_t1_1", "hist_t1_5", "hist_t3_0.5", "hist_t3_1", "hist_t3_5")
@@ -23,17 +25,26 @@ def f_lockup(inp: Mapping[str, Any]) -> Finding:
             nums[f"{law} lock-up fraction @ω/ω1={r}"] = rounded(time_fraction(h.t_s, h.locked)) if h else ss.status
             if r == "0.5" and h is not None:
                 nums[f"{law} x1'' jump at break-away / max|x1''| @0.5"] = rounded(spike_ratio(h))
-    ok = [isinstance(nums[f"{l} lock-up fraction @ω/ω1=0.5"], float) and nums[f"{l} lock-up fraction @ω/ω1=0.5"] > 0
-          for l in ("t1", "t3")]
-    verdict = count_true(ok)
+    locks = [isinstance(v := nums[f"{l} lock-up fraction @ω/ω1=0.5"], float) and v > 0 for l in ("t1", "t3")]
+    jumps = [nums.get(f"{l} x1'' jump at break-away / max|x1''| @0.5") for l in ("t1", "t3")]
+    spikes = [isinstance(j, float) and j > SPIKE_JUMP for j in jumps]
+    verdict = count_true(locks + spikes)
+    missing = [name for name, lock in zip(("type 1", "type 3"), locks) if not lock]
+    reasons = (["no lock-up found at ω/ω1 = 0.5 for " + ", ".join(missing)] if missing else [])
+    if not all(spikes):
+        reasons.append(
+            "no spike at break-away: the lock-up ends where the holding force of Eq. 2.16 reaches the law's force, "
+            "so F_d and x1'' are continuous there (the jump is round-off); the thesis explains its spike by the "
+            "condition function fluctuating as vr 'tends to switch back' (§3.4.1, §3.4.3), i.e. its zero-finder's treatment "
+            "of the lock-up, which a Filippov lock-up does not have")
     return Finding(
         "lockup", "§3.7, §5.2",
         "\"SA-type 1 and SA-type 3 systems undergo a lock-up mode for certain parts of the vibration cycle ... at "
         "lower frequencies\" with \"a sharp spike in the acceleration response when the system breaks away\"",
         nums, verdict,
-        "agrees if TimeHistory.locked holds for a positive fraction of the period at ω/ω1 = 0.5 for both types",
-        "" if verdict == "agrees" else "no lock-up found at ω/ω1 = 0.5 for "
-        + ", ".join(l for l, o in zip(("type 1", "type 3"), ok) if not o),
+        "agrees if TimeHistory.locked holds for a positive fraction of the period at ω/ω1 = 0.5 for both types and "
+        f"x1'' jumps by more than {SPIKE_JUMP:g} of its peak at break-away for both; partly if some of these hold",
+        "; ".join(reasons),
     )
 
 

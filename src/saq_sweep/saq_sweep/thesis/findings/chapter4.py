@@ -21,7 +21,8 @@ def f_rig_single_peak(inp: Mapping[str, Any]) -> Finding:
     rig = params_for("rig", 0.0)
     wn1, wn2 = rig.natural_frequencies_rad_s()
     wc = math.sqrt(rig.k2_N_m / (rig.m1_kg + rig.m2_kg))
-    nums: dict[str, Any] = {"ω of the two masses on the tire √(K2/(m1+m2)) [rad/s]": rounded(wc)}
+    nums: dict[str, Any] = {"ω of the two masses on the tire √(K2/(m1+m2)) [rad/s]": rounded(wc),
+                            "rig ω_n1, ω_n2 [rad/s]": f"{wn1:.4g}, {wn2:.4g}"}
     ok = []
     for m in _MODES:
         sw = inp[f"rig_{m}_1"]
