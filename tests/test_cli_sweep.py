@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -173,6 +174,14 @@ BAD_CASES = {
     "alpha-negative": (lambda t: _replace(BASE, "--law", "type3") + ["--alpha", "-1"], "alpha"),
     "omega-start-zero": (lambda t: _replace(BASE, "--omega", "0:10:3"), "omega"),
     "omega-stop-negative": (lambda t: _replace(BASE, "--omega", "1:-1:3"), "omega"),
+    "omega-descending": (lambda t: _replace(BASE, "--omega", "10:1:5"), "--start down"),
+    "omega-repeated": (lambda t: _replace(BASE, "--omega", "5:5:3"), "START = STOP"),
+    "type4-on-softer-than-off": (lambda t: _replace(BASE, "--law", "type4") + ["--zeta-on", "2", "--zeta-off", "3"],
+                                 "zeta_off: must be <= zeta_on"),
+    "add-firm-softer-than-soft": (lambda t: _replace(BASE, "--law", "add") + ["--zeta", "0.1", "--zeta-min", "0.5"],
+                                  "zeta_min: must be <= zeta"),
+    "type4-on-below-default-off": (lambda t: _replace(BASE, "--law", "type4") + ["--zeta-on", "0.01"],
+                                   "zeta_on: must be >= zeta_off"),
     "amplitude-zero": (lambda t: BASE + ["--amplitude", "0"], "amplitude"),
     "amplitude-negative": (lambda t: BASE + ["--amplitude", "-0.01"], "amplitude"),
     "unknown-law": (lambda t: _replace(BASE, "--law", "type9"), "law"),
@@ -222,6 +231,7 @@ def test_bad_input_one_line_error_nothing_written(tmp_path, case):
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1, (case, proc.stderr)
     assert word in lines[0], (case, lines[0])
+    assert re.match(r"saq sweep: error: [^ ]+( [^ ]+)?: \S", lines[0]), ("not <parameter>: <problem>", lines[0])
     assert not out.exists() or not any(out.iterdir()), (case, list(out.iterdir()))
 
 

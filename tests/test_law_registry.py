@@ -169,6 +169,7 @@ def test_one_process_graph_nodes_declare_the_values_in_use(ros_context, tmp_path
     probe = None
     try:
         for node, key in ((sweep, "sweep"), (plant, "plant"), (ctl, "controller")):
+            assert node.undeclared_overrides == (), (key, node.undeclared_overrides)  # nothing handed over unused
             for name, value in values[key].items():
                 got = node.get_parameter(name).value
                 got = list(got) if isinstance(value, list) else got

@@ -52,6 +52,32 @@ def test_integer_overrides_reach_the_nodes(ros_context):
             node.destroy_node()
 
 
+def test_every_node_names_the_overrides_it_did_not_declare(ros_context, tmp_path):
+    """Issue 30: rclpy ignores an override a node does not declare, so ``-p omega_list:=8,20``
+    (for ``omegas``) or ``-p zeta_on:=0.5`` on a type 1 controller would leave the node on
+    its defaults without a word.  Every node names them (``undeclared_overrides``, and one
+    warning line); the names it declares it does not."""
+    from rclpy.parameter import Parameter
+    from saq_controller.node import ControllerNode
+    from saq_plant.node import PlantNode
+    from saq_sweep.nodes.road import RoadNode
+    from saq_sweep.nodes.sweep import SweepNode
+
+    def built(cls, name, **given):
+        return cls(context=ros_context, node_name=name, parameter_overrides=[Parameter(k, value=v) for k, v in given.items()])
+
+    nodes = []
+    try:
+        nodes.append(built(PlantNode, "p", capacity=1.0, capcity=0.5))
+        nodes.append(built(ControllerNode, "c", law="type1", zeta=0.5, zeta_on=0.5))
+        nodes.append(built(SweepNode, "s", omegas="8,20", omega_list="8,20"))
+        nodes.append(built(RoadNode, "r", road="iso8608:C", roads="iso8608:C"))
+        assert [n.undeclared_overrides for n in nodes] == [("capcity",), ("zeta_on",), ("omega_list",), ("roads",)]
+    finally:
+        for node in nodes:
+            node.destroy_node()
+
+
 @pytest.mark.parametrize("name, value, message", [
     ("zeta", -3.0, "zeta: must be in [-1, 100] (got -3.0)"),      # refused by rclpy's range
     ("zeta", -3, "zeta: must be in [-1, 100] (got -3.0)"),        # an integer, checked here

@@ -171,6 +171,12 @@ def test_reindex_makes_the_killed_bag_readable_by_rosbags_and_mcap(graph_runs, t
     again = saq("reindex", str(inner))
     assert again.returncode == 2 and "Traceback" not in again.stderr
     assert len(again.stderr.strip().splitlines()) == 1 and "exists" in again.stderr
+    # ... and so is a second reindex of the output folder (it finds the finalized bag): nothing written
+    before = sorted(p.name for p in out.iterdir())
+    twice = saq("reindex", str(out))
+    assert twice.returncode == 2 and "Traceback" not in twice.stderr, twice.stderr
+    assert len(twice.stderr.strip().splitlines()) == 1 and "already reindexed" in twice.stderr, twice.stderr
+    assert sorted(p.name for p in out.iterdir()) == before
     # the report of the output folder now reads the finalized bag, not the partial one too
     rep = saq("report", str(out), "--out", str(tmp_path / "r"))
     assert rep.returncode == 0, rep.stderr

@@ -77,7 +77,7 @@ from saq_plant.shared.cdr import read_joint_state_position
 from saq_plant.shared.parameters import defaults, with_defaults
 from saq_plant.shared.protocol import (MEASUREMENT_FROM_REST, MODE_OF_SETTING, NO_SWITCH, PLANT_MEASUREMENT_NAMES,
                                        SWITCH_SUBSTEPS, TOPIC_DAMPER_CMD, TOPIC_MEASUREMENTS, DamperMode)
-from saq_plant.shared.ros_support import command_layout, declare_and_read, lockstep_qos, raw_sender, run_node
+from saq_plant.shared.ros_support import command_layout, declare_and_read, warn_undeclared_overrides, lockstep_qos, raw_sender, run_node
 
 from saq_controller.laws import LAWS, Law, LawChoice, law_class
 
@@ -395,6 +395,7 @@ class ControllerNode(Node):
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
         values = declare_and_read(self, CONTROLLER_PARAMETERS)
         values.update(declare_and_read(self, law_parameters(law_class(str(values["law"])))))
+        self.undeclared_overrides = warn_undeclared_overrides(self)
         self.config = ControllerConfig.from_values(values)
         self.core = ControllerCore(self.config)
         q = lockstep_qos()

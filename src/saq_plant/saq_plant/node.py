@@ -106,7 +106,7 @@ from saq_plant.shared.protocol import (
     JOINT_NAMES, PERIOD_PEAKS_FIELDS, PERIOD_PEAKS_LABEL, TOPIC_CLOCK, TOPIC_DAMPER_CMD,
     TOPIC_DIAGNOSTICS, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_MEASUREMENTS, TOPIC_PERIOD_PEAKS,
     RoadExcitation, decode_road_excitation, excitation_from_rest)
-from saq_plant.shared.ros_support import (RecorderTap, declare_and_read, excitation_qos, lockstep_qos, measurement_layout, raw_sender,
+from saq_plant.shared.ros_support import (RecorderTap, declare_and_read, warn_undeclared_overrides, excitation_qos, lockstep_qos, measurement_layout, raw_sender,
                           run_node)
 
 __all__ = ["PLANT_PARAMETERS", "PlantNode", "main"]
@@ -126,6 +126,7 @@ class PlantNode(Node):
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [],
                          automatically_declare_parameters_from_overrides=False)
         values = declare_and_read(self, PLANT_PARAMETERS)
+        self.undeclared_overrides = warn_undeclared_overrides(self)
         self.config = PlantConfig.from_values(values)
         self.core = PlantCore(self.config)
         q = lockstep_qos()

@@ -32,7 +32,7 @@ a semi-active law only dissipates, F_d * vr >= 0.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol
 
@@ -90,6 +90,9 @@ class Gain:
     field: str  # the law dataclass's SI field it sets
     scale: str = "damping"
     unit: str = "1"  # unit of the value the user gives ("1": dimensionless)
+    #: Another gain of the same law this one may not be below (a firm setting not softer
+    #: than the soft one); checked by ``Law.check_order``.
+    at_least: str = ""
 
     def __post_init__(self) -> None:
         if self.scale not in GAIN_SCALES:
@@ -234,6 +237,20 @@ class Law:
         raise LawError(f"{name}: not a gain of law {cls.name} (its gains: {known})")
 
     @classmethod
+    def check_order(cls, values: Mapping[str, float], given: Iterable[str] = ()) -> None:
+        """``LawError`` when ``values`` (every gain, dimensionless) break an ordering of
+        the schema (``Gain.at_least``), naming the lower gain of the pair when the user
+        ``given`` it, else the upper one."""
+        given = set(given)
+        for g in cls.gain_schema:
+            low = g.at_least
+            if low and values[g.name] < values[low]:
+                got = f"got {g.name} {values[g.name]!r} < {low} {values[low]!r}"
+                if low in given:
+                    raise LawError(f"{low}: must be <= {g.name} ({got})")
+                raise LawError(f"{g.name}: must be >= {low} ({g.help.split(',')[0]}; {got})")
+
+    @classmethod
     def build(
         cls,
         gains: Mapping[str, float | None] | None = None,
@@ -258,10 +275,9 @@ class Law:
             if missing:
                 raise LawError(f"damper: law {cls.name} with damper models needs {', '.join(sorted(cls.table_a4))}")
             return cls(**dict(dampers))
-        values = {
-            g.field: g.to_si(g.check(given.get(g.name, g.default)), omega1_rad_s=omega1_rad_s, m1_kg=m1_kg)
-            for g in cls.gain_schema
-        }
+        chosen = {g.name: g.check(given.get(g.name, g.default)) for g in cls.gain_schema}
+        cls.check_order(chosen, given)
+        values = {g.field: g.to_si(chosen[g.name], omega1_rad_s=omega1_rad_s, m1_kg=m1_kg) for g in cls.gain_schema}
         return cls(**values).finish(omega1_rad_s=omega1_rad_s, m1_kg=m1_kg, car=car)
 
     def finish(self, *, omega1_rad_s: float, m1_kg: float, car: Any = None) -> "Law":
@@ -283,7 +299,8 @@ class Law:
             "signals": [{"name": s, "symbol": SIGNALS[s].symbol, "unit": SIGNALS[s].unit} for s in cls.signals],
             "gains": [
                 {"name": g.name, "flag": g.flag, "symbol": g.symbol, "unit": g.unit, "default": g.default,
-                 "range": [g.low, g.high], "help": g.help, "si_field": g.field, "si_unit": g.si_unit}
+                 "range": [g.low, g.high], "help": g.help, "si_field": g.field, "si_unit": g.si_unit,
+                 "at_least": g.at_least or None}
                 for g in cls.gain_schema
             ],
             "table_a4": dict(cls.table_a4),

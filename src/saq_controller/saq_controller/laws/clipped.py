@@ -57,7 +57,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from saq_controller.laws.base import ForceSpec, Gain, Law, LawError
+from saq_controller.laws.base import ForceSpec, Gain, Law
 from saq_controller.laws.kinds import VARIABLE
 from saq_controller.laws.thesis import OnOffType4
 
@@ -75,7 +75,7 @@ def range_gains(c_max_default: float = _TYPE4_RANGE[0], c_min_default: float = _
     are type 4's zeta_on / zeta_off (Fig. 4.4), so the two-state laws compare on one range."""
     return (
         Gain("zeta", "ζ", c_max_default, 0.0, _ZETA_HIGH, "firm (maximum) damping ratio, c_max = 2ζω₁m₁",
-             "c_max_Ns_m"),
+             "c_max_Ns_m", at_least="zeta_min"),
         Gain("zeta_min", "ζ_min", c_min_default, 0.0, _ZETA_HIGH, "soft (minimum) damping ratio, c_min = 2ζ_min ω₁m₁",
              "c_min_Ns_m"),
     )
@@ -90,11 +90,6 @@ class ClippedDemand(Law):
     kind = VARIABLE
     factors = ("f_hi", "f_lo", "vr")
     needs_frictionless: ClassVar[bool] = True
-
-    def __post_init__(self) -> None:
-        if self.c_min_Ns_m > self.c_max_Ns_m:
-            raise LawError(f"zeta_min: must be <= zeta (the soft setting cannot exceed the firm one; got c_min "
-                           f"{self.c_min_Ns_m:.6g} > c_max {self.c_max_Ns_m:.6g} N·s/m)")
 
     def demand_terms(self) -> Mapping[str, float]:  # pragma: no cover - abstract
         raise NotImplementedError

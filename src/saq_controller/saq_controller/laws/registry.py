@@ -136,6 +136,7 @@ class LawChoice:
         for k, v in given:
             law_cls.gain(k).check(v)
         choice = cls(name, given, damper or "", float(capacity))
+        law_cls.check_order(choice.resolved_gains(), dict(given))
         table_dampers(name, choice.damper, choice.capacity)  # LawError for a law without dampers
         return choice
 
@@ -169,7 +170,8 @@ def format_laws() -> str:
         lines.append(f"{'':<10} kind {cls.kind.name}; Φ = {sign}{cond}; signals {', '.join(cls.signals)}")
         for g in cls.gain_schema:
             unit = "" if g.unit == "1" else f" {g.unit}"
-            lines.append(f"{'':<10} {g.flag:<12} {g.symbol} = {g.default:g}{unit} in [{g.low:g}, {g.high:g}]"
+            order = f", >= {g.at_least}" if g.at_least else ""
+            lines.append(f"{'':<10} {g.flag:<12} {g.symbol} = {g.default:g}{unit} in [{g.low:g}, {g.high:g}]{order}"
                          f" -> {g.field} ({g.si_unit}): {g.help}")
         if cls.table_a4:
             roles = ", ".join(f"{f}={s or 'the --damper setting'}" for f, s in cls.table_a4.items())

@@ -17,8 +17,9 @@ __all__ = ["Passive", "SkyHookType1", "OnOffType2", "OnOffType2Star", "SpringCan
 _ZETA_HIGH = 100.0
 
 
-def _zeta(default: float, help: str, field: str = "c_Ns_m", name: str = "zeta", symbol: str = "ζ") -> Gain:
-    return Gain(name, symbol, default, 0.0, _ZETA_HIGH, help, field)
+def _zeta(default: float, help: str, field: str = "c_Ns_m", name: str = "zeta", symbol: str = "ζ",
+          at_least: str = "") -> Gain:
+    return Gain(name, symbol, default, 0.0, _ZETA_HIGH, help, field, at_least=at_least)
 
 
 @dataclass(frozen=True)
@@ -130,7 +131,7 @@ class OnOffType4(Law):
     phi_sign = -1.0
     signals = ("z", "vr")
     gain_schema = (
-        _zeta(0.707, "'on' damping ratio", field="c_on_Ns_m", name="zeta_on", symbol="ζ_on"),
+        _zeta(0.707, "'on' damping ratio", field="c_on_Ns_m", name="zeta_on", symbol="ζ_on", at_least="zeta_off"),
         _zeta(0.05, "'off' damping ratio", field="c_off_Ns_m", name="zeta_off", symbol="ζ_off"),
     )
     table_a4 = {"damper_on": "firm", "damper_off": "soft"}

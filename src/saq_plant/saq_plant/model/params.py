@@ -67,9 +67,9 @@ class QuarterCarParams:
         for field in ("m1_kg", "m2_kg", "k1_N_m", "k2_N_m"):
             value = getattr(self, field)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0.0:
-                raise ParameterError(f"{field} must be a finite number > 0 (got {value!r})")
+                raise ParameterError(f"{field}: must be a finite number > 0 (got {value!r})")
         if not math.isfinite(self.friction_N) or self.friction_N < 0.0:
-            raise ParameterError(f"friction_N must be a finite number >= 0 (got {self.friction_N!r})")
+            raise ParameterError(f"friction_N: must be a finite number >= 0 (got {self.friction_N!r})")
 
     @property
     def omega1_rad_s(self) -> float:

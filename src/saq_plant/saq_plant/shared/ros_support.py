@@ -8,7 +8,9 @@ topics: :mod:`saq_plant.shared.protocol`; CDR reading and packing: :mod:`saq_pla
   ``/saq/excitation``: transient-local, depth 1).
 * :func:`declare_and_read`: declare a node's parameter table with descriptors (ranges,
   descriptions, read-only) and return the values, checked; a wrong value raises one
-  :class:`~saq_plant.shared.errors.ParameterError` line ``name: problem``.
+  :class:`~saq_plant.shared.errors.ParameterError` line ``name: problem``;
+  :func:`warn_undeclared_overrides`: name, in one warning, every override the node did
+  not declare (a misspelt ``-p omega_list:=8,20`` is otherwise ignored without a word).
 * :data:`RecorderTap`, :func:`raw_sender`: publishers that also hand their CDR bytes
   to an in-process recorder (``saq_sweep.nodes.graph``).
 * :func:`measurement_layout`, :func:`command_layout`: the packed CDR templates of the
@@ -35,7 +37,8 @@ from saq_plant.shared.entry_points import STOP_SIGNALS, defer_stop_signals, rele
 from saq_plant.shared.errors import ParameterError, SaqError
 
 __all__ = [
-    "ParameterTable", "RecorderTap", "lockstep_qos", "excitation_qos", "declare_and_read", "raw_sender",
+    "ParameterTable", "RecorderTap", "lockstep_qos", "excitation_qos", "declare_and_read", "warn_undeclared_overrides",
+    "raw_sender",
     "measurement_layout", "command_layout", "spin_events", "run_node",
 ]
 
@@ -116,6 +119,25 @@ def _refused_value(node: Any, name: str, desc: str) -> Any:
 
     d = ParameterDescriptor(name=name, description=desc, read_only=True, dynamic_typing=True)
     return node.declare_parameter(name, None, d).value
+
+
+def warn_undeclared_overrides(node: Any) -> tuple[str, ...]:
+    """Warn once about every parameter override (``--ros-args -p``, a params file, or the
+    constructor's ``parameter_overrides``) that ``node`` did not declare -- rclpy ignores
+    those silently, so a misspelt or foreign parameter would leave the node on its
+    defaults -- and return their names.  Call it once the node has declared everything.
+
+    rclpy (Jazzy) keeps a node's overrides in ``Node._parameter_overrides`` and offers no
+    public accessor (rclcpp has ``NodeParametersInterface::get_parameter_overrides``);
+    this is the one place SAQ reads it."""
+    overrides = getattr(node, "_parameter_overrides", {})
+    declared = set(node.list_parameters([], 0).names)
+    unknown = tuple(sorted(name for name in overrides if name not in declared))
+    if unknown:
+        node.get_logger().warning(
+            f"parameter{'s' if len(unknown) > 1 else ''} {', '.join(unknown)}: not declared by "
+            f"{node.get_name()}, ignored (its parameters: {', '.join(sorted(declared))})")
+    return unknown
 
 
 def declare_and_read(node: Any, table: ParameterTable) -> dict[str, Any]:

@@ -79,6 +79,10 @@ def omega_spec(text: str) -> tuple[float, float, int]:
         raise argparse.ArgumentTypeError(f"STOP must be > 0 rad/s (got {parts[1]})")
     if n < 1:
         raise argparse.ArgumentTypeError(f"N must be >= 1 (got {parts[2]})")
+    if stop < start:
+        raise argparse.ArgumentTypeError(f"STOP must be >= START (got {text}; a sweep downwards is --start down)")
+    if stop == start and n > 1:
+        raise argparse.ArgumentTypeError(f"N must be 1 when START = STOP (got {text}: {n} times one frequency)")
     return start, stop, n
 
 

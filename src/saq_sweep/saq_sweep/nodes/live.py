@@ -25,7 +25,7 @@ from std_msgs.msg import Float64MultiArray, String
 from saq_plant.shared.cdr import read_float64_array
 from saq_plant.shared.protocol import (
     TOPIC_DAMPER_CMD, TOPIC_EXCITATION, TOPIC_IMU, TOPIC_JOINT_STATES, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT)
-from saq_plant.shared.ros_support import declare_and_read, excitation_qos, lockstep_qos, run_node
+from saq_plant.shared.ros_support import declare_and_read, warn_undeclared_overrides, excitation_qos, lockstep_qos, run_node
 
 from saq_sweep.nodes.foxglove import DEFAULT_HOST, DEFAULT_PORT, LiveBridge
 
@@ -50,6 +50,7 @@ class LiveNode(Node):
                  node_name: str = "saq_live") -> None:
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides or [])
         values = declare_and_read(self, LIVE_PARAMETERS)
+        self.undeclared_overrides = warn_undeclared_overrides(self)
         try:
             self.bridge = LiveBridge(values["host"], values["port"], max_rate_hz=values["max_rate_hz"])
         except RuntimeError as exc:  # the SDK's error when it cannot listen there

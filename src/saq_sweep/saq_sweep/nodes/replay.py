@@ -33,7 +33,7 @@ from typing import Any
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from saq_plant.shared.protocol import JOINT_STATE, TOPIC_CLOCK, TOPIC_MEASUREMENTS
-from saq_plant.shared.ros_support import declare_and_read, run_node
+from saq_plant.shared.ros_support import declare_and_read, warn_undeclared_overrides, run_node
 
 __all__ = ["ReplayConfig", "ReplayNode", "REPLAY_PARAMETERS", "message_class", "main"]
 
@@ -125,6 +125,7 @@ class ReplayNode(Node):
         from saq_sweep.io.bags import BagReader
 
         values = declare_and_read(self, REPLAY_PARAMETERS)
+        self.undeclared_overrides = warn_undeclared_overrides(self)
         self.config = config if config is not None else ReplayConfig.from_values(values)
         self.answer_log: list[bytes] | None = [] if keep_answers else None
         qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)

@@ -31,7 +31,7 @@ from std_msgs.msg import Float64MultiArray
 
 from saq_plant.model.road import RoadError
 from saq_plant.shared.protocol import ROAD_EXCITATION_LABEL, encode_road_excitation
-from saq_plant.shared.ros_support import declare_and_read, run_node, spin_events
+from saq_plant.shared.ros_support import declare_and_read, warn_undeclared_overrides, run_node, spin_events
 
 from saq_sweep.io.encoding import encode_segment
 from saq_sweep.nodes.sweep import RecordingNode
@@ -47,6 +47,7 @@ class RoadNode(RecordingNode):
                  node_name: str = "saq_road", in_process_topics: frozenset[str] = frozenset()) -> None:
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides)
         self.config = RoadDriveConfig.from_values(declare_and_read(self, ROAD_PARAMETERS))
+        self.undeclared_overrides = warn_undeclared_overrides(self)
         try:
             self.profile = self.config.profile()
         except RoadError as exc:

@@ -54,7 +54,7 @@ from saq_plant.shared.cdr import read_float64_array
 from saq_plant.shared.protocol import (
     CLOCK, EXCITATION_LABEL, FLOAT64_ARRAY, GRAPH_TOPICS, IMU, JOINT_STATE, STAMPED_TOPICS, STRING,
     TOPIC_DAMPER_CMD, TOPIC_EXCITATION, TOPIC_PERIOD_PEAKS, TOPIC_SEGMENT, encode_excitation)
-from saq_plant.shared.ros_support import declare_and_read, excitation_qos, run_node, spin_events
+from saq_plant.shared.ros_support import declare_and_read, warn_undeclared_overrides, excitation_qos, run_node, spin_events
 
 from saq_sweep.io.compression import BAG_COMPRESSIONS, DEFAULT_BAG_COMPRESSION, check_compression
 from saq_sweep.io.encoding import encode_segment
@@ -412,6 +412,7 @@ class SweepNode(RecordingNode):
         (the one-process graph); they are recorded from there, not subscribed to."""
         super().__init__(node_name, context=context, parameter_overrides=parameter_overrides)
         values = declare_and_read(self, SWEEP_PARAMETERS)
+        self.undeclared_overrides = warn_undeclared_overrides(self)
         self.config = SweepConfig.from_values(values)
         self.results: list[SteadyState] = []
         #: Called with each frequency's result as soon as it is judged (``saq sweep``

@@ -12,7 +12,7 @@ from typing import Any
 import yaml
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 from rosbags.typesys.store import Typestore
-from saq_sweep.io.bags.paths import BagError, BagTruncatedWarning, NotABagError, TruncatedBagError, deserialize_cdr, final_path_of, find_bags, is_mcap_file, jazzy_typestore
+from saq_sweep.io.bags.paths import BagError, BagExistsError, BagTruncatedWarning, NotABagError, TruncatedBagError, deserialize_cdr, final_path_of, find_bags, is_mcap_file, jazzy_typestore
 from saq_sweep.io.bags.writer import BagWriter
 
 __all__ = ["BagReader", "reindex_bag"]
@@ -283,6 +283,11 @@ def reindex_bag(src: str | os.PathLike[str], dest: str | os.PathLike[str] | None
     bag = bags[0]
     if dest is None:
         final = final_path_of(bag)
+        partial = bag.with_name(f'.{bag.name}.partial')
+        if final is None and partial.is_dir():
+            # ``bag`` is what an earlier reindex made of ``partial``: its destination exists.
+            raise BagExistsError(f'{bag} exists (made from {partial.name}, already reindexed); '
+                                 f'remove it to reindex again')
         dest = final if final is not None else bag.with_name(f'{bag.name.removesuffix(".mcap")}_reindexed')
     with warnings.catch_warnings():
         warnings.simplefilter('ignore', BagTruncatedWarning)
