@@ -177,11 +177,19 @@ def test_reindex_makes_the_killed_bag_readable_by_rosbags_and_mcap(graph_runs, t
     assert twice.returncode == 2 and "Traceback" not in twice.stderr, twice.stderr
     assert len(twice.stderr.strip().splitlines()) == 1 and "already reindexed" in twice.stderr, twice.stderr
     assert sorted(p.name for p in out.iterdir()) == before
-    # the report of the output folder now reads the finalized bag, not the partial one too
+    # the report of the output folder now reads the finalized bag, not the partial one too,
+    # and gives the killed recording's rows and its truncation warning (the reindexed bag
+    # says in its metadata that its source was cut: the cut segment is left out in both)
     rep = saq("report", str(out), "--out", str(tmp_path / "r"))
     assert rep.returncode == 0, rep.stderr
     assert len(data_rows(tmp_path / "r" / "transmissibility.csv")) >= len(rows)
     assert not (tmp_path / "r" / "bag_0").exists()
+    original = saq("report", str(killed), "--out", str(tmp_path / "r0"))
+    assert original.returncode == 0, original.stderr
+    assert (tmp_path / "r" / "transmissibility.csv").read_text() == (tmp_path / "r0" / "transmissibility.csv").read_text()
+    warnings_of = [[ln.split("is truncated", 1)[1] for ln in p.stderr.splitlines() if "is truncated" in ln]
+                   for p in (rep, original)]
+    assert len(warnings_of[0]) == 1 and warnings_of[0] == warnings_of[1], (rep.stderr, original.stderr)
 
 
 def test_resume_completes_the_killed_graph_sweep(graph_runs, tmp_path):

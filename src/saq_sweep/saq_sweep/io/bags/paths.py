@@ -15,11 +15,17 @@ from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 from saq_plant.shared.errors import SaqError
 
-__all__ = ["BagError", "BagExistsError", "NotABagError", "TruncatedBagError", "BagTruncatedWarning", "deserialize_cdr", "jazzy_typestore", "partial_path_of", "free_bag_name", "find_bags", "final_path_of"]
+__all__ = ["TRUNCATED_SOURCE_KEY", "BagError", "BagExistsError", "NotABagError", "TruncatedBagError", "BagTruncatedWarning", "deserialize_cdr", "jazzy_typestore", "partial_path_of", "free_bag_name", "find_bags", "final_path_of"]
 
 
 class BagError(SaqError):
     """Base class of bag errors."""
+
+
+#: ``metadata.yaml`` ``custom_data`` key of a bag ``saq reindex`` made from a truncated
+#: recording (value: the source's name): its reader reports it truncated too, so
+#: ``saq report`` gives the reindexed copy the rows and the warning of the original.
+TRUNCATED_SOURCE_KEY = "saq_reindexed_from_truncated"
 
 
 class BagExistsError(BagError, FileExistsError):

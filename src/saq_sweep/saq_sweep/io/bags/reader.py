@@ -12,7 +12,7 @@ from typing import Any
 import yaml
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 from rosbags.typesys.store import Typestore
-from saq_sweep.io.bags.paths import BagError, BagExistsError, BagTruncatedWarning, NotABagError, TruncatedBagError, deserialize_cdr, final_path_of, find_bags, is_mcap_file, jazzy_typestore
+from saq_sweep.io.bags.paths import TRUNCATED_SOURCE_KEY, BagError, BagExistsError, BagTruncatedWarning, NotABagError, TruncatedBagError, deserialize_cdr, final_path_of, find_bags, is_mcap_file, jazzy_typestore
 from saq_sweep.io.bags.writer import BagWriter
 
 __all__ = ["BagReader", "reindex_bag"]
@@ -89,6 +89,17 @@ class BagReader:
         if reader.message_count:
             self._start = reader.start_time
             self._end = reader.end_time - 1  # rosbags reports end as last + 1 ns
+        source = self._custom_data(p).get(TRUNCATED_SOURCE_KEY) if p.is_dir() else None
+        if source:
+            self._mark_truncated(f'saq reindex made it from the truncated recording {source}', 4)
+
+    @staticmethod
+    def _custom_data(p: Path) -> dict[str, str]:
+        try:
+            info = yaml.safe_load((p / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+            return dict(info.get('custom_data') or {})
+        except (OSError, yaml.YAMLError, KeyError, TypeError):
+            return {}
 
     @staticmethod
     def _files_from_metadata(p: Path) -> list[Path]:
@@ -299,7 +310,9 @@ def reindex_bag(src: str | os.PathLike[str], dest: str | os.PathLike[str] | None
             if msgtype not in reader.typestore.types:
                 raise BagError(f'{bag}: topic {topic} has no usable schema ({msgtype or "none"})')
         dest = Path(dest)
-        writer = BagWriter(dest, typestore=reader.typestore, staging=dest.with_name(f'.{dest.name}.reindexing'))
+        marks = {TRUNCATED_SOURCE_KEY: str(bag)} if reader.truncated else {}
+        writer = BagWriter(dest, typestore=reader.typestore, staging=dest.with_name(f'.{dest.name}.reindexing'),
+                           custom_data=marks)
         try:
             handles = {t: writer.add_topic(t, ty) for t, ty in reader.topics().items()}
             for topic, t, raw, _type in reader.raw_messages():

@@ -6,7 +6,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
@@ -31,9 +31,10 @@ class BagWriter:
 
     def __init__(self, path: str | os.PathLike[str], *, chunk_size: int = 256 * 1024,
                  typestore: Typestore | None = None, staging: str | os.PathLike[str] | None = None,
-                 compression: str = DEFAULT_BAG_COMPRESSION) -> None:
+                 compression: str = DEFAULT_BAG_COMPRESSION, custom_data: Mapping[str, str] | None = None) -> None:
         """``staging``: the temporary folder to record in (default ``.<name>.partial``
         beside ``path``; ``reindex_bag`` uses another, the partial one being its source).
+        ``custom_data``: more ``metadata.yaml`` ``custom_data`` entries (strings).
         ``compression``: the MCAP chunk compression (:data:`BAG_COMPRESSIONS`; ValueError
         naming ``compression`` for any other, before anything is created)."""
         compressor = chunk_compressor(compression)
@@ -62,6 +63,8 @@ class BagWriter:
             self._inner, version=9, storage_plugin=StoragePlugin.MCAP)
         try:
             self._writer.set_custom_data(COMPRESSION_KEY, compression)
+            for key, value in (custom_data or {}).items():
+                self._writer.set_custom_data(key, value)
             self._writer.open()
             if compressor is not None:
                 _set_chunk_compression(self._writer.storage, compression, compressor)
