@@ -81,3 +81,68 @@ def test_one_process_graph_stops_quietly_and_finalizes_its_bag(tmp_path, signum)
     from signal_stress import check_bag
 
     assert check_bag(out / "bag").startswith("ok"), check_bag(out / "bag")
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far (/proc/<pid>/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_a_stopped_sweep_node_releases_the_plant_and_keeps_what_it_finished(tmp_path, signum):
+    """Issue 30: a sweep node stopped mid-schedule (``ros2 run saq_sweep sweep``, then
+    SIGINT/SIGTERM to it alone) publishes the stop, as at the schedule's end, so the
+    plant holds at idle CPU instead of running the lockstep on, and writes ``csv_path``
+    with the frequencies it finished.  The first frequencies settle in seconds, the last
+    never (tol 0), so the signal comes mid-schedule, after a row is written."""
+    import subprocess
+    import time
+
+    from signal_stress import interruptible, node_env
+
+    for exe in ("plant", "controller", "sweep"):
+        if not (BIN / exe).exists():
+            pytest.skip(f"console script {exe} not installed")
+    env = node_env(int(os.environ["ROS_DOMAIN_ID"]))
+    csv = tmp_path / "t.csv"
+    logs = {n: (tmp_path / f"{n}.log").open("w") for n in ("plant", "controller", "sweep")}
+    cmds = {"plant": [str(BIN / "plant")], "controller": [str(BIN / "controller"), "--ros-args", "-p", "law:=passive"],
+            "sweep": [str(BIN / "sweep"), "--ros-args", "-p", "omegas:=30,40,50", "-p", f"csv_path:={csv}",
+                      "-p", "bag_path:=" + str(tmp_path / "bag")]}
+    procs = {n: subprocess.Popen(c, stdout=logs[n], stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                                 preexec_fn=interruptible) for n, c in cmds.items()}
+    try:
+        bag_partial = tmp_path / ".bag.partial"
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and procs["sweep"].poll() is None:
+            logs["sweep"].flush()
+            if "frequencies" in (tmp_path / "sweep.log").read_text() and bag_partial.exists():
+                break
+            time.sleep(0.1)  # poll interval of a condition wait
+        assert procs["sweep"].poll() is None, (tmp_path / "sweep.log").read_text()
+        time.sleep(1.0)  # into the schedule (not a synchronisation: any moment after start-up must do)
+        procs["sweep"].send_signal(signum)
+        assert procs["sweep"].wait(timeout=20) == 1
+        sweep_log = (tmp_path / "sweep.log").read_text()
+        assert f"sweep: stopped by {signal.Signals(signum).name}" in sweep_log
+        assert "Traceback" not in sweep_log and "[FATAL]" not in sweep_log
+        assert csv.read_text().startswith("omega_rad_s,"), "the finished frequencies' CSV"
+        # the plant holds: over 3 s it uses well under a tenth of a core (the lockstep ran it near one)
+        plant = procs["plant"].pid
+        time.sleep(0.5)
+        c0, t0 = _cpu_s(plant), time.monotonic()
+        time.sleep(3.0)
+        share = (_cpu_s(plant) - c0) / (time.monotonic() - t0)
+        assert procs["plant"].poll() is None and share < 0.1, (share, (tmp_path / "plant.log").read_text()[-2000:])
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in procs.values():
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        for f in logs.values():
+            f.close()

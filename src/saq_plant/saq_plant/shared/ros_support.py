@@ -27,11 +27,12 @@ from __future__ import annotations
 import faulthandler
 import signal
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import rclpy
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.signals import SignalHandlerOptions
 
 from saq_plant.shared.entry_points import STOP_SIGNALS, defer_stop_signals, release_stop_signals
 from saq_plant.shared.errors import ParameterError, SaqError
@@ -207,13 +208,14 @@ def raw_sender(publisher: Any, tap: RecorderTap | None) -> Callable[[bytes], Non
     return send
 
 
-def spin_events(node: Any, until: Any = None) -> None:
-    """Spin ``node`` on an EventsExecutor until shutdown (or until Future ``until`` is done).
+def spin_events(node: Any, until: Any = None, stops: Sequence[int] = ()) -> None:
+    """Spin ``node`` on an EventsExecutor until shutdown, until Future ``until`` is done,
+    or until ``stops`` (the stop signals ``run_node`` received) is not empty.
 
     This is ``rclpy.spin(node)`` with the faster ``rclpy.experimental.EventsExecutor``.
     Its own ``spin()`` busy-waits on Jazzy (measured: one core at ~90 % with an idle
     node), so it is driven with ``spin_until_future_complete(..., timeout_sec)``, which
-    sleeps while idle; SIGINT/SIGTERM shut the context down and wake it.
+    sleeps while idle and returns at least every 0.2 s, when a stop signal's handler runs.
     """
     from rclpy.experimental import EventsExecutor
     from rclpy.task import Future
@@ -224,7 +226,7 @@ def spin_events(node: Any, until: Any = None) -> None:
     executor.add_node(node)
     never = Future() if until is None else until
     try:
-        while node.context.ok() and not never.done():
+        while node.context.ok() and not never.done() and not stops:
             executor.spin_until_future_complete(never, timeout_sec=0.2)
     except _rclpy.RCLError:
         if node.context.ok():
@@ -238,22 +240,29 @@ def spin_events(node: Any, until: Any = None) -> None:
 SHUTDOWN_LIMIT_S = 10.0
 
 
+def _spin_until_stopped(node: Any, stops: Sequence[int]) -> None:
+    spin_events(node, stops=stops)
+
+
 def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq", *,
              work: Any = None, errors: tuple[type[BaseException], ...] = ()) -> int:
     """Init, build the node (one clear line on bad parameters), run it, shut down.
 
-    ``work(node)`` runs the node (default: spin until shutdown) and may return an exit
-    status; ``errors`` are further start-up exceptions reported as one line.  The Jazzy
-    pattern: KeyboardInterrupt / ExternalShutdownException end quietly, the node is
-    destroyed and rclpy shut down on every path.  SIGINT and SIGTERM are deferred
-    (blocked, kept pending) from here -- from the entry point's first line when it comes
-    through ``saq_plant.shared.entry_points`` -- until the node is built: a stop during ``rclpy.init``
-    or the constructor (which may open a bag) is handled by the shutdown path below,
-    not in the middle of it.  Neither raises anything: rclpy's handler shuts the context
-    down (the executor returns, ``ExternalShutdownException``) and then calls the Python
-    handler installed here, which only notes the signal -- a ``KeyboardInterrupt``
-    raised at any bytecode, inside a callback, would be logged by the executor as
-    ``[FATAL] Exception in '...' callback`` with its stack.  After the node is
+    ``work(node, stops)`` runs the node (default: spin until shutdown or a stop signal)
+    and may return an exit status; ``stops`` is the list of stop signals received so
+    far, empty while none came.  ``errors`` are further start-up exceptions reported as
+    one line.  The Jazzy pattern: KeyboardInterrupt / ExternalShutdownException end
+    quietly, the node is destroyed and rclpy shut down on every path.  SIGINT and SIGTERM
+    are deferred (blocked, kept pending) from here -- from the entry point's first line
+    when it comes through ``saq_plant.shared.entry_points`` -- until the node is built: a
+    stop during ``rclpy.init`` or the constructor (which may open a bag) is handled by the
+    shutdown path below, not in the middle of it.  Neither raises anything, nor shuts the
+    context down: rclpy installs no signal handler here (``SignalHandlerOptions.NO``), the
+    Python handler only notes the signal and :func:`spin_events` returns within 0.2 s, so
+    that ``work`` can still tell the other nodes (the sweep and road nodes publish the
+    stop, which lets the plant hold) and write what it finished before the node goes --
+    a ``KeyboardInterrupt`` raised at any bytecode, inside a callback, would be logged
+    by the executor as ``[FATAL] Exception in '...' callback`` with its stack.  After the node is
     destroyed (bag finalized) one line, ``<label>: stopped by SIGINT``, goes to stderr.
     ``kill -USR1 <pid>`` prints every thread's Python stack to stderr (``faulthandler``:
     what a node that does not stop is doing) and the node goes on.  A node whose DDS
@@ -271,7 +280,7 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
     node = None
     try:
         try:
-            rclpy.init(args=args)
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
             node = node_factory()
         except (SaqError, ValueError, ParameterException, InvalidParameterValueException,
                 InvalidParameterTypeException, *errors) as exc:
@@ -279,7 +288,7 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
             return 2
         finally:
             release_stop_signals()  # a pending stop is delivered here, inside the quiet path
-        status = (work or spin_events)(node)
+        status = (work or _spin_until_stopped)(node, stops)
         return int(status) if status is not None else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0

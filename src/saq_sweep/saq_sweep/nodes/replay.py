@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import importlib
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -179,19 +179,23 @@ class ReplayNode(Node):
         """Whether every publisher of ``topics`` (bag names) has a matched subscriber."""
         return all(self._pubs[t].get_subscription_count() > 0 for t in topics if t in self._pubs)
 
-    def run(self, executor: Any) -> int:
-        """Publish every message (paced by ``rate``, lockstep when configured); return the count."""
+    def run(self, executor: Any, stops: Sequence[int] = ()) -> int:
+        """Publish every message (paced by ``rate``, lockstep when configured) until the
+        bag ends or ``stops`` (the stop signals ``run_node`` received) is not empty;
+        return the count."""
         from rosgraph_msgs.msg import Clock
 
         clock = Clock()
         wall0: float | None = None
         t0: int | None = None
         for topic, t_ns, raw, _msgtype in self._stream:
+            if stops:
+                break
             if t0 is None:
                 t0, wall0 = t_ns, time.monotonic()
             if self.config.rate > 0.0 and wall0 is not None:
                 due = wall0 + (t_ns - t0) * 1e-9 / self.config.rate
-                while (left := due - time.monotonic()) > 0:
+                while not stops and (left := due - time.monotonic()) > 0:
                     executor.spin_once(timeout_sec=min(left, 0.05))
             if self._clock_pub is not None:
                 clock.clock.sec, clock.clock.nanosec = divmod(t_ns, 1_000_000_000)
@@ -201,7 +205,7 @@ class ReplayNode(Node):
             self.published += 1
             if topic == self.config.step_topic and not self.lockstep_lost:
                 deadline = time.monotonic() + self.config.answer_timeout_s
-                while self.answers == before and time.monotonic() < deadline:
+                while self.answers == before and time.monotonic() < deadline and not stops:
                     executor.spin_once(timeout_sec=0.01)
                 if self.answers == before:
                     # Nobody answers: carry on without waiting (once), instead of stalling
@@ -287,12 +291,12 @@ def _overrides(ns: Any) -> list[Any]:
     return out
 
 
-def _replay(node: ReplayNode) -> int:
+def _replay(node: ReplayNode, stops: Sequence[int] = ()) -> int:
     from rclpy.executors import SingleThreadedExecutor
 
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
-    count = node.run(executor)
+    count = node.run(executor, stops)
     node.get_logger().info(f"replay: published {count} messages from {node.config.bag}")
     return 0
 

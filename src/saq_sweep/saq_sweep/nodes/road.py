@@ -24,6 +24,7 @@ Every topic of ``saq_plant.shared.protocol.GRAPH_TOPICS`` is recorded into the M
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 
 from typing import Any
 
@@ -93,18 +94,32 @@ class RoadNode(RecordingNode):
         self.results.append(run)
         self.publish_segment(encode_segment("end", 0, 0.0, 0.0, "ok", extra={"road_run": run}).data)
         self.flush_bag()
-        self.publish_excitation([1.0, 0.0, -1.0, 0.0])  # stop the base, release the plant
+        self.publish_excitation(list(STOP_EXCITATION))
         self.get_logger().info("road: ride complete")
         self.done.set_result(self.results)
 
+    def stop_ride(self, timeout_s: float = 2.0) -> None:
+        """Stop before the ride is over: the base stops, the plant is released, the
+        message delivered (acknowledged, up to ``timeout_s``) before the node goes."""
+        from rclpy.duration import Duration
 
-def _run_road(node: RoadNode) -> int:
-    spin_events(node, until=node.done)
+        self.publish_excitation(list(STOP_EXCITATION))
+        self._pub_exc.wait_for_all_acked(Duration(seconds=timeout_s))
+
+
+#: The stop of the base (segment -1): the plant is released and holds.
+STOP_EXCITATION = (1.0, 0.0, -1.0, 0.0)
+
+
+def _run_road(node: RoadNode, stops: Sequence[int] = ()) -> int:
+    spin_events(node, until=node.done, stops=stops)
     if "plant" in node.lost:
         print("road: error: lost the plant before the ride was over", file=sys.stderr)
         return 1  # the bag is finalized on destroy
     if not node.done.done():
-        return 1  # shut down before the ride was over; the bag is finalized on destroy
+        if node.context.ok():  # stopped (SIGINT/SIGTERM): the base stops, the plant holds
+            node.stop_ride()
+        return 1  # the bag is finalized on destroy
     node.close_bag()
     print(f"# road ride complete: {node.results[-1]}")
     return 0

@@ -39,7 +39,7 @@ import struct
 import sys
 import time
 import types
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -485,6 +485,16 @@ class SweepNode(RecordingNode):
             self.get_logger().info("sweep: schedule complete")
             self.done.set_result(self.results)
 
+    def stop_schedule(self, timeout_s: float = 2.0) -> None:
+        """Stop before the schedule is done: the shaker stops and the plant is released
+        (the schedule's end message), delivered (acknowledged, up to ``timeout_s``) before
+        the node goes."""
+        from rclpy.duration import Duration
+
+        self._seg = None
+        self._publish_exc(1.0, 0.0, -1)
+        self._pub_exc.wait_for_all_acked(Duration(seconds=timeout_s))
+
     def _judge(self, seg: _Segment) -> SteadyState | None:
         return judge_windows(seg.peaks, seg.switches, seg.omega, self.config.amplitude_m, self.config.criteria)
 
@@ -497,28 +507,22 @@ class SweepNode(RecordingNode):
 
 
 
-def _run_schedule(node: SweepNode) -> int:
+def _run_schedule(node: SweepNode, stops: Sequence[int] = ()) -> int:
     """Spin until the schedule is done; write the CSV and print the results.  When the
     plant was lost the finished frequencies are written and printed all the same, and
-    the exit status is 1."""
-    spin_events(node, until=node.done)
+    the exit status is 1.  Stopped (SIGINT/SIGTERM) before the schedule was done: the
+    stop goes out first (the plant holds, as at the schedule's end), then the CSV of the
+    frequencies finished; exit status 1."""
+    spin_events(node, until=node.done, stops=stops)
     lost_plant = "plant" in node.lost
     if not node.done.done():
-        return 1  # shut down (SIGINT/SIGTERM) before the schedule was done; bag finalized on destroy
+        if not node.context.ok():
+            return 1  # the context is gone (an external shutdown): nothing can be told
+        node.stop_schedule()
+        _write_results(node)
+        return 1  # the bag is finalized on destroy
     node.close_bag()
-    from saq_plant.model.steady import Transmissibility
-
-    csv = Transmissibility.from_results(node.results).to_csv()
-    path = node.config.csv_path
-    if path:
-        from pathlib import Path
-
-        from saq_plant.shared.atomic import write_atomic
-
-        write_atomic(Path(path), csv)
-    for r in node.results:
-        print(f"{r.omega_rad_s!r},{r.T_acc!r},{r.T_susp!r},{r.T_tire!r},{r.status},{r.periods},"
-              f"switches_per_period={r.switches_per_period:g}")
+    _write_results(node)
     sim_s, wall_s = node.lockstep_rate()
     print(f"# lockstep sim_s={sim_s:.6f} wall_s={wall_s:.6f}")
     if lost_plant:
@@ -526,6 +530,22 @@ def _run_schedule(node: SweepNode) -> int:
               file=sys.stderr)
         return 1
     return 0
+
+
+def _write_results(node: SweepNode) -> None:
+    """The finished frequencies: ``csv_path`` (atomically, when set) and stdout."""
+    from saq_plant.model.steady import Transmissibility
+
+    path = node.config.csv_path
+    if path:
+        from pathlib import Path
+
+        from saq_plant.shared.atomic import write_atomic
+
+        write_atomic(Path(path), Transmissibility.from_results(node.results).to_csv())
+    for r in node.results:
+        print(f"{r.omega_rad_s!r},{r.T_acc!r},{r.T_susp!r},{r.T_tire!r},{r.status},{r.periods},"
+              f"switches_per_period={r.switches_per_period:g}")
 
 
 def main(args: list[str] | None = None) -> int:
