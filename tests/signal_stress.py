@@ -30,7 +30,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["NODES", "Trial", "TrialResult", "plan", "run_trial", "node_env", "check_bag"]
+__all__ = ["NODES", "Trial", "TrialResult", "plan", "run_trial", "node_env", "check_bag", "stop_processes"]
 
 NODES = ("plant", "controller", "sweep")
 BIN = Path(sys.executable).parent
@@ -123,7 +123,7 @@ def check_bag(bag: Path) -> str:
     return f"ok ({n} msgs)"
 
 
-def _stop(procs: dict[str, subprocess.Popen], timeout_s: float) -> list[str]:
+def stop_processes(procs: dict[str, subprocess.Popen], timeout_s: float) -> list[str]:
     """SIGINT every running process, wait; SIGKILL (and name) what does not exit."""
     for p in procs.values():
         if p.poll() is None:
@@ -164,7 +164,7 @@ def run_trial(trial: Trial, work: Path, domain_id: int, exit_timeout_s: float = 
         except subprocess.TimeoutExpired:
             exited = False
         rc = target.returncode
-        killed = _stop(procs, exit_timeout_s)
+        killed = stop_processes(procs, exit_timeout_s)
     finally:
         for p in procs.values():
             if p.poll() is None:

@@ -99,7 +99,7 @@ def test_a_stopped_sweep_node_releases_the_plant_and_keeps_what_it_finished(tmp_
     import subprocess
     import time
 
-    from signal_stress import interruptible, node_env
+    from signal_stress import interruptible, node_env, stop_processes
 
     for exe in ("plant", "controller", "sweep"):
         if not (BIN / exe).exists():
@@ -136,13 +136,6 @@ def test_a_stopped_sweep_node_releases_the_plant_and_keeps_what_it_finished(tmp_
         share = (_cpu_s(plant) - c0) / (time.monotonic() - t0)
         assert procs["plant"].poll() is None and share < 0.1, (share, (tmp_path / "plant.log").read_text()[-2000:])
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
-        for p in procs.values():
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs, 20.0)
         for f in logs.values():
             f.close()
