@@ -208,7 +208,7 @@ def raw_sender(publisher: Any, tap: RecorderTap | None) -> Callable[[bytes], Non
     return send
 
 
-def spin_events(node: Any, until: Any = None, stops: Sequence[int] = ()) -> None:
+def spin_events(node: Any, stops: Sequence[int] = (), until: Any = None) -> None:
     """Spin ``node`` on an EventsExecutor until shutdown, until Future ``until`` is done,
     or until ``stops`` (the stop signals ``run_node`` received) is not empty.
 
@@ -238,10 +238,6 @@ def spin_events(node: Any, until: Any = None, stops: Sequence[int] = ()) -> None
 
 #: Seconds the DDS teardown of a node may take after its files are closed (``run_node``).
 SHUTDOWN_LIMIT_S = 10.0
-
-
-def _spin_until_stopped(node: Any, stops: Sequence[int]) -> None:
-    spin_events(node, stops=stops)
 
 
 def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq", *,
@@ -288,7 +284,7 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
             return 2
         finally:
             release_stop_signals()  # a pending stop is delivered here, inside the quiet path
-        status = (work or _spin_until_stopped)(node, stops)
+        status = (work or spin_events)(node, stops)
         return int(status) if status is not None else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0

@@ -101,10 +101,8 @@ class RoadNode(RecordingNode):
     def stop_ride(self, timeout_s: float = 2.0) -> None:
         """Stop before the ride is over: the base stops, the plant is released, the
         message delivered (acknowledged, up to ``timeout_s``) before the node goes."""
-        from rclpy.duration import Duration
-
         self.publish_excitation(list(STOP_EXCITATION))
-        self._pub_exc.wait_for_all_acked(Duration(seconds=timeout_s))
+        self.wait_excitation_acked(timeout_s)
 
 
 #: The stop of the base (segment -1): the plant is released and holds.

@@ -389,6 +389,13 @@ class RecordingNode(Node):
             bag.write_raw(self._handles[topic], self._last_clock_ns, serialize_message(msg))
             self.recorded += 1
 
+    def wait_excitation_acked(self, timeout_s: float) -> None:
+        """Wait (up to ``timeout_s``) until every matched reader acknowledged the last
+        ``/saq/excitation`` message: a stop sent just before the node goes arrives."""
+        from rclpy.duration import Duration
+
+        self._pub_exc.wait_for_all_acked(Duration(seconds=timeout_s))
+
     def flush_bag(self) -> None:
         """Close the bag's current chunk (what is recorded so far is on disk)."""
         if self._bag is not None and not self._bag.closed:
@@ -480,20 +487,20 @@ class SweepNode(RecordingNode):
         if self._next < len(self.config.omegas):
             self._start_segment()
         else:
-            self._seg = None
-            self._publish_exc(1.0, 0.0, -1)  # stop the shaker, release the plant
+            self._stop_shaker()
             self.get_logger().info("sweep: schedule complete")
             self.done.set_result(self.results)
 
-    def stop_schedule(self, timeout_s: float = 2.0) -> None:
-        """Stop before the schedule is done: the shaker stops and the plant is released
-        (the schedule's end message), delivered (acknowledged, up to ``timeout_s``) before
-        the node goes."""
-        from rclpy.duration import Duration
-
+    def _stop_shaker(self) -> None:
+        """The schedule's end: no segment open, the shaker stopped, the plant released."""
         self._seg = None
         self._publish_exc(1.0, 0.0, -1)
-        self._pub_exc.wait_for_all_acked(Duration(seconds=timeout_s))
+
+    def stop_schedule(self, timeout_s: float = 2.0) -> None:
+        """Stop before the schedule is done: the schedule's end message, delivered
+        (acknowledged, up to ``timeout_s``) before the node goes."""
+        self._stop_shaker()
+        self.wait_excitation_acked(timeout_s)
 
     def _judge(self, seg: _Segment) -> SteadyState | None:
         return judge_windows(seg.peaks, seg.switches, seg.omega, self.config.amplitude_m, self.config.criteria)

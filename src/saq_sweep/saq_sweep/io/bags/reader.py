@@ -89,24 +89,25 @@ class BagReader:
         if reader.message_count:
             self._start = reader.start_time
             self._end = reader.end_time - 1  # rosbags reports end as last + 1 ns
-        source = self._custom_data(p).get(TRUNCATED_SOURCE_KEY) if p.is_dir() else None
+        source = (self._bag_info(p).get('custom_data') or {}).get(TRUNCATED_SOURCE_KEY) if p.is_dir() else None
         if source:
             self._mark_truncated(f'saq reindex made it from the truncated recording {source}', 4)
 
     @staticmethod
-    def _custom_data(p: Path) -> dict[str, str]:
+    def _bag_info(p: Path) -> dict[str, Any]:
+        """``metadata.yaml``'s ``rosbag2_bagfile_information`` of bag folder ``p``; {} when
+        it cannot be read."""
         try:
             info = yaml.safe_load((p / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-            return dict(info.get('custom_data') or {})
-        except (OSError, yaml.YAMLError, KeyError, TypeError):
+        except (OSError, ValueError, yaml.YAMLError, KeyError, TypeError):  # missing, unreadable, malformed
             return {}
+        return info if isinstance(info, dict) else {}
 
-    @staticmethod
-    def _files_from_metadata(p: Path) -> list[Path]:
+    @classmethod
+    def _files_from_metadata(cls, p: Path) -> list[Path]:
         try:
-            info = yaml.safe_load((p / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-            return [p / f for f in info['relative_file_paths']]
-        except Exception:
+            return [p / f for f in cls._bag_info(p).get('relative_file_paths', [])]
+        except TypeError:  # not a list of names
             return []
 
     def _fallback(self, files: list[Path], reason: str) -> None:
