@@ -37,7 +37,7 @@ CONSOLE_SCRIPTS = {
                   'road': 'saq_sweep.launch:road',
                   'replay': 'saq_sweep.launch:replay',
                   'live': 'saq_sweep.launch:live',
-                  'saq': 'saq_sweep.cli:main'},
+                  'saq': 'saq_sweep.launch:saq'},
 }
 COMMON_EXEC_DEPENDS = {'rclpy', 'std_msgs', 'sensor_msgs', 'rosgraph_msgs',
                        'builtin_interfaces'}

@@ -1,10 +1,10 @@
-"""SIGINT/SIGTERM at random moments on the three-process graph: the CI-sized version of
-``benchmarks/stress_signals.py`` (issue 15, must-show 4; ``tests/signal_stress.py``).
+"""SIGINT/SIGTERM at random moments on every entry point: the CI-sized version of
+``benchmarks/stress_signals.py`` (issues 15 and 30; ``tests/signal_stress.py``).
 
-Four seeded trials (two SIGINTs, two SIGTERMs, each to a random node at a random moment
-of its first 3 s: start-up, discovery or the running lockstep): no ``Traceback`` or
-``[FATAL]`` from any process, the signalled node exits by itself printing at most one
-line, and the sweep's bag is finalized.  About 15 s.
+One seeded trial per entry point (``ros2 run`` of each node, ``saq sweep/road --engine
+graph``, ``saq demo``, ``saq design --scheduler local``), the whole stop contract
+checked; ``saq sweep`` stopped by SIGTERM while it starts; the one-process graph stopped
+while it records; a sweep node stopped mid-schedule.  About 3 min.
 """
 
 from __future__ import annotations
@@ -22,20 +22,41 @@ pytestmark = pytest.mark.timeout(240)
 BIN = Path(sys.executable).parent
 
 
-def test_four_random_stop_signals_leave_no_traceback_and_a_finalized_bag(tmp_path):
-    from signal_stress import NODES, plan, run_trial
+@pytest.fixture(scope="module")
+def stress_fixtures(tmp_path_factory):
+    from signal_stress import Fixtures, make_replay_bag
 
-    for exe in NODES:
-        if not (BIN / exe).exists():
-            pytest.skip(f"console script {exe} not installed")
-    trials = plan(2, 2, seed=4, max_delay_s=3.0)
-    assert sorted(t.signum for t in trials) == sorted([signal.SIGINT] * 2 + [signal.SIGTERM] * 2)
-    domain = int(os.environ["ROS_DOMAIN_ID"])
-    results = [run_trial(t, tmp_path / f"trial{t.index}", domain) for t in trials]
-    bad = [(r.trial, r.exited, r.returncode, r.lines_after, r.markers, r.bag, r.killed) for r in results if not r.ok]
-    assert not bad, bad
-    # a bag was begun in at least one trial (the sweep had started), and every one is finalized
-    assert any(r.bag.startswith("ok") for r in results)
+    if not (BIN / "saq").exists():
+        pytest.skip("console script saq not installed")
+    return Fixtures(replay_bag=make_replay_bag(tmp_path_factory.mktemp("replay"), int(os.environ["ROS_DOMAIN_ID"])))
+
+
+@pytest.mark.parametrize("entry", ["plant", "controller", "sweep", "road", "replay", "live",
+                                   "saq-sweep", "saq-road", "saq-demo", "saq-design"])
+def test_a_stop_signal_at_a_random_moment_keeps_each_entry_points_contract(tmp_path, entry, stress_fixtures):
+    """The CI-sized ``benchmarks/stress_signals.py``: one signal per entry point (SIGINT or
+    SIGTERM, seeded, at a random moment of its run: start-up, discovery, the running
+    lockstep or the natural end); the whole contract of ``signal_stress.TrialResult.ok``."""
+    from signal_stress import ENTRY_POINTS, plan, run_trial
+
+    index = list(ENTRY_POINTS).index(entry)
+    trial = plan([entry], int(index % 2 == 0), int(index % 2 == 1), seed=30 + index)[0]
+    r = run_trial(trial, tmp_path / "trial", int(os.environ["ROS_DOMAIN_ID"]), stress_fixtures)
+    assert r.ok, r
+
+
+@pytest.mark.parametrize("delay_s", [0.12, 0.3, 0.6])
+def test_saq_sweep_stopped_by_sigterm_while_it_starts_says_interrupted(tmp_path, delay_s):
+    """Issue 30: SIGTERM in ``saq``'s first second -- its modules importing, the run
+    folder being made -- ended it by the default action (status 143, no line).  The
+    console script defers the stop signals from its first line; ``saq.main`` handles
+    SIGTERM as Ctrl-C."""
+    from signal_stress import Trial, run_trial
+
+    r = run_trial(Trial(0, "saq-sweep", int(signal.SIGTERM), delay_s), tmp_path / "trial",
+                  int(os.environ["ROS_DOMAIN_ID"]))
+    assert r.outcome == "stopped" and r.returncode == 130, r
+    assert r.ok, r
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])

@@ -45,7 +45,7 @@ setup(
             'road = saq_sweep.launch:road',
             'replay = saq_sweep.launch:replay',
             'live = saq_sweep.launch:live',
-            'saq = saq_sweep.cli:main',
+            'saq = saq_sweep.launch:saq',
         ],
     },
 )

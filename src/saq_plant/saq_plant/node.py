@@ -63,6 +63,8 @@ Fail-safe: once a controller has answered, a command that does not arrive within
 a viscous coefficient 2 zeta m1 w1 with ``failsafe_zeta``), logs it once, and keeps
 advancing sim time on a wall-clock timer (one control period per timer tick, i.e. about
 real time).  A command answering the current step resumes lockstep control (logged once).
+The sweep's or road's stop ends fail-safe too: the plant holds (below), its fail-safe
+timer stopped.
 
 No schedule, no motion: while no excitation drives the plant (before the first
 ``/saq/excitation`` message, and after the sweep's stop message, segment index -1) it
@@ -418,6 +420,14 @@ class PlantNode(Node):
         return self._holding() and held is not None and int(held[3]) == self.core.stamp_ns
 
     def _on_failsafe_tick(self) -> None:
+        if self._holding():
+            # The schedule's stop reached the plant in fail-safe: it holds, and fail-safe
+            # does not apply while it holds; a 1 kHz timer left running would keep the
+            # idle plant at half a core (issue 30).
+            self.in_failsafe = False
+            if self._failsafe_timer is not None:
+                self._failsafe_timer.cancel()
+            return
         if self.in_failsafe and not self._waiting_sweep and not self._release_pending and not self._holding():
             self._step(self._failsafe_cmd, failsafe=True)
 

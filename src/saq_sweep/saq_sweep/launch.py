@@ -1,11 +1,11 @@
-"""Entry points of the sweep package's node executables (stop signals deferred:
-``saq_plant.shared.entry_points``)."""
+"""Entry points of the sweep package's executables -- the node launchers and ``saq`` -- with the
+stop signals deferred from their first line (``saq_plant.shared.entry_points``)."""
 
 from __future__ import annotations
 
-from saq_plant.shared.entry_points import run_main
+from saq_plant.shared.entry_points import defer_stop_signals, run_main
 
-__all__ = ["sweep", "road", "replay", "live"]
+__all__ = ["sweep", "road", "replay", "live", "saq"]
 
 
 def sweep() -> int:
@@ -26,3 +26,17 @@ def replay() -> int:
 def live() -> int:
     """``live``: :func:`saq_sweep.nodes.live.main`."""
     return run_main("saq_sweep.nodes.live")
+
+
+def saq() -> int:
+    """``saq``: :func:`saq_sweep.cli.main`, imported with the stop signals deferred (a
+    SIGINT or SIGTERM while the command's modules import is handled by ``main``, not
+    printed as a ``KeyboardInterrupt`` traceback or a silent exit 143)."""
+    defer_stop_signals()
+    from saq_sweep.cli import main
+
+    status = main()
+    # Done, its output written: a signal now, while the interpreter exits, is moot (it
+    # would turn status 0 into death by SIGINT with nothing to show for it).
+    defer_stop_signals()
+    return status

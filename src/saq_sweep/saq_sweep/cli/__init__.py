@@ -14,9 +14,13 @@ from __future__ import annotations
 
 import importlib
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
+from types import FrameType
 
+from saq_plant.shared.entry_points import release_stop_signals
 from saq_sweep.cli.common import CliError, Parser, user_message
 
 __all__ = ["main", "build_parser", "CliError", "COMMANDS"]
@@ -62,7 +66,18 @@ def build_parser(only: str | None = None) -> Parser:
     return parser
 
 
+def _interrupt(signum: int, _frame: FrameType | None) -> None:
+    """SIGTERM stops a command as Ctrl-C does (``kill``, systemd, a launcher's stop)."""
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one ``saq`` command; SIGINT and SIGTERM at any moment end it with
+    ``saq <cmd>: interrupted`` and status 130, what it finished on disk.
+
+    The ``saq`` console script (``saq_sweep.launch.saq``) enters with both signals
+    deferred, so one that arrives while this module imports waits for the ``try`` below;
+    a signal the caller ignores stays ignored (a shell's background job ignores SIGINT)."""
     # The engine works on 8x8 matrices: BLAS threads only add overhead (and contend on a
     # 2-core machine).  Set before numpy is first imported; users can still override.
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -71,7 +86,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     cmd = argv[0] if argv and not argv[0].startswith("-") else ""
     parser = build_parser(cmd if cmd in COMMANDS else None)
     prog = f"saq {cmd}".strip()
+    previous_term = signal.getsignal(signal.SIGTERM)
+    own_term = previous_term is not signal.SIG_IGN and threading.current_thread() is threading.main_thread()
+    if own_term:
+        signal.signal(signal.SIGTERM, _interrupt)
     try:
+        release_stop_signals()  # a deferred signal is raised here, inside the try
         args = parser.parse_args(argv)
         return int(args.func(args))
     except _user_errors() as exc:
@@ -80,3 +100,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if own_term:
+            signal.signal(signal.SIGTERM, previous_term)
