@@ -4,8 +4,9 @@
 or the daemon's own first seconds) create a node, spin ``--spin-time`` seconds (ros2cli
 jazzy ``ros2cli.node.direct.DirectNode``: default 0.5 s) and then ask the graph; what
 has not been discovered by then is "Node not found" or "does not appear to be
-published yet".  This starts the plant and controller node processes (the console
-scripts, SAQ's loopback Fast DDS profile), waits until they are discoverable, and
+published yet".  This starts the plant (paced at real time: its ``/diagnostics``
+exists only then) and controller node processes (the ``ros2 run`` launchers, SAQ's
+loopback Fast DDS profile), waits until they are discoverable, and
 then ``--probes`` times starts a fresh process that does what ``DirectNode`` does --
 ``rclpy.init``, one node, spin -- and records, from the moment its node exists, when it
 first sees:
@@ -77,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-results", action="store_true")
     a = ap.parse_args(argv)
     env = node_env(a.domain)
-    procs = {"plant": subprocess.Popen(ros2_run("saq_plant", "plant"), env=env, stdout=subprocess.DEVNULL,
+    # paced (real_time_factor 1), as /diagnostics exists only then
+    procs = {"plant": subprocess.Popen(ros2_run("saq_plant", "plant", "real_time_factor:=1.0"), env=env, stdout=subprocess.DEVNULL,
                                        stderr=subprocess.DEVNULL, start_new_session=True),
              "controller": subprocess.Popen(ros2_run("saq_controller", "controller"), env=env,
                                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
