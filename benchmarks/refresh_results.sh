@@ -18,8 +18,11 @@ declare -A RUNS=(
   [bench_throughput]="benchmarks/bench_throughput.py"
   [probe_search]="benchmarks/probe_search.py --laws type4 --presets chalasani --omega 12:45:24 --probe 12 --jobs 2"
   [bench_graph]="benchmarks/bench_graph.py --windows 100 --repeat 1"
+  [check_discovery]="benchmarks/check_discovery.py --probes 20"
+  [stress_signals]="benchmarks/stress_signals.py"
 )
-ORDER=(startup_floor bench_sink bench_road bench_sweep bench_throughput probe_search bench_graph)
+# stress_signals takes about an hour: named, not in the default order
+ORDER=(startup_floor bench_sink bench_road bench_sweep bench_throughput probe_search bench_graph check_discovery)
 [ "$#" -gt 0 ] && ORDER=("$@")
 for name in "${ORDER[@]}"; do
   cmd="${RUNS[$name]:-}"

@@ -42,10 +42,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from signal_stress import (  # noqa: E402  (tests/ is not a package)
     ENTRY_POINTS, IDLE_SHARE, Fixtures, Trial, interpreter_floor_s, make_replay_bag, plan, run_trial)
 
-#: Entry points that end by themselves: their horizon is measured (1.1 x one run).
-_FINITE = ("sweep", "road", "replay", "saq-sweep", "saq-road", "saq-demo", "saq-design")
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--entries", default=",".join(ENTRY_POINTS),
@@ -74,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     horizons: dict[str, float] = {}
     calibration = {}
     for name in entries:
-        if name in _FINITE:  # one run without a signal: its duration is the horizon
+        if ENTRY_POINTS[name].finite:  # one run without a signal: its duration is the horizon
             r = run_trial(Trial(-1, name, int(signal.SIGINT), 1e9), out / f"{name}_calibration", a.domain, fixtures,
                           exit_timeout_s=600.0, floor_s=floor)
             horizons[name] = round(1.1 * (r.target_s or ENTRY_POINTS[name].horizon_s), 2)

@@ -64,6 +64,8 @@ IDLE_SHARE = 0.05
 #: ... over this long, measured after ``IDLE_SETTLE_S``.
 IDLE_WINDOW_S = 1.5
 IDLE_SETTLE_S = 0.3
+#: The plant's start-up line (``saq_plant.node.PlantNode``): it is built, its timers run.
+PLANT_UP = "[saq_plant]: plant "
 #: How long a controller trial waits for the plant's fail-safe line (its time-out is 0.5 s).
 FAILSAFE_WAIT_S = 3.0
 
@@ -121,6 +123,8 @@ class EntryPoint:
     horizon_s: float
     build: Callable[[Path, Fixtures], dict[str, list[str]]]
     needs: tuple[str, ...] = ()   # Fixtures fields it uses
+    outputs: tuple[str, ...] = ()  # what the target itself writes, relative to the trial's directory
+    finite: bool = True           # it ends by itself (the plant, controller and live nodes run until stopped)
 
     def commands(self, work: Path, fixtures: Fixtures) -> dict[str, list[str]]:
         return self.build(work, fixtures)
@@ -137,31 +141,33 @@ def _replay_build(work: Path, fx: Fixtures) -> dict[str, list[str]]:
 
 ENTRY_POINTS: dict[str, EntryPoint] = {e.name: e for e in (
     EntryPoint("plant", "ros2 run saq_plant plant", "plant", "node", "plant", 6.0,
-               lambda w, fx: _graph(_sweep_node(w, _ENDLESS_SWEEP))),
+               lambda w, fx: _graph(_sweep_node(w, _ENDLESS_SWEEP)), finite=False),
     EntryPoint("controller", "ros2 run saq_controller controller", "controller", "node", "controller", 6.0,
-               lambda w, fx: _graph(_sweep_node(w, _ENDLESS_SWEEP))),
+               lambda w, fx: _graph(_sweep_node(w, _ENDLESS_SWEEP)), finite=False),
     EntryPoint("sweep", "ros2 run saq_sweep sweep", "driver", "node", "sweep", 11.0,
-               lambda w, fx: _graph(_sweep_node(w, _SHORT_SWEEP))),
+               lambda w, fx: _graph(_sweep_node(w, _SHORT_SWEEP)), outputs=("bag", ".bag.partial", "t.csv")),
     EntryPoint("road", "ros2 run saq_sweep road", "driver", "node", "road", 4.0,
                lambda w, fx: _graph(ros2_run("saq_sweep", "road", "road:=iso8608:C", "length_m:=120",
-                                             f"bag_path:={w / 'bag'}"))),
+                                             f"bag_path:={w / 'bag'}")), outputs=("bag", ".bag.partial")),
     EntryPoint("replay", "ros2 run saq_sweep replay", "target", "node", "replay", 18.0, _replay_build,
                needs=("replay_bag",)),
     EntryPoint("live", "ros2 run saq_sweep live", "live", "node", "live", 6.0,
                lambda w, fx: {**_graph(_sweep_node(w, _ENDLESS_SWEEP)),
-                              "live": ros2_run("saq_sweep", "live", "port:=0")}),
+                              "live": ros2_run("saq_sweep", "live", "port:=0")}, finite=False),
     EntryPoint("saq-sweep", "saq sweep --engine graph", "target", "command", "sweep", 5.5,
                lambda w, fx: {"target": saq("sweep", "--engine", "graph", "--law", "type4", "--omega", "6:30:6",
-                                            "--out", str(w / "out"))}),
+                                            "--out", str(w / "out"))}, outputs=("out",)),
     EntryPoint("saq-road", "saq road --engine graph", "target", "command", "road", 4.0,
                lambda w, fx: {"target": saq("road", "--engine", "graph", "--law", "type1", "--road", "iso8608:C",
-                                            "--speed", "20", "--length", "100", "--out", str(w / "out"))}),
+                                            "--speed", "20", "--length", "100", "--out", str(w / "out"))},
+               outputs=("out",)),
     EntryPoint("saq-demo", "saq demo", "target", "command", "demo", 30.0,
-               lambda w, fx: {"target": saq("demo", "--omega", "15:25:2", "--out", str(w / "out"))}),
+               lambda w, fx: {"target": saq("demo", "--omega", "15:25:2", "--out", str(w / "out"))}, outputs=("out",)),
     EntryPoint("saq-design", "saq design --scheduler local", "target", "command", "design", 5.0,
                lambda w, fx: {"target": saq("design", "--law", "type1", "--grid", "zeta=0.2:1.0:6", "--objectives",
                                             "acc_peak,susp_peak", "--omega", "2:20:8", "--reference", "none",
-                                            "--scheduler", "local", "--workers", "1", "--out", str(w / "out"))}),
+                                            "--scheduler", "local", "--workers", "1", "--out", str(w / "out"))},
+               outputs=("out",)),
 )}
 
 
@@ -413,6 +419,8 @@ def _own_stop(entry: EntryPoint, trial: Trial, rc: int | None, lines: list[str],
         return "interpreter"
     if entry.kind == "node":
         stop = f"{entry.label}: stopped by {name}"
+        if rc == 0 and stop not in lines and entry.finite:
+            return "ended first"  # done as the signal came: run_main defers it while the interpreter exits
         # besides the stop line: a start-up log line, and a sweep's finished rows on stdout
         extra = [ln for ln in lines if ln != stop and not _RESULT_ROW.match(ln)]
         stops = lines.count(stop)
@@ -427,8 +435,9 @@ def _own_stop(entry: EntryPoint, trial: Trial, rc: int | None, lines: list[str],
     return "stopped"
 
 
-def _wrote_anything(work: Path, logs: set[Path]) -> bool:
-    return any(p.is_file() and p not in logs for p in work.rglob("*"))
+def _wrote_anything(entry: EntryPoint, work: Path) -> bool:
+    """Whether the target has written any of its outputs (another role's do not count)."""
+    return any((work / name).exists() for name in entry.outputs)
 
 
 def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fixtures(), *,
@@ -476,7 +485,9 @@ def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fix
                 driver.wait(timeout=exit_timeout_s)
             except subprocess.TimeoutExpired:
                 pass
-            if procs["plant"].poll() is None and driver.poll() is not None:
+            # (measured once the plant is up: its own start-up is not idling)
+            if (procs["plant"].poll() is None and driver.poll() is not None
+                    and _wait_for_line(log_paths["plant"], logs["plant"], PLANT_UP, exit_timeout_s)):
                 idle = _idle_share(procs["plant"].pid)
         killed = stop_processes(procs, exit_timeout_s)
         leftovers = [f"{r}: killed" for r in killed] + _sessions_left(procs, 10.0)
@@ -489,7 +500,7 @@ def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fix
             f.close()
     markers = [f"{r}: {ln.strip()}" for r in cmds for ln in _log_lines(log_paths[r]) if any(m in ln for m in _MARKERS)]
     lines = _log_lines(log_paths[entry.target])[before:]
-    wrote = _wrote_anything(work, set(log_paths.values()))
+    wrote = _wrote_anything(entry, work)
     outcome = _own_stop(entry, trial, rc, lines, wrote, signalled, floor_s)
     if outcome == "interpreter":
         markers = [m for m in markers if not m.startswith(f"{entry.target}: ")]

@@ -104,58 +104,72 @@ def test_one_process_graph_stops_quietly_and_finalizes_its_bag(tmp_path, signum)
     assert check_bag(out / "bag").startswith("ok"), check_bag(out / "bag")
 
 
-def _cpu_s(pid: int) -> float:
-    """User + system CPU seconds of process ``pid`` so far (/proc/<pid>/stat)."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+def _plant_share(pid: int, seconds: float) -> float:
+    """Share of one core process ``pid`` used over the next ``seconds``."""
+    import time
+
+    from signal_stress import cpu_seconds
+
+    c0, t0 = cpu_seconds(pid), time.monotonic()
+    time.sleep(seconds)
+    return (cpu_seconds(pid) - c0) / (time.monotonic() - t0)
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
 def test_a_stopped_sweep_node_releases_the_plant_and_keeps_what_it_finished(tmp_path, signum):
     """Issue 30: a sweep node stopped mid-schedule (``ros2 run saq_sweep sweep``, then
     SIGINT/SIGTERM to it alone) publishes the stop, as at the schedule's end, so the
     plant holds at idle CPU instead of running the lockstep on, and writes ``csv_path``
-    with the frequencies it finished.  The first frequencies settle in seconds, the last
-    never (tol 0), so the signal comes mid-schedule, after a row is written."""
+    with the frequencies it finished.  Killed (SIGKILL: it can tell nobody), the plant
+    holds by itself once DDS no longer matches the sweep (the participant's lease).  The
+    signal comes a second after the recording began, mid-schedule."""
     import subprocess
     import time
 
-    from signal_stress import interruptible, node_env, stop_processes
+    from signal_stress import IDLE_SHARE, interruptible, node_env, ros2_run, stop_processes
 
-    for exe in ("plant", "controller", "sweep"):
-        if not (BIN / exe).exists():
-            pytest.skip(f"console script {exe} not installed")
     env = node_env(int(os.environ["ROS_DOMAIN_ID"]))
     csv = tmp_path / "t.csv"
     logs = {n: (tmp_path / f"{n}.log").open("w") for n in ("plant", "controller", "sweep")}
-    cmds = {"plant": [str(BIN / "plant")], "controller": [str(BIN / "controller"), "--ros-args", "-p", "law:=passive"],
-            "sweep": [str(BIN / "sweep"), "--ros-args", "-p", "omegas:=30,40,50", "-p", f"csv_path:={csv}",
-                      "-p", "bag_path:=" + str(tmp_path / "bag")]}
+    cmds = {"plant": ros2_run("saq_plant", "plant"), "controller": ros2_run("saq_controller", "controller", "law:=passive"),
+            "sweep": ros2_run("saq_sweep", "sweep", "omegas:=30,40,50", f"csv_path:={csv}", f"bag_path:={tmp_path / 'bag'}")}
+    for cmd in cmds.values():
+        if not Path(cmd[0]).exists():
+            pytest.skip(f"launcher {cmd[0]} not installed")
     procs = {n: subprocess.Popen(c, stdout=logs[n], stderr=subprocess.STDOUT, env=env, start_new_session=True,
                                  preexec_fn=interruptible) for n, c in cmds.items()}
+
+    def log(name: str) -> str:
+        logs[name].flush()
+        return (tmp_path / f"{name}.log").read_text()
+
     try:
         bag_partial = tmp_path / ".bag.partial"
         deadline = time.monotonic() + 60.0
         while time.monotonic() < deadline and procs["sweep"].poll() is None:
-            logs["sweep"].flush()
-            if "frequencies" in (tmp_path / "sweep.log").read_text() and bag_partial.exists():
+            if "frequencies" in log("sweep") and bag_partial.exists():
                 break
             time.sleep(0.1)  # poll interval of a condition wait
-        assert procs["sweep"].poll() is None, (tmp_path / "sweep.log").read_text()
+        assert procs["sweep"].poll() is None, log("sweep")
         time.sleep(1.0)  # into the schedule (not a synchronisation: any moment after start-up must do)
+        assert _plant_share(procs["plant"].pid, 1.0) > 0.2, "the lockstep runs the plant (else the idle check is void)"
         procs["sweep"].send_signal(signum)
-        assert procs["sweep"].wait(timeout=20) == 1
-        sweep_log = (tmp_path / "sweep.log").read_text()
-        assert f"sweep: stopped by {signal.Signals(signum).name}" in sweep_log
-        assert "Traceback" not in sweep_log and "[FATAL]" not in sweep_log
-        assert csv.read_text().startswith("omega_rad_s,"), "the finished frequencies' CSV"
+        if signum == signal.SIGKILL:
+            assert procs["sweep"].wait(timeout=20) == -signal.SIGKILL
+            deadline = time.monotonic() + 60.0  # the lease (20 s) and a window's time-out
+            while time.monotonic() < deadline and "without stopping its schedule" not in log("plant"):
+                time.sleep(0.2)  # poll interval of a condition wait
+            assert "without stopping its schedule" in log("plant"), log("plant")[-2000:]
+        else:
+            assert procs["sweep"].wait(timeout=20) == 1
+            sweep_log = log("sweep")
+            assert f"sweep: stopped by {signal.Signals(signum).name}" in sweep_log
+            assert "Traceback" not in sweep_log and "[FATAL]" not in sweep_log
+            assert csv.read_text().startswith("omega_rad_s,"), "the finished frequencies' CSV"
         # the plant holds: over 3 s it uses well under a tenth of a core (the lockstep ran it near one)
-        plant = procs["plant"].pid
         time.sleep(0.5)
-        c0, t0 = _cpu_s(plant), time.monotonic()
-        time.sleep(3.0)
-        share = (_cpu_s(plant) - c0) / (time.monotonic() - t0)
-        assert procs["plant"].poll() is None and share < 0.1, (share, (tmp_path / "plant.log").read_text()[-2000:])
+        share = _plant_share(procs["plant"].pid, 3.0)
+        assert procs["plant"].poll() is None and share < IDLE_SHARE, (share, log("plant")[-2000:])
     finally:
         stop_processes(procs, 20.0)
         for f in logs.values():

@@ -35,8 +35,8 @@
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </initialPeersList>
         <!-- announce this participant every 0.5 s (Fast DDS default 3 s): a new
-             participant -- a `ros2` command without its daemon -- learns of it within
-             that, not seconds later (benchmarks/check_discovery.py, issue 30) -->
+             participant, such as a `ros2` command without its daemon, learns of it
+             within that, not seconds later (benchmarks/check_discovery.py, issue 30) -->
         <discovery_config>
           <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
         </discovery_config>

@@ -35,7 +35,9 @@ Lockstep protocol (deterministic, independent of DDS timing)
   topics of its stamp go out at once): the command driving the next step answers the
   state the next segment starts from (at rest, with ``from_rest``), whatever the DDS
   timing.  If the sweep does not answer within ``failsafe_timeout_s`` the plant goes on
-  (logged once).  A plant kept running for a second sweep starts it from rest too.
+  (logged once) -- unless no sweep is left (DDS matches no publisher of
+  ``/saq/excitation`` any more: killed by ``kill -9``, crashed; Fast DDS notices within
+  the participant's lease, 20 s): then it holds, as after the sweep's stop.  A plant kept running for a second sweep starts it from rest too.
   While it holds with the answer to its stamp in hand it does not re-send: a re-sent
   measurement's answer (same ``seq``) could otherwise still be in flight when the next
   sweep resets the car at that stamp, and drive its first step from rest.  (Before the
@@ -138,7 +140,8 @@ class PlantNode(Node):
         self._send_js = raw_sender(self.create_publisher(JointState, TOPIC_JOINT_STATES, q), tap)
         self._pub_peaks = self.create_publisher(Float64MultiArray, TOPIC_PERIOD_PEAKS, q)
         self.create_subscription(Float64MultiArray, TOPIC_DAMPER_CMD, self._on_cmd, q, raw=True)
-        self.create_subscription(Float64MultiArray, TOPIC_EXCITATION, self._on_excitation, excitation_qos())
+        self._excitation_sub = self.create_subscription(Float64MultiArray, TOPIC_EXCITATION, self._on_excitation,
+                                                        excitation_qos())
         self._failsafe_cmd = self.config.failsafe_command()
         self._decode = CommandDecoder(self.config.damper_model, self._failsafe_cmd)
         self._controlled = False  # a controller has answered at least once
@@ -387,6 +390,9 @@ class PlantNode(Node):
                     self._sweep_timeout_logged = True
                 return
             if idle > self.config.failsafe_timeout_s:
+                if self._excitation_sub.get_publisher_count() == 0:
+                    self._hold_without_sweep()
+                    return
                 if not self._sweep_timeout_logged:
                     self.get_logger().warning("sweep did not answer a window report: going on without it")
                     self._sweep_timeout_logged = True
@@ -411,6 +417,18 @@ class PlantNode(Node):
                 self._failsafe_timer.reset()
         if now - self._last_publish > self.config.republish_s and not self.in_failsafe and not self._answered_holding():
             self._publish_answerable()  # re-send the unanswered measurements (discovery, lost controller)
+
+    def _hold_without_sweep(self) -> None:
+        """The sweep left without its stop (killed, crashed: DDS no longer matches a
+        publisher of ``/saq/excitation``, once the participant's lease has run out):
+        hold, as after the stop, instead of running the lockstep on for nobody."""
+        self.get_logger().warning("the sweep left without stopping its schedule (no /saq/excitation publisher): "
+                                  "holding")
+        self._waiting_sweep = False
+        self._pending_segment = (-1, 1.0, 0.0, 0.0, False)
+        self._apply_segment()
+        self._held_cmd = None
+        self._publish_answerable(full=True)
 
     def _answered_holding(self) -> bool:
         """Holding, with the controller's answer to the current stamp kept: nothing is

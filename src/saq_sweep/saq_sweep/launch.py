@@ -35,8 +35,4 @@ def saq() -> int:
     defer_stop_signals()
     from saq_sweep.cli import main
 
-    status = main()
-    # Done, its output written: a signal now, while the interpreter exits, is moot (it
-    # would turn status 0 into death by SIGINT with nothing to show for it).
-    defer_stop_signals()
-    return status
+    return main()  # (returns with them deferred again: a signal while the interpreter exits is moot)

@@ -21,7 +21,7 @@ from __future__ import annotations
 import importlib
 import signal
 
-__all__ = ["STOP_SIGNALS", "defer_stop_signals", "release_stop_signals", "run_main"]
+__all__ = ["STOP_SIGNALS", "defer_stop_signals", "release_stop_signals", "stop_signals_deferred", "run_main"]
 
 #: What stops a node: Ctrl-C (``ros2 run``, ``kill -INT``) and ``kill`` / systemd / launch.
 STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
@@ -37,8 +37,18 @@ def release_stop_signals() -> None:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
 
 
+def stop_signals_deferred() -> bool:
+    """Whether both are blocked in this thread now (an entry point of this module ran)."""
+    return STOP_SIGNALS <= signal.pthread_sigmask(signal.SIG_BLOCK, ())
+
+
 def run_main(module: str) -> int:
-    """Import ``module`` with the stop signals deferred and return its ``main()``."""
+    """Import ``module`` with the stop signals deferred and return its ``main()``.
+
+    ``main`` releases them while it runs and, entered with them deferred, leaves them
+    deferred when it is done: a signal while the interpreter then exits is moot (the
+    work is finished) and would otherwise turn the exit status into death by the
+    signal, with no line."""
     defer_stop_signals()
     return int(importlib.import_module(module).main() or 0)
 

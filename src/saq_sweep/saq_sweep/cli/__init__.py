@@ -20,7 +20,7 @@ import threading
 from collections.abc import Sequence
 from types import FrameType
 
-from saq_plant.shared.entry_points import release_stop_signals
+from saq_plant.shared.entry_points import defer_stop_signals, release_stop_signals, stop_signals_deferred
 from saq_sweep.cli.common import CliError, Parser, user_message
 
 __all__ = ["main", "build_parser", "CliError", "COMMANDS"]
@@ -76,8 +76,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ``saq <cmd>: interrupted`` and status 130, what it finished on disk.
 
     The ``saq`` console script (``saq_sweep.launch.saq``) enters with both signals
-    deferred, so one that arrives while this module imports waits for the ``try`` below;
-    a signal the caller ignores stays ignored (a shell's background job ignores SIGINT)."""
+    deferred, so one that arrives while this module imports waits for the ``try`` below,
+    and gets them back deferred: one that comes once the command is done is not acted on.
+    A signal the caller ignores stays ignored (a shell's background job ignores SIGINT)."""
     # The engine works on 8x8 matrices: BLAS threads only add overhead (and contend on a
     # 2-core machine).  Set before numpy is first imported; users can still override.
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -86,6 +87,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     cmd = argv[0] if argv and not argv[0].startswith("-") else ""
     parser = build_parser(cmd if cmd in COMMANDS else None)
     prog = f"saq {cmd}".strip()
+    deferred_at_entry = stop_signals_deferred()  # the console script (saq_sweep.launch.saq)
     previous_term = signal.getsignal(signal.SIGTERM)
     own_term = previous_term is not signal.SIG_IGN and threading.current_thread() is threading.main_thread()
     if own_term:
@@ -101,5 +103,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
     finally:
+        if deferred_at_entry:
+            # Done, the output written: a signal while the interpreter exits is moot; it
+            # would turn the status into death by the signal (the launcher exits with them deferred).
+            defer_stop_signals()
         if own_term:
             signal.signal(signal.SIGTERM, previous_term)

@@ -28,6 +28,8 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from saq_plant.shared.entry_points import defer_stop_signals, release_stop_signals, stop_signals_deferred
+
 from saq_sweep.design.problem import DesignError, DesignProblem, DesignRow, evaluate_chunk
 
 __all__ = ["SchedulerError", "parse_scheduler", "chunk_size", "Executor", "open_executor", "chunks_of",
@@ -114,6 +116,19 @@ class Executor:
 
 
 @contextlib.contextmanager
+def _quiet_logger(name: str, level: int = logging.ERROR) -> Iterator[None]:
+    """Logger ``name`` at ``level`` at least while the block runs (``silence_logs`` quiets
+    the cluster's processes; this one logs its INFO lines as a stopped run closes)."""
+    logger = logging.getLogger(name)
+    before = logger.level
+    logger.setLevel(max(level, before))
+    try:
+        yield
+    finally:
+        logger.setLevel(before)
+
+
+@contextlib.contextmanager
 def open_executor(scheduler: str, workers: int | None, *, connect_timeout_s: float = 10.0,
                   workers_timeout_s: float = 60.0) -> Iterator[Executor]:
     """The executor of ``--scheduler`` (``parse_scheduler``); ``SchedulerError`` when a
@@ -132,10 +147,20 @@ def open_executor(scheduler: str, workers: int | None, *, connect_timeout_s: flo
         # The workers' statistical profiler (a stack sample every 10 ms), GIL monitor and
         # the nannies' memory polling cost about a tenth of a design's CPU on this
         # 2-core machine (benchmarks/bench_design.py); a design needs little memory.
-        with dask.config.set(LOCAL_CONFIG), \
-                LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                             dashboard_address=None, silence_logs=logging.ERROR,
-                             memory_limit=0) as cluster, Client(cluster) as client:
+        with dask.config.set(LOCAL_CONFIG), _quiet_logger("distributed"), contextlib.ExitStack() as stack:
+            # A stop while the workers start waits until the cluster can be closed: a
+            # KeyboardInterrupt inside LocalCluster() leaves it to Dask's atexit close,
+            # which fails with a traceback on workers still starting (issue 30).
+            deferred = stop_signals_deferred()
+            defer_stop_signals()
+            try:
+                cluster = stack.enter_context(LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+                    silence_logs=logging.ERROR, memory_limit=0))
+                client = stack.enter_context(Client(cluster))
+            finally:
+                if not deferred:
+                    release_stop_signals()
             yield Executor("local", n, client)
         return
     try:
