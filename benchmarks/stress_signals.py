@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in entries:
         if ENTRY_POINTS[name].finite:  # one run without a signal: its duration is the horizon
             r = run_trial(Trial(-1, name, int(signal.SIGINT), 1e9), out / f"{name}_calibration", a.domain, fixtures,
-                          exit_timeout_s=600.0, floor_s=floor)
+                          exit_timeout_s=600.0)
             horizons[name] = round(1.1 * (r.target_s or ENTRY_POINTS[name].horizon_s), 2)
             calibration[name] = r
             print(f"# {name}: ran {r.target_s:.1f} s unsignalled ({r.outcome}, {'ok' if r.ok else 'FAIL'}): "
@@ -81,8 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'#':>4} {'entry':11} {'signal':7} {'at_s':>6} {'outcome':12} {'rc':>4} {'idle':>5}  bags", flush=True)
     results = []
     for t in trials:
-        r = run_trial(t, out / f"trial{t.index:03d}_{t.entry}", a.domain, fixtures, exit_timeout_s=a.exit_timeout,
-                      floor_s=floor)
+        r = run_trial(t, out / f"trial{t.index:03d}_{t.entry}", a.domain, fixtures, exit_timeout_s=a.exit_timeout)
         results.append(r)
         idle = "" if r.plant_idle_share is None else f"{r.plant_idle_share:.3f}"
         print(f"{t.index:4d} {t.entry:11} {signal.Signals(t.signum).name:7} {t.delay_s:6.2f} {r.outcome[:40]:12} "

@@ -28,8 +28,10 @@ sends one signal to the entry point's process, and checks the stop contract:
 
 A signal that lands before the interpreter has run SAQ's first line is handled by
 CPython itself (death by the signal, or its ``init_import_site`` error for SIGINT):
-such a trial is classed ``interpreter`` when the moment is below the interpreter floor
-measured in the same run (:func:`interpreter_floor_s`) and nothing was written.
+such a trial is classed ``interpreter`` when, as the signal was sent, the process had
+neither the stop signals blocked nor a SIGTERM handler (:func:`before_entry_point`),
+it ended so, and it wrote nothing.  :func:`interpreter_floor_s` says how long that
+start-up takes on an idle machine.
 
 Used by ``benchmarks/stress_signals.py`` (40 signals per entry point, the table and a
 results file) and ``tests/test_signals.py`` (a few, in CI).
@@ -235,6 +237,29 @@ def node_env(domain_id: int) -> dict[str, str]:
     return env
 
 
+def _signal_mask(status: str, field_name: str) -> int:
+    for line in status.splitlines():
+        if line.startswith(field_name + ":"):
+            return int(line.split()[1], 16)
+    return 0
+
+
+def before_entry_point(pid: int) -> bool:
+    """Whether process ``pid`` has not yet reached SAQ's entry point: neither are the stop
+    signals blocked (``entry_points``: from the entry's first line until the node is
+    built, and again once it is done) nor is a handler of SIGTERM installed (the nodes'
+    and ``saq``'s, while they run) -- the interpreter is still starting (``/proc/<pid>/status``
+    ``SigBlk`` and ``SigCgt``: bit ``n - 1`` for signal ``n``)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    both = (1 << (signal.SIGINT - 1)) | (1 << (signal.SIGTERM - 1))
+    blocked = _signal_mask(status, "SigBlk") & both == both
+    term_caught = bool(_signal_mask(status, "SigCgt") & (1 << (signal.SIGTERM - 1)))
+    return not blocked and not term_caught
+
+
 def interpreter_floor_s(repeats: int = 5) -> float:
     """The shortest time this interpreter takes to start and exit (``python -c pass``,
     site and the ROS wheels' ``.pth`` included): a signal before SAQ's first line lands
@@ -407,7 +432,7 @@ _RESULT_ROW = re.compile(r"^[0-9][0-9.eE+-]*,")
 
 
 def _own_stop(entry: EntryPoint, trial: Trial, rc: int | None, lines: list[str], wrote: bool,
-              signalled: bool, floor_s: float) -> str:
+              signalled: bool, pre_entry: bool) -> str:
     """The target's own outcome: "stopped", "ended first", "interpreter" or the failure."""
     name = signal.Signals(trial.signum).name
     if not signalled:
@@ -415,7 +440,7 @@ def _own_stop(entry: EntryPoint, trial: Trial, rc: int | None, lines: list[str],
     if rc is None:
         return "FAIL: did not exit"
     pre_site = rc == -trial.signum or (trial.signum == signal.SIGINT and any("init_import_site" in ln for ln in lines))
-    if pre_site and not wrote and trial.delay_s <= floor_s * 1.5:
+    if pre_site and not wrote and pre_entry:
         return "interpreter"
     if entry.kind == "node":
         stop = f"{entry.label}: stopped by {name}"
@@ -441,7 +466,7 @@ def _wrote_anything(entry: EntryPoint, work: Path) -> bool:
 
 
 def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fixtures(), *,
-              exit_timeout_s: float = 20.0, floor_s: float = 0.03) -> TrialResult:
+              exit_timeout_s: float = 20.0) -> TrialResult:
     """Run one trial in ``work`` (a fresh directory); see the module docstring."""
     entry = ENTRY_POINTS[trial.entry]
     work.mkdir(parents=True, exist_ok=True)
@@ -451,6 +476,7 @@ def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fix
     logs = {r: log_paths[r].open("wb") for r in cmds}
     procs: dict[str, subprocess.Popen] = {}
     signalled = False
+    pre_entry = False
     idle: float | None = None
     failsafe: bool | None = None
     before = 0
@@ -466,6 +492,7 @@ def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fix
         except subprocess.TimeoutExpired:
             logs[entry.target].flush()
             before = len(_log_lines(log_paths[entry.target]))
+            pre_entry = before_entry_point(target.pid)
             target.send_signal(trial.signum)
             signalled = True
         try:
@@ -501,7 +528,7 @@ def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fix
     markers = [f"{r}: {ln.strip()}" for r in cmds for ln in _log_lines(log_paths[r]) if any(m in ln for m in _MARKERS)]
     lines = _log_lines(log_paths[entry.target])[before:]
     wrote = _wrote_anything(entry, work)
-    outcome = _own_stop(entry, trial, rc, lines, wrote, signalled, floor_s)
+    outcome = _own_stop(entry, trial, rc, lines, wrote, signalled, pre_entry)
     if outcome == "interpreter":
         markers = [m for m in markers if not m.startswith(f"{entry.target}: ")]
     verdicts = {b: check_bag(b, reindex_env=env) for b in _bags_begun(work)}
