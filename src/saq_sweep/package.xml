@@ -19,7 +19,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- mcap, mcap-ros2-support, rosbags and Dask distributed (saq design) have no common
+  <!-- mcap, mcap-ros2-support, rosbags, Dask distributed (saq design) and casadi (saq bound) have no common
        rosdep key: pip install them (requirements.txt) in the environment that runs ros2. -->
   <test_depend>python3-pytest</test_depend>
 

@@ -29,6 +29,7 @@ setup(
         'distributed>=2024.1',
         'cloudpickle>=2.0',  # saq_sweep.runs.forkmap (also Dask's)
         'foxglove-sdk>=0.30',
+        'casadi>=3.6',  # saq bound (IPOPT)
         'saq_plant',
         'saq_controller',
     ],

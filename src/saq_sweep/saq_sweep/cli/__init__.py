@@ -39,6 +39,7 @@ COMMANDS = {
     "road": "road_cmd:register_road",
     "road-study": "road_cmd:register_road_study",
     "design": "design_cmd:register",
+    "bound": "bound_cmd:register",
     "validate": "replay_cmd:register_validate",
     "replay-check": "replay_cmd:register_replay_check",
     "make-rig-bag": "bags_cmd:register_make_rig_bag",

@@ -303,7 +303,7 @@ def versions() -> dict[str, str]:
     scipy = sys.modules.get("scipy")
     if scipy is not None:  # the ideal engine does not import it; the graph engine may
         out["scipy"] = scipy.__version__
-    for mod in ("rclpy", "rosbags", "mcap"):
+    for mod in ("rclpy", "rosbags", "mcap", "casadi"):
         m = sys.modules.get(mod)
         if m is not None:
             out[mod] = str(getattr(m, "__version__", "imported"))

@@ -1,0 +1,388 @@
+"""The semi-active bound on a road: transcription, IPOPT, the bracket, warm starts.
+
+The car is the thesis' 2-DOF quarter car (Eqs. 2.1-2.2, no guide friction) on a base
+``x3(t)`` linear between the road's samples (``saq_plant.model.road.ride``).  States
+``x = (z, zt, v1, v2)`` with ``z = x1 - x2`` (suspension), ``zt = x2 - x3`` (tyre),
+``v1 = x1'``, ``v2 = x2'``; the damper force ``F`` acts on ``m1`` against ``vr = v1 - v2``::
+
+    m1 v1' = -K1 z - F,     m2 v2' = K1 z + F - K2 zt,     z' = vr,     zt' = v2 - x3'
+
+The objective, as the registry's LQR laws weigh it (``clipped-lqr``, ``active-lqr``)::
+
+    J = (1/T) int_0^T [ x1''^2 + rho_t (K2 zt / m1)^2 + rho_z (w1^2 z)^2 ] dt    (m^2/s^4)
+
+The semi-active set is a viscous range: ``F = c(t) vr`` with ``c`` in ``[c_min, c_max]``
+(every such force is dissipative, ``F vr >= 0``).  The transcription: trapezoidal
+collocation on the road's samples, ``substeps`` intervals each, ``c`` constant per
+interval -- a smooth NLP (the force ``F`` as the variable with ``F vr >= 0`` instead is a
+degenerate complementarity problem: IPOPT needed ten times the iterations for a worse
+point on the same road).  It is nonconvex: what IPOPT returns is a feasible point, so
+it is started from the best passive damper and from every law's own ride, and the best
+is kept; the active optimum (``F`` free: a convex QP) lies below every one.
+
+:func:`exact_objective` re-simulates a piecewise-constant ``c`` schedule without the
+transcription: on each interval the car is linear with constant ``c`` and constant
+base rate, so the state and the integral of the objective's integrand follow exactly
+from one matrix exponential (Van Loan 1978, "Computing integrals involving the matrix
+exponential", IEEE TAC 23(3):395-404).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from saq_plant.model.params import QuarterCarParams
+from saq_plant.model.road import RoadProfile, ride
+from saq_plant.shared.errors import SaqError
+
+__all__ = ["BoundError", "BoundProblem", "WarmStart", "Solve", "LawRide", "BoundResult", "IPOPT_TOL",
+           "objective_of_ride", "exact_objective", "solve_semi_active", "active_optimum", "passive_optimum",
+           "law_ride", "bound_on_road"]
+
+#: IPOPT's convergence tolerance (its ``tol``: scaled KKT error).
+IPOPT_TOL = 1e-9
+#: IPOPT's iteration limit per solve.
+IPOPT_MAX_ITER = 3000
+#: A law's force lies in the set when ``F / vr`` is within ``[c_min, c_max]`` (this
+#: relative slack) wherever ``|vr|`` exceeds ``VR_FLOOR_M_S``.
+SET_SLACK = 1e-6
+VR_FLOOR_M_S = 1e-9
+
+
+class BoundError(SaqError):
+    """Bad input to the bound (the message names the parameter)."""
+
+
+@dataclass(frozen=True)
+class BoundProblem:
+    """A car on a road, an objective and a semi-active set (module docstring)."""
+
+    params: QuarterCarParams
+    profile: RoadProfile
+    speed_m_s: float
+    c_min_N_s_m: float
+    c_max_N_s_m: float
+    rho_t: float = 0.1
+    rho_z: float = 1.0
+    substeps: int = 1
+
+    def __post_init__(self) -> None:
+        if self.params.friction_N != 0.0:
+            raise BoundError("friction: the bound's car has no guide friction (give friction_N = 0)")
+        if not (math.isfinite(self.speed_m_s) and self.speed_m_s > 0.0):
+            raise BoundError(f"speed: must be > 0 m/s (got {self.speed_m_s!r})")
+        if not (math.isfinite(self.c_min_N_s_m) and self.c_min_N_s_m >= 0.0):
+            raise BoundError(f"c_min: must be a finite number >= 0 N s/m (got {self.c_min_N_s_m!r})")
+        if not (math.isfinite(self.c_max_N_s_m) and self.c_max_N_s_m > self.c_min_N_s_m):
+            raise BoundError(f"c_max: must be finite and > c_min {self.c_min_N_s_m:g} N s/m "
+                             f"(got {self.c_max_N_s_m!r})")
+        for name in ("rho_t", "rho_z"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise BoundError(f"{name}: must be a finite number >= 0 (got {v!r})")
+        if not (isinstance(self.substeps, int) and self.substeps >= 1):
+            raise BoundError(f"substeps: must be an integer >= 1 (got {self.substeps!r})")
+        if len(self.profile.z_m) < 2:
+            raise BoundError("road: needs at least two samples")
+
+    @property
+    def sample_s(self) -> float:
+        """Time between two road samples (s)."""
+        return self.profile.dx_m / self.speed_m_s
+
+    @property
+    def h_s(self) -> float:
+        """The transcription's interval (s)."""
+        return self.sample_s / self.substeps
+
+    @property
+    def n_intervals(self) -> int:
+        return (len(self.profile.z_m) - 1) * self.substeps
+
+    @property
+    def duration_s(self) -> float:
+        return (len(self.profile.z_m) - 1) * self.sample_s
+
+    def base_rate_m_s(self) -> np.ndarray:
+        """x3' on each interval (the base is linear between samples)."""
+        return np.repeat(np.diff(np.asarray(self.profile.z_m, dtype=float)) / self.sample_s, self.substeps)
+
+    def c_of_zeta(self, zeta: float) -> float:
+        return self.params.c_from_zeta(zeta)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"car": self.params.as_dict(), "road": self.profile.spec.label, "seed": self.profile.seed,
+                "speed_m_s": self.speed_m_s, "length_m": self.profile.length_m,
+                "dx_m": self.profile.dx_m, "c_min_N_s_m": self.c_min_N_s_m, "c_max_N_s_m": self.c_max_N_s_m,
+                "rho_t": self.rho_t, "rho_z": self.rho_z, "substeps": self.substeps, "h_s": self.h_s,
+                "n_intervals": self.n_intervals}
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """Where a solve starts: ``c`` per interval and the states at the interval ends
+    (``(n_intervals + 1, 4)``; ``None``: IPOPT's default)."""
+
+    label: str
+    c_N_s_m: np.ndarray
+    states: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Solve:
+    """One IPOPT solve.  ``J`` only when it converged (``None`` otherwise)."""
+
+    label: str
+    status: str
+    converged: bool
+    iterations: int
+    wall_s: float
+    J: float | None
+    c_N_s_m: np.ndarray = field(repr=False)   # per interval (the active optimum: F in N)
+    states: np.ndarray = field(repr=False)    # (n_intervals + 1, 4)
+    force_N: np.ndarray = field(repr=False)   # at the start of each interval
+
+
+@dataclass(frozen=True)
+class LawRide:
+    """A registry law's own ride (the exact engine) and where its force lies."""
+
+    law: str
+    J: float
+    in_set: bool
+    outside_share: float        # of the samples with |vr| > VR_FLOOR_M_S, outside [c_min, c_max]
+    warm: WarmStart = field(repr=False)
+
+
+@dataclass(frozen=True)
+class BoundResult:
+    """The bracket: ``J_active <= J_bound <= J_passive`` and every in-set law's J."""
+
+    problem: BoundProblem
+    active: Solve
+    passive_c_N_s_m: float
+    J_passive: float
+    laws: tuple[LawRide, ...]
+    solves: tuple[Solve, ...]
+    J_bound: float | None         # the best converged solve (None: none converged)
+    best: Solve | None
+
+    def efficiency(self, J_law: float) -> float | None:
+        """(J_passive - J_law) / (J_passive - J_bound): 1 at the bound, 0 at the best passive."""
+        if self.J_bound is None or not self.J_passive > self.J_bound:
+            return None
+        return (self.J_passive - J_law) / (self.J_passive - self.J_bound)
+
+
+# -- the model ------------------------------------------------------------------
+
+
+def _matrices(p: BoundProblem, c: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B_base, C) of the car with damper ``c``: x' = A x + B_base x3', and the
+    objective's integrand |C [x; x3']|^2."""
+    m1, m2, k1, k2 = p.params.m1_kg, p.params.m2_kg, p.params.k1_N_m, p.params.k2_N_m
+    w1 = p.params.omega1_rad_s
+    A = np.array([[0.0, 0.0, 1.0, -1.0],
+                  [0.0, 0.0, 0.0, 1.0],
+                  [-k1 / m1, 0.0, -c / m1, c / m1],
+                  [k1 / m2, -k2 / m2, c / m2, -c / m2]])
+    B = np.array([0.0, -1.0, 0.0, 0.0])
+    C = np.array([[-k1 / m1, 0.0, -c / m1, c / m1, 0.0],
+                  [0.0, math.sqrt(p.rho_t) * k2 / m1, 0.0, 0.0, 0.0],
+                  [math.sqrt(p.rho_z) * w1 ** 2, 0.0, 0.0, 0.0, 0.0]])
+    return A, B, C
+
+
+def _interval_map(p: BoundProblem, c: float, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(Phi, Q): [x; r](t + h) = Phi [x; r](t) and int_0^h |C [x; r]|^2 = w' Q w, exactly
+    (Van Loan) for constant ``c`` and base rate ``r``."""
+    A, B, C = _matrices(p, c)
+    n = 5
+    F = np.zeros((n, n))
+    F[:4, :4] = A
+    F[:4, 4] = B
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n] = -F.T
+    M[:n, n:] = C.T @ C
+    M[n:, n:] = F
+    E = scipy.linalg.expm(M * h)
+    Phi = E[n:, n:]
+    Q = Phi.T @ E[:n, n:]
+    return Phi, 0.5 * (Q + Q.T)
+
+
+def exact_objective(problem: BoundProblem, c_N_s_m: np.ndarray) -> tuple[float, np.ndarray]:
+    """(J, states at the interval ends) of the piecewise-constant schedule ``c`` (one
+    value per interval), from rest, without the transcription (module docstring)."""
+    c = np.asarray(c_N_s_m, dtype=float)
+    if c.shape != (problem.n_intervals,):
+        raise BoundError(f"c: needs {problem.n_intervals} values, one per interval (got shape {c.shape})")
+    r = problem.base_rate_m_s()
+    h = problem.h_s
+    cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+    x = np.zeros(4)
+    states = np.empty((len(c) + 1, 4))
+    states[0] = x
+    total = 0.0
+    for k, (ck, rk) in enumerate(zip(c, r)):
+        maps = cache.get(ck)
+        if maps is None:
+            maps = cache[ck] = _interval_map(problem, float(ck), h)
+        Phi, Q = maps
+        w = np.append(x, rk)
+        total += float(w @ Q @ w)
+        x = (Phi @ w)[:4]
+        states[k + 1] = x
+    return total / problem.duration_s, states
+
+
+def objective_of_ride(problem: BoundProblem, history: Any) -> float:
+    """J of an exact-engine ride (``RideHistory``), trapezoidal on the road's samples."""
+    p = problem.params
+    w1 = p.omega1_rad_s
+    integrand = (np.asarray(history.x1ddot_m_s2) ** 2
+                 + problem.rho_t * (p.k2_N_m * np.asarray(history.tire_m) / p.m1_kg) ** 2
+                 + problem.rho_z * (w1 ** 2 * np.asarray(history.z_m)) ** 2)
+    return float(np.trapezoid(integrand, dx=problem.sample_s) / problem.duration_s)
+
+
+# -- the transcription -----------------------------------------------------------
+
+
+def _solve(problem: BoundProblem, warm: WarmStart, *, semi_active: bool) -> Solve:
+    import casadi as ca
+
+    p = problem.params
+    m1, m2, k1, k2, w1 = p.m1_kg, p.m2_kg, p.k1_N_m, p.k2_N_m, p.omega1_rad_s
+    N, h = problem.n_intervals, problem.h_s
+    opti = ca.Opti()
+    X = opti.variable(4, N + 1)
+    U = opti.variable(1, N)
+    R = ca.DM(problem.base_rate_m_s().reshape(1, -1))
+    opti.subject_to(X[:, 0] == 0)  # from rest on the first sample, as ``ride``
+    Xa, Xb = X[:, :-1], X[:, 1:]
+    if semi_active:
+        Fa, Fb = U * (Xa[2, :] - Xa[3, :]), U * (Xb[2, :] - Xb[3, :])
+        opti.subject_to(opti.bounded(problem.c_min_N_s_m, U, problem.c_max_N_s_m))
+    else:
+        Fa = Fb = U
+
+    def rate(x: Any, f: Any) -> Any:
+        return ca.vertcat(x[2, :] - x[3, :], x[3, :] - R, (-k1 * x[0, :] - f) / m1, (k1 * x[0, :] + f - k2 * x[1, :]) / m2)
+
+    def integrand(x: Any, f: Any) -> Any:
+        return (((-k1 * x[0, :] - f) / m1) ** 2 + problem.rho_t * (k2 * x[1, :] / m1) ** 2
+                + problem.rho_z * (w1 ** 2 * x[0, :]) ** 2)
+
+    opti.subject_to(Xb - Xa == h / 2 * (rate(Xa, Fa) + rate(Xb, Fb)))
+    J = h / 2 * ca.sum2(integrand(Xa, Fa) + integrand(Xb, Fb)) / problem.duration_s
+    opti.minimize(J)
+    opti.set_initial(U, np.asarray(warm.c_N_s_m, dtype=float).reshape(1, -1))
+    if warm.states is not None:
+        opti.set_initial(X, np.asarray(warm.states, dtype=float).T)
+    opti.solver("ipopt", {"print_time": False},
+                {"print_level": 0, "sb": "yes", "tol": IPOPT_TOL, "max_iter": IPOPT_MAX_ITER})
+    t0 = time.perf_counter()
+    try:
+        sol = opti.solve()
+        values = sol.value
+        stats = sol.stats()
+    except RuntimeError:  # CasADi raises on a failed solve; the debug values are the last iterate
+        values = opti.debug.value
+        stats = opti.stats()
+    wall = time.perf_counter() - t0
+    status = str(stats.get("return_status", "unknown"))
+    converged = bool(stats.get("success", False))
+    u = np.atleast_1d(np.asarray(values(U), dtype=float).ravel())
+    x = np.asarray(values(X), dtype=float).T
+    force = u * (x[:-1, 2] - x[:-1, 3]) if semi_active else u
+    return Solve(warm.label, status, converged, int(stats.get("iter_count", -1)), wall,
+                 float(values(J)) if converged else None, u, x, force)
+
+
+def solve_semi_active(problem: BoundProblem, warm: WarmStart) -> Solve:
+    """The semi-active NLP from ``warm``."""
+    return _solve(problem, warm, semi_active=True)
+
+
+def active_optimum(problem: BoundProblem) -> Solve:
+    """The same objective with the force free (the active optimum: a convex QP)."""
+    return _solve(problem, WarmStart("active", np.zeros(problem.n_intervals)), semi_active=False)
+
+
+def passive_optimum(problem: BoundProblem, *, xatol_N_s_m: float = 1.0) -> tuple[float, float]:
+    """(c, J) of the best constant ``c`` in ``[c_min, c_max]`` (bounded Brent on
+    :func:`exact_objective`)."""
+    from scipy.optimize import minimize_scalar
+
+    n = problem.n_intervals
+
+    def J(c: float) -> float:
+        return exact_objective(problem, np.full(n, c))[0]
+
+    res = minimize_scalar(J, bounds=(problem.c_min_N_s_m, problem.c_max_N_s_m), method="bounded",
+                          options={"xatol": xatol_N_s_m})
+    ends = [(J(problem.c_min_N_s_m), problem.c_min_N_s_m), (J(problem.c_max_N_s_m), problem.c_max_N_s_m),
+            (float(res.fun), float(res.x))]
+    j, c = min(ends)
+    return c, j
+
+
+def law_ride(problem: BoundProblem, choice: Any) -> LawRide:
+    """A registry law (``LawChoice``) on the problem's road by the exact engine: its J, whether
+    its force lies in the set, and the warm start it gives (``c = F / vr`` clipped into
+    the set, per interval; its states)."""
+    h = ride(problem.params, choice.build(problem.params), problem.profile, problem.speed_m_s)
+    vr = np.asarray(h.vr_m_s)
+    fd = np.asarray(h.fd_N)
+    moving = np.abs(vr) > VR_FLOOR_M_S
+    c = np.where(moving, fd / np.where(moving, vr, 1.0), problem.c_min_N_s_m)
+    lo = problem.c_min_N_s_m * (1 - SET_SLACK) - SET_SLACK
+    hi = problem.c_max_N_s_m * (1 + SET_SLACK)
+    outside = moving & ((c < lo) | (c > hi))
+    stops = moving & (np.abs(fd) > 0) & (fd * vr < 0)  # not dissipative at all
+    share = float((outside | stops).sum() / max(1, int(moving.sum())))
+    c_in = np.clip(c, problem.c_min_N_s_m, problem.c_max_N_s_m)
+    per_sample = 0.5 * (c_in[:-1] + c_in[1:])
+    states = np.column_stack([h.z_m, h.tire_m, h.x1dot_m_s, h.x2dot_m_s])
+    if problem.substeps > 1:  # states at the substep ends: linear between samples (a start, not a solution)
+        t_s = np.arange(len(states)) * problem.sample_s
+        t_i = np.arange(problem.n_intervals + 1) * problem.h_s
+        states = np.column_stack([np.interp(t_i, t_s, states[:, j]) for j in range(4)])
+    warm = WarmStart(choice.name, np.repeat(per_sample, problem.substeps), states)
+    return LawRide(choice.name, objective_of_ride(problem, h), share == 0.0, share, warm)
+
+
+def bound_on_road(problem: BoundProblem, laws: Sequence[Any] = (), *, progress: Any = None) -> BoundResult:
+    """The bracket and the bound: the active optimum, the best passive damper, each law's
+    ride (``LawChoice``), and the semi-active NLP from the passive optimum and from
+    every law's ride; the best converged solve is the bound."""
+    say = progress or (lambda _msg: None)
+    active = active_optimum(problem)
+    say(f"active optimum: {active.status}, {active.iterations} iterations")
+    c_p, J_p = passive_optimum(problem)
+    say(f"passive optimum: c = {c_p:.1f} N s/m, J = {J_p:.6g}")
+    _, passive_states = exact_objective(problem, np.full(problem.n_intervals, c_p))
+    starts = [WarmStart("passive-optimal", np.full(problem.n_intervals, c_p), passive_states)]
+    rides = []
+    for choice in laws:
+        r = law_ride(problem, choice)
+        rides.append(r)
+        starts.append(r.warm)
+        say(f"{r.law}: J = {r.J:.6g}, force {'in' if r.in_set else 'outside'} the set")
+    solves = []
+    for w in starts:
+        s = solve_semi_active(problem, w)
+        solves.append(s)
+        say(f"from {w.label}: {s.status}, {s.iterations} iterations, J = {s.J if s.J is not None else 'n/a'}")
+    done = [s for s in solves if s.converged and s.J is not None]
+    best = min(done, key=lambda s: s.J) if done else None  # type: ignore[arg-type, return-value]
+    return BoundResult(problem, active, c_p, J_p, tuple(rides), tuple(solves),
+                       best.J if best is not None else None, best)

@@ -1,0 +1,150 @@
+"""``saq bound``: the clairvoyant semi-active optimum on a road and every law's distance
+to it (``saq_sweep.bound``)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+from saq_plant.model.params import DEFAULT_PRESET
+from saq_sweep.cli.common import CliError, add_car_options, check_out, count, nonneg, positive, resolve_params, versions
+
+__all__ = ["register", "run"]
+
+BOUND_CSV = "bound.csv"
+OPTIMAL_CSV = "optimal.csv"
+RUN_YAML = "run.yaml"
+
+
+def _road(text: str) -> Any:
+    from saq_plant.model.road import RoadError, parse_road
+
+    try:
+        return parse_road(text)
+    except RoadError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("road: ")) from None
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:  # type: ignore[type-arg]
+    p = subparsers.add_parser(
+        "bound", help="the best any semi-active damper can do on a road (clairvoyant optimum), and each law's "
+                      "efficiency against it",
+        description="Solve for the damper schedule c(t) in [c_min, c_max] that minimises J = (1/T) int [x1''^2 + "
+                    "rho_t (K2 zt/m1)^2 + rho_z (w1^2 z)^2] dt with full knowledge of the road (CasADi + IPOPT), "
+                    "warm-started from the best passive damper and every law's ride; bracketed by the active "
+                    "optimum below and the best passive damper above.")
+    add_car_options(p, default_preset=DEFAULT_PRESET)
+    p.add_argument("--road", type=_road, required=True, metavar="SPEC",
+                   help="iso8608:CLASS (A-H) | bump:H_M:L_M | pothole:D_M:L_M | step:H_M")
+    p.add_argument("--speed", type=positive("speed"), required=True, help="vehicle speed in m/s")
+    span = p.add_mutually_exclusive_group(required=True)
+    span.add_argument("--length", type=positive("length"), help="road length in m")
+    span.add_argument("--duration", type=positive("duration"), help="ride duration in s (length = speed x duration)")
+    p.add_argument("--seed", type=count("seed"), default=0, help="random-phase seed of an ISO 8608 profile (default 0)")
+    p.add_argument("--dx", type=positive("dx"), default=0.02,
+                   help="profile sample spacing in m (default 0.02: 1 kHz at 20 m/s)")
+    p.add_argument("--zeta-min", type=nonneg("zeta-min"), default=0.05,
+                   help="softest damper, as a damping ratio: c_min = 2 zeta_min w1 m1 (default 0.05)")
+    p.add_argument("--zeta-max", type=positive("zeta-max"), default=2.0,
+                   help="firmest damper, as a damping ratio: c_max = 2 zeta_max w1 m1 (default 2)")
+    p.add_argument("--rho-t", type=nonneg("rho-t"), default=0.1,
+                   help="weight on the dynamic tyre force, as (K2 zt / m1)^2 (default 0.1, as the LQR laws)")
+    p.add_argument("--rho-z", type=nonneg("rho-z"), default=1.0,
+                   help="weight on the suspension deflection, as (w1^2 z)^2 (default 1, as the LQR laws)")
+    p.add_argument("--laws", default="all", metavar="LAWS",
+                   help="comma-separated registry laws ridden at their default gains, each a warm start and a row "
+                        "(default all; 'none': only the passive optimum)")
+    p.add_argument("--substeps", type=count("substeps", minimum=1), default=1,
+                   help="transcription intervals per road sample (default 1; 2 halves the grid)")
+    p.add_argument("--out", type=Path, required=True, help="output folder (must not exist or be empty)")
+    p.set_defaults(func=run)
+    return p
+
+
+def _laws(text: str) -> list[Any]:
+    from saq_controller.laws import LAWS, LawChoice, LawError
+
+    if text.strip() == "none":
+        return []
+    names = list(LAWS) if text.strip() == "all" else [s.strip() for s in text.split(",") if s.strip()]
+    try:
+        return [LawChoice.of(n) for n in names]
+    except LawError as exc:
+        raise CliError(f"laws: {str(exc).removeprefix('law: ')}") from None
+
+
+def _fmt(v: float | None) -> str:
+    return "" if v is None or not math.isfinite(v) else repr(float(v))
+
+
+def run(args: argparse.Namespace) -> int:
+    from saq_plant.model.road import RoadError, make_profile
+    from saq_plant.shared.atomic import write_atomic
+    from saq_sweep.bound.nlp import IPOPT_MAX_ITER, IPOPT_TOL, BoundProblem, bound_on_road, exact_objective
+    from saq_sweep.io.runyaml import dump_yaml
+
+    check_out(args.out)
+    if args.zeta_max <= args.zeta_min:
+        raise CliError(f"zeta-max: must be > zeta-min {args.zeta_min:g} (got {args.zeta_max:g})")
+    params = resolve_params(args)
+    laws = _laws(args.laws)
+    length = args.length if args.length is not None else args.speed * args.duration
+    try:
+        profile = make_profile(args.road, length, args.seed, dx_m=args.dx)
+    except RoadError as exc:
+        raise CliError(str(exc)) from None
+    problem = BoundProblem(params, profile, args.speed, params.c_from_zeta(args.zeta_min),
+                           params.c_from_zeta(args.zeta_max), rho_t=args.rho_t, rho_z=args.rho_z,
+                           substeps=args.substeps)
+    head = {"command": "saq bound", "problem": problem.as_dict(), "laws": [c.name for c in laws],
+            "solver": {"name": "ipopt (casadi)", "tol": IPOPT_TOL, "max_iter": IPOPT_MAX_ITER,
+                       "transcription": "trapezoidal collocation, c piecewise constant per interval"}}
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_atomic(args.out / RUN_YAML, dump_yaml({**head, "completed": False, "versions": versions()}), durable=True)
+    result = bound_on_road(problem, laws, progress=lambda msg: print(f"saq bound: {msg}", flush=True))
+
+    rows = ["name,kind,J,efficiency,in_set,outside_share,status"]
+    rows.append(f"active-optimum,active,{_fmt(result.active.J)},,False,,{result.active.status}")
+    best_status = result.best.status if result.best is not None else "not_converged"
+    rows.append(f"sa-bound,bound,{_fmt(result.J_bound)},1.0,True,0.0,{best_status}")
+    rows.append(f"passive-optimal,passive,{_fmt(result.J_passive)},0.0,True,0.0,ok")
+    for r in result.laws:
+        rows.append(f"{r.law},law,{_fmt(r.J)},{_fmt(result.efficiency(r.J))},{r.in_set},{r.outside_share!r},ok")
+    files = {BOUND_CSV: "\n".join(rows) + "\n"}
+    resim = None
+    if result.best is not None:
+        import numpy as np
+
+        best = result.best
+        resim, _ = exact_objective(problem, best.c_N_s_m)
+        t = np.arange(problem.n_intervals + 1) * problem.h_s
+        c = np.append(best.c_N_s_m, np.nan)
+        f = np.append(best.force_N, np.nan)
+        lines = ["t_s,c_N_s_m,force_N,z_m,zt_m,v1_m_s,v2_m_s"]
+        lines += [",".join(_fmt(v) for v in (t[k], c[k], f[k], *best.states[k])) for k in range(len(t))]
+        files[OPTIMAL_CSV] = "\n".join(lines) + "\n"
+    for name, text in files.items():
+        write_atomic(args.out / name, text)
+    record = {**head, "completed": True, "versions": versions(),
+              "active": {"status": result.active.status, "iterations": result.active.iterations,
+                         "J": result.active.J},
+              "passive_optimal": {"c_N_s_m": result.passive_c_N_s_m, "J": result.J_passive},
+              "bound": {"J": result.J_bound, "from": result.best.label if result.best else None,
+                        "J_resimulated_exact": resim},
+              "solves": [{"warm_start": s.label, "status": s.status, "converged": s.converged,
+                          "iterations": s.iterations, "wall_s": round(s.wall_s, 3), "J": s.J}
+                         for s in result.solves]}
+    write_atomic(args.out / RUN_YAML, dump_yaml(record), durable=True)
+    if result.J_bound is None:
+        print("saq bound: no solve converged: no bound reported (run.yaml has each solve's status)")
+        return 1
+    print(f"saq bound: J active {result.active.J:.6g} <= bound {result.J_bound:.6g} <= passive-optimal "
+          f"{result.J_passive:.6g} (c = {result.passive_c_N_s_m:.1f} N s/m); re-simulated exactly {resim:.6g}")
+    for r in result.laws:
+        eff = result.efficiency(r.J)
+        print(f"saq bound: {r.law:<11} J {r.J:.6g}, efficiency {eff:.3f}" + ("" if r.in_set else
+              f" (force outside the set on {100 * r.outside_share:.0f} % of the samples)"))
+    print(f"saq bound: wrote {args.out}/{BOUND_CSV}, {OPTIMAL_CSV} and {RUN_YAML}")
+    return 0

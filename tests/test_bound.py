@@ -1,0 +1,122 @@
+"""The semi-active bound (issue 28, ``saq_sweep.bound``): the bracket's orderings, the
+transcription's convergence, the exact re-simulation, and ``saq bound``'s contract.
+
+Short roads (0.5 s at 1 kHz) keep the NLPs small; ``saq bound`` itself runs on the
+roads of the issue (``docs``/note)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi")
+
+from saq_controller.laws import LawChoice  # noqa: E402
+from saq_plant.model.params import preset  # noqa: E402
+from saq_plant.model.road import make_profile, parse_road, ride  # noqa: E402
+from saq_sweep.bound.nlp import (BoundError, BoundProblem, bound_on_road, exact_objective,  # noqa: E402
+                                 objective_of_ride)
+
+CAR = preset("chalasani")
+#: Laws whose force lies in the viscous range [zeta 0.05, zeta 2] (checked: ``in_set``).
+IN_SET = ("passive", "type4", "add", "shadd", "clipped-lqr")
+
+
+def _problem(road: str, length_m: float, **kw) -> BoundProblem:
+    return BoundProblem(CAR, make_profile(parse_road(road), length_m, 0, dx_m=0.02), 20.0,
+                        CAR.c_from_zeta(0.05), CAR.c_from_zeta(2.0), **kw)
+
+
+@pytest.fixture(scope="module", params=["iso8608:C", "bump:0.05:2"])
+def solved(request):
+    problem = _problem(request.param, 10.0)
+    return problem, bound_on_road(problem, [LawChoice.of(n) for n in IN_SET + ("type1",)])
+
+
+def test_the_bracket_holds_active_below_bound_below_every_law_and_the_best_passive(solved):
+    """Must-show 1: J_active <= J_bound <= J_law for every law whose force is in the set,
+    each a warm start; J_bound <= J_passive-optimal -- and the bound is a real gain over
+    the best passive damper, not the passive point returned."""
+    problem, res = solved
+    assert res.active.converged and res.best is not None and res.best.converged
+    assert res.active.J <= res.J_bound
+    assert res.J_bound < 0.95 * res.J_passive
+    in_set = [r for r in res.laws if r.in_set]
+    assert {r.law for r in in_set} >= set(IN_SET) - {"passive"}, [(r.law, r.outside_share) for r in res.laws]
+    for r in in_set:
+        assert res.J_bound <= r.J, (r.law, r.J, res.J_bound)
+        assert res.efficiency(r.J) <= 1.0
+    # type 1 commands a force sky-hook cannot keep within a viscous range: flagged, not ordered
+    assert not next(r for r in res.laws if r.law == "type1").in_set
+    # every warm start converged, none to a point worse than the best passive damper
+    assert all(s.converged and s.J <= res.J_passive for s in res.solves), [(s.label, s.status, s.J) for s in res.solves]
+
+
+def test_the_optimal_schedule_resimulated_exactly_gives_the_same_J(solved):
+    """Must-show 2 (second half): the solver's c(t), piecewise constant, re-simulated
+    without the transcription (Van Loan, exact per interval) gives J within 1 %; the
+    states agree too."""
+    problem, res = solved
+    J, states = exact_objective(problem, res.best.c_N_s_m)
+    assert abs(J - res.J_bound) <= 0.01 * res.J_bound
+    scale = np.abs(states).max(axis=0)
+    assert np.all(np.abs(states - res.best.states).max(axis=0) <= 0.01 * scale)
+
+
+def test_the_bound_converges_when_the_grid_is_halved():
+    """Must-show 2 (first half): J_bound changes by <= 1 % with two intervals per sample."""
+    coarse = _problem("iso8608:C", 10.0)
+    fine = _problem("iso8608:C", 10.0, substeps=2)
+    a = bound_on_road(coarse, [LawChoice.of("add")])
+    b = bound_on_road(fine, [LawChoice.of("add")])
+    assert a.J_bound is not None and b.J_bound is not None
+    assert abs(a.J_bound - b.J_bound) <= 0.01 * b.J_bound, (a.J_bound, b.J_bound)
+
+
+def test_exact_objective_of_a_constant_damper_is_the_engines_passive_ride():
+    """The re-simulation against an independent one: a constant c through
+    ``exact_objective`` and the exact engine's passive ride of the same car and road
+    (its J by the trapezoid on the samples, O(h^2)) agree within 1e-3."""
+    problem = _problem("iso8608:C", 20.0)
+    zeta = 0.3
+    J_exact, states = exact_objective(problem, np.full(problem.n_intervals, CAR.c_from_zeta(zeta)))
+    history = ride(CAR, LawChoice.of("passive", {"zeta": zeta}).build(CAR), problem.profile, problem.speed_m_s)
+    assert abs(objective_of_ride(problem, history) - J_exact) <= 1e-3 * J_exact
+    assert np.allclose(states[:, 0], history.z_m, atol=1e-9 * np.abs(history.z_m).max() + 1e-15)
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"c_min_N_s_m": -1.0}, "c_min:"), ({"c_max_N_s_m": 10.0, "c_min_N_s_m": 20.0}, "c_max:"),
+    ({"rho_t": -0.1}, "rho_t:"), ({"substeps": 0}, "substeps:"), ({"speed_m_s": 0.0}, "speed:")])
+def test_a_bad_problem_names_its_parameter(kw, message):
+    base = dict(params=CAR, profile=make_profile(parse_road("iso8608:C"), 2.0, 0, dx_m=0.02), speed_m_s=20.0,
+                c_min_N_s_m=1.0, c_max_N_s_m=100.0)
+    with pytest.raises(BoundError, match=f"^{message}"):
+        BoundProblem(**{**base, **kw})
+    with pytest.raises(BoundError, match="^friction:"):
+        BoundProblem(**{**base, "params": CAR.with_friction(8.6)})
+
+
+def test_saq_bound_writes_the_table_and_refuses_bad_input_in_one_line(tmp_path, capsys):
+    from saq_sweep.cli import main
+
+    out = tmp_path / "b"
+    assert main(["bound", "--road", "iso8608:C", "--speed", "20", "--length", "4", "--laws", "add,type1",
+                 "--out", str(out)]) == 0
+    rows = (out / "bound.csv").read_text().splitlines()
+    assert rows[0] == "name,kind,J,efficiency,in_set,outside_share,status"
+    names = [r.split(",")[0] for r in rows[1:]]
+    assert names == ["active-optimum", "sa-bound", "passive-optimal", "add", "type1"]
+    J = {r.split(",")[0]: float(r.split(",")[2]) for r in rows[1:]}
+    assert J["active-optimum"] <= J["sa-bound"] <= min(J["passive-optimal"], J["add"])
+    assert "completed: true" in (out / "run.yaml").read_text()
+    assert len((out / "optimal.csv").read_text().splitlines()) == 1 + 200 + 1
+    capsys.readouterr()
+    for argv, line in (
+            (["--zeta-min", "0.5", "--zeta-max", "0.2"], "saq bound: error: zeta-max: must be > zeta-min 0.5 (got 0.2)"),
+            (["--laws", "sky"], "saq bound: error: laws: unknown law 'sky'")):
+        bad = tmp_path / "bad"
+        assert main(["bound", "--road", "iso8608:C", "--speed", "20", "--length", "4", *argv, "--out", str(bad)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(line), err
+        assert not bad.exists()
