@@ -82,7 +82,7 @@ def test_exact_objective_of_a_constant_damper_is_the_engines_passive_ride():
     J_exact, states = exact_objective(problem, np.full(problem.n_intervals, CAR.c_from_zeta(zeta)))
     history = ride(CAR, LawChoice.of("passive", {"zeta": zeta}).build(CAR), problem.profile, problem.speed_m_s)
     assert abs(objective_of_ride(problem, history) - J_exact) <= 1e-3 * J_exact
-    assert np.allclose(states[:, 0], history.z_m, atol=1e-9 * np.abs(history.z_m).max() + 1e-15)
+    assert np.allclose(states[:, 0], history.z_m, rtol=0.0, atol=1e-12 * np.abs(history.z_m).max())
 
 
 @pytest.mark.parametrize("kw, message", [
@@ -111,6 +111,7 @@ def test_saq_bound_writes_the_table_and_refuses_bad_input_in_one_line(tmp_path, 
     assert J["active-optimum"] <= J["sa-bound"] <= min(J["passive-optimal"], J["add"])
     assert "completed: true" in (out / "run.yaml").read_text()
     assert len((out / "optimal.csv").read_text().splitlines()) == 1 + 200 + 1
+    assert (out / "bound.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     capsys.readouterr()
     for argv, line in (
             (["--zeta-min", "0.5", "--zeta-max", "0.2"], "saq bound: error: zeta-max: must be > zeta-min 0.5 (got 0.2)"),

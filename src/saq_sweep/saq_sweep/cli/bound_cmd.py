@@ -15,6 +15,7 @@ __all__ = ["register", "run"]
 
 BOUND_CSV = "bound.csv"
 OPTIMAL_CSV = "optimal.csv"
+FIGURE = "bound.png"
 RUN_YAML = "run.yaml"
 
 
@@ -127,6 +128,9 @@ def run(args: argparse.Namespace) -> int:
         files[OPTIMAL_CSV] = "\n".join(lines) + "\n"
     for name, text in files.items():
         write_atomic(args.out / name, text)
+    from saq_sweep.plots.bound import plot_bound
+
+    plot_bound(result, args.out / FIGURE)
     record = {**head, "completed": True, "versions": versions(),
               "active": {"status": result.active.status, "iterations": result.active.iterations,
                          "J": result.active.J},
@@ -146,5 +150,5 @@ def run(args: argparse.Namespace) -> int:
         eff = result.efficiency(r.J)
         print(f"saq bound: {r.law:<11} J {r.J:.6g}, efficiency {eff:.3f}" + ("" if r.in_set else
               f" (force outside the set on {100 * r.outside_share:.0f} % of the samples)"))
-    print(f"saq bound: wrote {args.out}/{BOUND_CSV}, {OPTIMAL_CSV} and {RUN_YAML}")
+    print(f"saq bound: wrote {args.out}/{BOUND_CSV}, {OPTIMAL_CSV}, {FIGURE} and {RUN_YAML}")
     return 0
