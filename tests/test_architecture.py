@@ -27,7 +27,7 @@ ROS_MODULES = ("rclpy", "rcl_interfaces", "std_msgs", "sensor_msgs", "rosgraph_m
 #: the law registry, the wire protocol and the steady-state rule are plain Python.
 ROS_FREE_PACKAGES = ("saq_plant.model", "saq_plant.core", "saq_controller.laws", "saq_plant.shared.protocol",
                      "saq_plant.shared.errors", "saq_plant.shared.atomic",
-                     "saq_sweep.analysis.windows", "saq_sweep.cli.common", "saq_sweep.nodes.road_drive",
+                     "saq_sweep.analysis.windows", "saq_sweep.cli.common", "saq_sweep.nodes.road_drive", "saq_sweep.bound",
                      # pacing's bookkeeping; the entry points, which must import nothing heavy
                      # before the stop signals are deferred
                      "saq_plant.pacing", "saq_plant.shared.entry_points", "saq_plant.launch", "saq_controller.launch", "saq_sweep.launch")

@@ -15,7 +15,7 @@ from saq_controller.laws import LawChoice  # noqa: E402
 from saq_plant.model.params import preset  # noqa: E402
 from saq_plant.model.road import make_profile, parse_road, ride  # noqa: E402
 from saq_sweep.bound.nlp import (BoundError, BoundProblem, bound_on_road, exact_objective,  # noqa: E402
-                                 objective_of_ride)
+                                 objective_of_ride, periodic_limit)
 
 CAR = preset("chalasani")
 #: Laws whose force lies in the viscous range [zeta 0.05, zeta 2] (checked: ``in_set``).
@@ -121,3 +121,41 @@ def test_saq_bound_writes_the_table_and_refuses_bad_input_in_one_line(tmp_path, 
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(line), err
         assert not bad.exists()
+
+
+@pytest.mark.parametrize("omega", [3.0, 8.16, 25.0, 68.0])
+def test_the_periodic_limit_lies_beneath_the_best_passive_and_the_laws_in_the_set(omega):
+    """Must-show 4's ordering at the resonances and between: the periodic optimum of
+    T_acc is no higher than the best constant damper at that frequency (closed form) nor
+    than the exact engine's passive, type 2* and type 4 (their c(t) stays within
+    [zeta 0.05, zeta 2]); and at 8.16 rad/s it is a real gain over the best passive."""
+    from saq_plant.model.steady import steady_state
+
+    lo, hi = CAR.c_from_zeta(0.05), CAR.c_from_zeta(2.0)
+    lim = periodic_limit(CAR, omega, lo, hi)
+    assert lim.converged and lim.T_acc is not None, lim.status
+    assert lim.T_acc <= lim.T_acc_passive_best * (1 + 1e-9)
+    for name in ("passive", "type2star", "type4"):
+        law = LawChoice.of(name).build(CAR)
+        ss = steady_state(CAR, law, omega, 0.01)
+        assert ss.status == "converged"
+        assert lim.T_acc <= ss.T_acc, (name, ss.T_acc, lim.T_acc)
+    if omega == 8.16:
+        assert lim.T_acc < 0.8 * lim.T_acc_passive_best
+
+
+def test_the_periodic_transcription_against_the_closed_form_and_a_halved_grid():
+    """A collapsed set (c_min = c_max: one passive damper) gives the closed-form T_acc
+    within 3e-4 (the transcription's error at 400 intervals per period); the limit moves
+    by <= 1 % with 800."""
+    from saq_sweep.analysis.ride import passive_transmissibility
+
+    c = CAR.c_from_zeta(0.3)
+    fixed = periodic_limit(CAR, 12.0, c, c * (1 + 1e-12))
+    exact = passive_transmissibility(CAR, c, np.array([12.0]))[0, 0]
+    assert fixed.converged and abs(fixed.T_acc - exact) <= 3e-4 * exact, (fixed.T_acc, exact)
+    lo, hi = CAR.c_from_zeta(0.05), CAR.c_from_zeta(2.0)
+    a, b = periodic_limit(CAR, 12.0, lo, hi), periodic_limit(CAR, 12.0, lo, hi, n_intervals=800)
+    assert a.converged and b.converged and abs(a.T_acc - b.T_acc) <= 0.01 * b.T_acc, (a.T_acc, b.T_acc)
+    with pytest.raises(BoundError, match="^omega:"):
+        periodic_limit(CAR, -1.0, lo, hi)

@@ -9,14 +9,19 @@ from pathlib import Path
 from typing import Any
 
 from saq_plant.model.params import DEFAULT_PRESET
-from saq_sweep.cli.common import CliError, add_car_options, check_out, count, nonneg, positive, resolve_params, versions
+from saq_sweep.cli.common import (CliError, add_car_options, check_out, count, nonneg, omega_spec, positive, resolve_params,
+                                  versions)
 
 __all__ = ["register", "run"]
 
 BOUND_CSV = "bound.csv"
 OPTIMAL_CSV = "optimal.csv"
 FIGURE = "bound.png"
+LIMIT_CSV = "limit.csv"
+LIMIT_FIGURE = "limit.png"
 RUN_YAML = "run.yaml"
+#: The laws drawn above the periodic limit by default (the thesis' Fig. 3.25 set and type 4).
+LIMIT_LAWS = "passive,type1,type2star,type4"
 
 
 def _road(text: str) -> Any:
@@ -37,10 +42,15 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                     "warm-started from the best passive damper and every law's ride; bracketed by the active "
                     "optimum below and the best passive damper above.")
     add_car_options(p, default_preset=DEFAULT_PRESET)
-    p.add_argument("--road", type=_road, required=True, metavar="SPEC",
-                   help="iso8608:CLASS (A-H) | bump:H_M:L_M | pothole:D_M:L_M | step:H_M")
-    p.add_argument("--speed", type=positive("speed"), required=True, help="vehicle speed in m/s")
-    span = p.add_mutually_exclusive_group(required=True)
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--road", type=_road, metavar="SPEC",
+                      help="iso8608:CLASS (A-H) | bump:H_M:L_M | pothole:D_M:L_M | step:H_M (with --speed and "
+                           "--length or --duration)")
+    what.add_argument("--omega", type=omega_spec, metavar="START:STOP:N",
+                      help="instead of a road: the periodic semi-active limit of T_acc = max|x1''|/(A w) under "
+                           "x3 = A sin wt at N log-spaced frequencies (rad/s), beneath the laws' curves")
+    p.add_argument("--speed", type=positive("speed"), help="vehicle speed in m/s (with --road)")
+    span = p.add_mutually_exclusive_group()
     span.add_argument("--length", type=positive("length"), help="road length in m")
     span.add_argument("--duration", type=positive("duration"), help="ride duration in s (length = speed x duration)")
     p.add_argument("--seed", type=count("seed"), default=0, help="random-phase seed of an ISO 8608 profile (default 0)")
@@ -54,9 +64,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="weight on the dynamic tyre force, as (K2 zt / m1)^2 (default 0.1, as the LQR laws)")
     p.add_argument("--rho-z", type=nonneg("rho-z"), default=1.0,
                    help="weight on the suspension deflection, as (w1^2 z)^2 (default 1, as the LQR laws)")
-    p.add_argument("--laws", default="all", metavar="LAWS",
-                   help="comma-separated registry laws ridden at their default gains, each a warm start and a row "
-                        "(default all; 'none': only the passive optimum)")
+    p.add_argument("--laws", default=None, metavar="LAWS",
+                   help="comma-separated registry laws at their default gains: with --road each ridden, a warm start "
+                        f"and a row (default all; 'none': only the passive optimum); with --omega swept by the exact "
+                        f"engine and drawn above the limit (default {LIMIT_LAWS})")
     p.add_argument("--substeps", type=count("substeps", minimum=1), default=1,
                    help="transcription intervals per road sample (default 1; 2 halves the grid)")
     p.add_argument("--out", type=Path, required=True, help="output folder (must not exist or be empty)")
@@ -90,7 +101,17 @@ def run(args: argparse.Namespace) -> int:
     if args.zeta_max <= args.zeta_min:
         raise CliError(f"zeta-max: must be > zeta-min {args.zeta_min:g} (got {args.zeta_max:g})")
     params = resolve_params(args)
-    laws = _laws(args.laws)
+    if args.omega is not None:
+        for flag, value in (("speed", args.speed), ("length", args.length), ("duration", args.duration),
+                            ("substeps", None if args.substeps == 1 else args.substeps)):
+            if value is not None:
+                raise CliError(f"{flag}: only with --road (--omega sweeps the harmonic base)")
+        return _run_periodic(args, params, _laws(args.laws or LIMIT_LAWS))
+    if args.speed is None:
+        raise CliError("speed: required with --road")
+    if args.length is None and args.duration is None:
+        raise CliError("length: --length or --duration is required with --road")
+    laws = _laws(args.laws or "all")
     length = args.length if args.length is not None else args.speed * args.duration
     try:
         profile = make_profile(args.road, length, args.seed, dx_m=args.dx)
@@ -152,3 +173,54 @@ def run(args: argparse.Namespace) -> int:
               f" (force outside the set on {100 * r.outside_share:.0f} % of the samples)"))
     print(f"saq bound: wrote {args.out}/{BOUND_CSV}, {OPTIMAL_CSV}, {FIGURE} and {RUN_YAML}")
     return 0
+
+
+def _run_periodic(args: argparse.Namespace, params: Any, laws: list[Any]) -> int:
+    """``--omega``: the periodic limit per frequency (``periodic_limit``), each law's exact
+    sweep, ``limit.csv`` rewritten as each frequency is done, ``limit.png``, ``run.yaml``."""
+    from saq_plant.model.steady import log_omegas, sweep
+    from saq_plant.shared.atomic import write_atomic
+    from saq_sweep.bound.nlp import IPOPT_MAX_ITER, IPOPT_TOL, PERIODIC_INTERVALS, periodic_limit
+    from saq_sweep.io.runyaml import dump_yaml
+    from saq_sweep.plots.bound import plot_limit
+
+    start, stop, n = args.omega
+    omegas = log_omegas(start, stop, n)
+    c_min, c_max = params.c_from_zeta(args.zeta_min), params.c_from_zeta(args.zeta_max)
+    head = {"command": "saq bound --omega", "car": params.as_dict(), "omega_rad_s": [float(w) for w in omegas],
+            "c_min_N_s_m": c_min, "c_max_N_s_m": c_max, "objective": "T_acc = max|x1''| / (A w) (epigraph)",
+            "laws": [c.name for c in laws],
+            "solver": {"name": "ipopt (casadi)", "tol": IPOPT_TOL, "max_iter": IPOPT_MAX_ITER,
+                       "transcription": f"trapezoidal collocation, {PERIODIC_INTERVALS} intervals per period, "
+                                        "periodic boundary condition, c piecewise constant"}}
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_atomic(args.out / RUN_YAML, dump_yaml({**head, "completed": False, "versions": versions()}), durable=True)
+    rows = ["omega_rad_s,T_acc_limit,T_acc_passive_best,c_passive_best_N_s_m,status,iterations"]
+    limits = []
+    for w in omegas:
+        lim = periodic_limit(params, float(w), c_min, c_max)
+        limits.append(lim)
+        rows.append(f"{lim.omega_rad_s!r},{_fmt(lim.T_acc)},{lim.T_acc_passive_best!r},{lim.c_passive_best_N_s_m!r},"
+                    f"{lim.status},{lim.iterations}")
+        write_atomic(args.out / LIMIT_CSV, "\n".join(rows) + "\n")  # as each frequency is done
+        print(f"saq bound: w = {w:.4g} rad/s: limit " + (f"T_acc {lim.T_acc:.5g}" if lim.T_acc is not None else
+              f"{lim.status} (no number)") + f", best passive {lim.T_acc_passive_best:.5g}", flush=True)
+    curves = []
+    for choice in laws:
+        t = sweep(params, choice.build(params), omegas, 0.01, label=choice.name)
+        write_atomic(args.out / f"{choice.name}_transmissibility.csv", t.to_csv())
+        curves.append(t)
+
+    plot_limit(omegas, [x.T_acc for x in limits], [x.T_acc_passive_best for x in limits], curves,
+               args.out / LIMIT_FIGURE, natural_frequencies_rad_s=params.natural_frequencies_rad_s(),
+               title=f"{params.name}: the periodic semi-active limit of T_acc, c(t) in [{c_min:.0f}, {c_max:.0f}] N s/m\n"
+                     "(a law whose force leaves that range, e.g. type 1's force sky-hook, is not bounded by it)")
+    record = {**head, "completed": True, "versions": versions(),
+              "frequencies": [{"omega_rad_s": x.omega_rad_s, "status": x.status, "converged": x.converged,
+                               "iterations": x.iterations, "wall_s": round(x.wall_s, 3), "T_acc": x.T_acc}
+                              for x in limits]}
+    write_atomic(args.out / RUN_YAML, dump_yaml(record), durable=True)
+    bad = [x for x in limits if not x.converged]
+    print(f"saq bound: wrote {args.out}/{LIMIT_CSV}, {LIMIT_FIGURE}, the laws' CSVs and {RUN_YAML}"
+          + (f"; {len(bad)} frequencies did not converge (no number)" if bad else ""))
+    return 1 if bad else 0

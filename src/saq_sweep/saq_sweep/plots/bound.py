@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["plot_bound", "SCHEDULE_LAWS", "SCHEDULE_SPAN_S"]
+__all__ = ["plot_bound", "plot_limit", "SCHEDULE_LAWS", "SCHEDULE_SPAN_S"]
 
 #: Whose c(t) is drawn beside the bound's when they were ridden (sky-hook on-off, ADD).
 SCHEDULE_LAWS = ("type2", "add")
@@ -52,5 +52,32 @@ def plot_bound(result: Any, path: Path, *, title: str = "") -> Path:
     bottom.legend(loc="upper right", fontsize=8)
     bottom.grid(True, alpha=0.3)
     fig.suptitle(title or f"{problem.profile.spec.label} at {problem.speed_m_s:g} m/s: J against the bracket")
+    fig.tight_layout()
+    return save_and_close(fig, path, dpi=110)
+
+
+def plot_limit(omega_rad_s: Any, T_limit: Any, T_passive_best: Any, laws: Any, path: Path, *,
+               natural_frequencies_rad_s: Any = (), title: str = "") -> Path:
+    """The periodic semi-active limit of T_acc (a gap where a frequency did not
+    converge) beneath the laws' T_acc (``Transmissibility``, unconverged points left
+    out) and the best constant damper per frequency, log-log."""
+    from saq_sweep.plots.transmissibility import pyplot, save_and_close
+
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(9.0, 5.5))
+    w = np.asarray(omega_rad_s, dtype=float)
+    for t in laws:
+        ok = np.array([s == "converged" for s in t.status])
+        ax.loglog(t.omega_rad_s[ok], t.T_acc[ok], lw=1.0, label=t.label)
+    ax.loglog(w, np.asarray(T_passive_best, dtype=float), "--", color="0.4", lw=1.0, label="best constant c, per frequency")
+    ax.loglog(w, np.array([np.nan if v is None else v for v in T_limit], dtype=float), "k-", lw=2.0,
+              label="semi-active limit, c(t) in [c_min, c_max]")
+    for wn in natural_frequencies_rad_s:
+        ax.axvline(wn, color="0.7", lw=0.8, ls=":")
+    ax.set_xlabel("ω (rad/s)")
+    ax.set_ylabel("T_acc = max|x1''| / (A ω)  (1/s)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return save_and_close(fig, path, dpi=110)
