@@ -15,7 +15,7 @@ from saq_controller.laws import LawChoice  # noqa: E402
 from saq_plant.model.params import preset  # noqa: E402
 from saq_plant.model.road import make_profile, parse_road, ride  # noqa: E402
 from saq_sweep.bound.nlp import (BoundError, BoundProblem, bound_on_road, exact_objective,  # noqa: E402
-                                 objective_of_ride, periodic_limit)
+                                 objective_of_ride, passive_optimum, periodic_limit, receding_horizon)
 
 CAR = preset("chalasani")
 #: Laws whose force lies in the viscous range [zeta 0.05, zeta 2] (checked: ``in_set``).
@@ -112,10 +112,17 @@ def test_saq_bound_writes_the_table_and_refuses_bad_input_in_one_line(tmp_path, 
     assert "completed: true" in (out / "run.yaml").read_text()
     assert len((out / "optimal.csv").read_text().splitlines()) == 1 + 200 + 1
     assert (out / "bound.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rh = tmp_path / "rh"
+    assert main(["bound", "--road", "iso8608:C", "--speed", "20", "--length", "4", "--laws", "add",
+                 "--horizon", "0.05", "--preview", "0.1", "--out", str(rh)]) == 0
+    J_rh = {r.split(",")[0]: float(r.split(",")[2]) for r in (rh / "bound.csv").read_text().splitlines()[1:]}
+    assert J_rh["active-optimum"] <= J_rh["sa-bound"] <= J_rh["passive-optimal"]
+    assert "solve_wall_s_per_km:" in (rh / "run.yaml").read_text()
     capsys.readouterr()
     for argv, line in (
             (["--zeta-min", "0.5", "--zeta-max", "0.2"], "saq bound: error: zeta-max: must be > zeta-min 0.5 (got 0.2)"),
-            (["--laws", "sky"], "saq bound: error: laws: unknown law 'sky'")):
+            (["--laws", "sky"], "saq bound: error: laws: unknown law 'sky'"),
+            (["--omega", "1:10:3"], "saq bound: error: argument --omega: not allowed with argument --road")):
         bad = tmp_path / "bad"
         assert main(["bound", "--road", "iso8608:C", "--speed", "20", "--length", "4", *argv, "--out", str(bad)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
@@ -159,3 +166,23 @@ def test_the_periodic_transcription_against_the_closed_form_and_a_halved_grid():
     assert a.converged and b.converged and abs(a.T_acc - b.T_acc) <= 0.01 * b.T_acc, (a.T_acc, b.T_acc)
     with pytest.raises(BoundError, match="^omega:"):
         periodic_limit(CAR, -1.0, lo, hi)
+
+
+def test_receding_horizon_stitches_windows_close_to_the_full_horizon_bound(solved):
+    """Must-show 5's method on a road one NLP could still take: 0.1 s windows with 0.3 s
+    of preview (a 0.1 s preview costs 2 % on the class-C road: the body's mode takes
+    0.8 s), stitched and re-simulated exactly, land within 1e-4 of the one-shot bound
+    and below the best passive damper; its windows all converged."""
+    problem, res = solved
+    c_p, J_p = passive_optimum(problem)
+    rh = receding_horizon(problem, 0.1, 0.3, c_p)
+    assert rh.converged and len(rh.windows) == 5, rh.windows
+    J_full, _ = exact_objective(problem, res.best.c_N_s_m)
+    assert J_full * (1 - 1e-6) <= rh.J <= (1 + 1e-4) * J_full, (rh.J, J_full)
+    assert rh.J < J_p
+    # the active optimum the same way, against its one-shot solve re-simulated exactly
+    active = receding_horizon(problem, 0.1, 0.3, 0.0, semi_active=False)
+    J_active, _ = exact_objective(problem, np.zeros(problem.n_intervals), force_N=res.active.c_N_s_m)
+    assert active.converged and abs(active.J - J_active) <= 1e-3 * J_active and active.J <= rh.J
+    with pytest.raises(BoundError, match="^horizon:"):
+        receding_horizon(problem, 0.0, 0.1, c_p)

@@ -44,7 +44,8 @@ from saq_plant.shared.errors import SaqError
 
 __all__ = ["BoundError", "BoundProblem", "WarmStart", "Solve", "LawRide", "BoundResult", "IPOPT_TOL",
            "objective_of_ride", "exact_objective", "solve_semi_active", "active_optimum", "passive_optimum",
-           "law_ride", "bound_on_road", "PeriodicLimit", "periodic_limit", "PERIODIC_INTERVALS"]
+           "law_ride", "bound_on_road", "PeriodicLimit", "periodic_limit", "PERIODIC_INTERVALS",
+           "RecedingHorizon", "receding_horizon", "bound_receding"]
 
 #: IPOPT's convergence tolerance (its ``tol``: scaled KKT error).
 IPOPT_TOL = 1e-9
@@ -185,29 +186,30 @@ class BoundResult:
 
 
 def _matrices(p: BoundProblem, c: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A, B_base, C) of the car with damper ``c``: x' = A x + B_base x3', and the
-    objective's integrand |C [x; x3']|^2."""
+    """(A, B, C) of the car with damper ``c`` and the inputs u = (x3', F_extra): x' = A x +
+    B u, and the objective's integrand |C [x; u]|^2 (``F_extra`` adds to ``c vr``: the
+    active optimum's force, with ``c = 0``)."""
     m1, m2, k1, k2 = p.params.m1_kg, p.params.m2_kg, p.params.k1_N_m, p.params.k2_N_m
     w1 = p.params.omega1_rad_s
     A = np.array([[0.0, 0.0, 1.0, -1.0],
                   [0.0, 0.0, 0.0, 1.0],
                   [-k1 / m1, 0.0, -c / m1, c / m1],
                   [k1 / m2, -k2 / m2, c / m2, -c / m2]])
-    B = np.array([0.0, -1.0, 0.0, 0.0])
-    C = np.array([[-k1 / m1, 0.0, -c / m1, c / m1, 0.0],
-                  [0.0, math.sqrt(p.rho_t) * k2 / m1, 0.0, 0.0, 0.0],
-                  [math.sqrt(p.rho_z) * w1 ** 2, 0.0, 0.0, 0.0, 0.0]])
+    B = np.array([[0.0, 0.0], [-1.0, 0.0], [0.0, -1.0 / m1], [0.0, 1.0 / m2]])
+    C = np.array([[-k1 / m1, 0.0, -c / m1, c / m1, 0.0, -1.0 / m1],
+                  [0.0, math.sqrt(p.rho_t) * k2 / m1, 0.0, 0.0, 0.0, 0.0],
+                  [math.sqrt(p.rho_z) * w1 ** 2, 0.0, 0.0, 0.0, 0.0, 0.0]])
     return A, B, C
 
 
 def _interval_map(p: BoundProblem, c: float, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """(Phi, Q): [x; r](t + h) = Phi [x; r](t) and int_0^h |C [x; r]|^2 = w' Q w, exactly
-    (Van Loan) for constant ``c`` and base rate ``r``."""
+    """(Phi, Q): w(t + h) = Phi w(t) and int_0^h |C w|^2 = w' Q w for w = [x; u], exactly
+    (Van Loan) for constant ``c`` and inputs ``u``."""
     A, B, C = _matrices(p, c)
-    n = 5
+    n = 6
     F = np.zeros((n, n))
     F[:4, :4] = A
-    F[:4, 4] = B
+    F[:4, 4:] = B
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n] = -F.T
     M[:n, n:] = C.T @ C
@@ -218,12 +220,18 @@ def _interval_map(p: BoundProblem, c: float, h: float) -> tuple[np.ndarray, np.n
     return Phi, 0.5 * (Q + Q.T)
 
 
-def exact_objective(problem: BoundProblem, c_N_s_m: np.ndarray) -> tuple[float, np.ndarray]:
+def exact_objective(problem: BoundProblem, c_N_s_m: np.ndarray, force_N: np.ndarray | None = None,
+                    ) -> tuple[float, np.ndarray]:
     """(J, states at the interval ends) of the piecewise-constant schedule ``c`` (one
-    value per interval), from rest, without the transcription (module docstring)."""
+    value per interval) -- and of a piecewise-constant force ``force_N`` added to it
+    (the active optimum's, with ``c = 0``) -- from rest, without the transcription
+    (module docstring)."""
     c = np.asarray(c_N_s_m, dtype=float)
     if c.shape != (problem.n_intervals,):
         raise BoundError(f"c: needs {problem.n_intervals} values, one per interval (got shape {c.shape})")
+    f = np.zeros_like(c) if force_N is None else np.asarray(force_N, dtype=float)
+    if f.shape != c.shape:
+        raise BoundError(f"force: needs {problem.n_intervals} values, one per interval (got shape {f.shape})")
     r = problem.base_rate_m_s()
     h = problem.h_s
     cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
@@ -231,12 +239,12 @@ def exact_objective(problem: BoundProblem, c_N_s_m: np.ndarray) -> tuple[float, 
     states = np.empty((len(c) + 1, 4))
     states[0] = x
     total = 0.0
-    for k, (ck, rk) in enumerate(zip(c, r)):
+    for k, (ck, rk, fk) in enumerate(zip(c, r, f)):
         maps = cache.get(ck)
         if maps is None:
             maps = cache[ck] = _interval_map(problem, float(ck), h)
         Phi, Q = maps
-        w = np.append(x, rk)
+        w = np.array([*x, rk, fk])
         total += float(w @ Q @ w)
         x = (Phi @ w)[:4]
         states[k + 1] = x
@@ -256,7 +264,7 @@ def objective_of_ride(problem: BoundProblem, history: Any) -> float:
 # -- the transcription -----------------------------------------------------------
 
 
-def _solve(problem: BoundProblem, warm: WarmStart, *, semi_active: bool) -> Solve:
+def _solve(problem: BoundProblem, warm: WarmStart, *, semi_active: bool, x0: np.ndarray | None = None) -> Solve:
     import casadi as ca
 
     p = problem.params
@@ -266,7 +274,8 @@ def _solve(problem: BoundProblem, warm: WarmStart, *, semi_active: bool) -> Solv
     X = opti.variable(4, N + 1)
     U = opti.variable(1, N)
     R = ca.DM(problem.base_rate_m_s().reshape(1, -1))
-    opti.subject_to(X[:, 0] == 0)  # from rest on the first sample, as ``ride``
+    # from rest on the first sample, as ``ride`` (or where the previous window left the car)
+    opti.subject_to(X[:, 0] == (ca.DM(np.asarray(x0, dtype=float)) if x0 is not None else 0))
     Xa, Xb = X[:, :-1], X[:, 1:]
     if semi_active:
         Fa, Fb = U * (Xa[2, :] - Xa[3, :]), U * (Xb[2, :] - Xb[3, :])
@@ -310,6 +319,65 @@ def _solve(problem: BoundProblem, warm: WarmStart, *, semi_active: bool) -> Solv
 def solve_semi_active(problem: BoundProblem, warm: WarmStart) -> Solve:
     """The semi-active NLP from ``warm``."""
     return _solve(problem, warm, semi_active=True)
+
+
+@dataclass(frozen=True)
+class RecedingHorizon:
+    """A long road solved window by window (``receding_horizon``).  ``J`` is the stitched
+    schedule's, re-simulated exactly, and only when every window converged."""
+
+    window_s: float
+    preview_s: float
+    windows: tuple[tuple[str, bool, int, float], ...]   # (IPOPT status, converged, iterations, wall s) per window
+    converged: bool
+    J: float | None
+    c_N_s_m: np.ndarray = field(repr=False)
+    states: np.ndarray = field(repr=False)
+    wall_s: float = 0.0
+
+
+def receding_horizon(problem: BoundProblem, window_s: float, preview_s: float, c_start_N_s_m: float, *,
+                     semi_active: bool = True, progress: Any = None) -> RecedingHorizon:
+    """The bound on a road too long for one NLP: windows of ``window_s`` solved with
+    ``preview_s`` more road in view (full preview, as the clairvoyant optimum has), each
+    from the state the previous window's kept part reached, started from the constant
+    ``c_start_N_s_m``; the kept parts are stitched and the whole schedule re-simulated
+    exactly (``exact_objective``).  ``semi_active=False``: the active optimum the same way
+    (the force free; ``c_N_s_m`` then holds the force, N)."""
+    from dataclasses import replace
+
+    if not (math.isfinite(window_s) and window_s >= problem.sample_s):
+        raise BoundError(f"horizon: must be at least one road sample, {problem.sample_s:g} s (got {window_s!r})")
+    if not (math.isfinite(preview_s) and preview_s >= 0.0):
+        raise BoundError(f"preview: must be >= 0 s (got {preview_s!r})")
+    say = progress or (lambda _msg: None)
+    z = np.asarray(problem.profile.z_m, dtype=float)
+    samples = len(z) - 1
+    keep_n = max(1, int(round(window_s / problem.sample_s)))
+    view_n = int(round(preview_s / problem.sample_s))
+    x0 = np.zeros(4)
+    parts, windows = [], []
+    t0 = time.perf_counter()
+    for k0 in range(0, samples, keep_n):
+        k1 = min(samples, k0 + keep_n + view_n)
+        sub = replace(problem, profile=replace(problem.profile, z_m=z[k0:k1 + 1]))
+        start = np.full(sub.n_intervals, c_start_N_s_m if semi_active else 0.0)
+        s = _solve(sub, WarmStart(f"window {k0}", start), semi_active=semi_active, x0=x0)
+        kept = min(keep_n, k1 - k0) * problem.substeps
+        part = s.c_N_s_m[:kept]
+        parts.append(np.clip(part, problem.c_min_N_s_m, problem.c_max_N_s_m) if semi_active else part)
+        windows.append((s.status, s.converged, s.iterations, s.wall_s))
+        x0 = s.states[kept]
+        say(f"window {len(windows)} ({k0 * problem.sample_s:.2f} s): {s.status}, {s.iterations} iterations, "
+            f"{s.wall_s:.1f} s")
+    c = np.concatenate(parts)
+    if semi_active:
+        J, states = exact_objective(problem, c)
+    else:
+        J, states = exact_objective(problem, np.zeros_like(c), force_N=c)
+    ok = all(w[1] for w in windows)
+    return RecedingHorizon(window_s, preview_s, tuple(windows), ok, J if ok else None, c, states,
+                           time.perf_counter() - t0)
 
 
 def active_optimum(problem: BoundProblem) -> Solve:
@@ -470,3 +538,30 @@ def periodic_limit(params: QuarterCarParams, omega_rad_s: float, c_min_N_s_m: fl
                          float(cs[best]), str(stats.get("return_status", "unknown")), converged,
                          int(stats.get("iter_count", -1)), time.perf_counter() - t0,
                          np.atleast_1d(np.asarray(values(U), dtype=float).ravel()))
+
+
+def _as_solve(label: str, rh: RecedingHorizon, *, semi_active: bool) -> Solve:
+    """A receding-horizon run as one ``Solve`` (J: the stitched schedule's, exact)."""
+    status = "all windows converged" if rh.converged else "; ".join(
+        sorted({w[0] for w in rh.windows if not w[1]}))
+    force = rh.c_N_s_m * (rh.states[:-1, 2] - rh.states[:-1, 3]) if semi_active else rh.c_N_s_m
+    return Solve(label, status, rh.converged, sum(w[2] for w in rh.windows), rh.wall_s, rh.J, rh.c_N_s_m,
+                 rh.states, force)
+
+
+def bound_receding(problem: BoundProblem, laws: Sequence[Any], window_s: float, preview_s: float, *,
+                   progress: Any = None) -> BoundResult:
+    """``bound_on_road`` for a road too long for one NLP: the bound and the active optimum
+    by receding horizon (``receding_horizon``), each window started from the best passive
+    damper; the laws are ridden for their J (not used as warm starts)."""
+    say = progress or (lambda _msg: None)
+    c_p, J_p = passive_optimum(problem)
+    say(f"passive optimum: c = {c_p:.1f} N s/m, J = {J_p:.6g}")
+    rides = [law_ride(problem, choice) for choice in laws]
+    active = _as_solve("active (receding horizon)", receding_horizon(problem, window_s, preview_s, 0.0,
+                                                                       semi_active=False), semi_active=False)
+    say(f"active optimum: {active.status}, J = {active.J}")
+    best = _as_solve("receding horizon", receding_horizon(problem, window_s, preview_s, c_p, progress=say),
+                     semi_active=True)
+    return BoundResult(problem, active, c_p, J_p, tuple(rides), (best,), best.J if best.converged else None,
+                       best if best.converged else None)

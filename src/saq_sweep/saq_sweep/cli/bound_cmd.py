@@ -68,6 +68,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="comma-separated registry laws at their default gains: with --road each ridden, a warm start "
                         f"and a row (default all; 'none': only the passive optimum); with --omega swept by the exact "
                         f"engine and drawn above the limit (default {LIMIT_LAWS})")
+    p.add_argument("--horizon", type=positive("horizon"), default=None, metavar="S",
+                   help="with --road: solve by receding horizon, windows of S seconds (for roads too long for one "
+                        "NLP); the laws are then ridden for their J but not used as warm starts")
+    p.add_argument("--preview", type=nonneg("preview"), default=1.0, metavar="S",
+                   help="with --horizon: road seconds each window sees beyond what it keeps (default 1)")
     p.add_argument("--substeps", type=count("substeps", minimum=1), default=1,
                    help="transcription intervals per road sample (default 1; 2 halves the grid)")
     p.add_argument("--out", type=Path, required=True, help="output folder (must not exist or be empty)")
@@ -94,7 +99,8 @@ def _fmt(v: float | None) -> str:
 def run(args: argparse.Namespace) -> int:
     from saq_plant.model.road import RoadError, make_profile
     from saq_plant.shared.atomic import write_atomic
-    from saq_sweep.bound.nlp import IPOPT_MAX_ITER, IPOPT_TOL, BoundProblem, bound_on_road, exact_objective
+    from saq_sweep.bound.nlp import (IPOPT_MAX_ITER, IPOPT_TOL, BoundProblem, bound_on_road, bound_receding,
+                                     exact_objective)
     from saq_sweep.io.runyaml import dump_yaml
 
     check_out(args.out)
@@ -103,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     params = resolve_params(args)
     if args.omega is not None:
         for flag, value in (("speed", args.speed), ("length", args.length), ("duration", args.duration),
-                            ("substeps", None if args.substeps == 1 else args.substeps)):
+                            ("substeps", None if args.substeps == 1 else args.substeps), ("horizon", args.horizon)):
             if value is not None:
                 raise CliError(f"{flag}: only with --road (--omega sweeps the harmonic base)")
         return _run_periodic(args, params, _laws(args.laws or LIMIT_LAWS))
@@ -125,7 +131,12 @@ def run(args: argparse.Namespace) -> int:
                        "transcription": "trapezoidal collocation, c piecewise constant per interval"}}
     args.out.mkdir(parents=True, exist_ok=True)
     write_atomic(args.out / RUN_YAML, dump_yaml({**head, "completed": False, "versions": versions()}), durable=True)
-    result = bound_on_road(problem, laws, progress=lambda msg: print(f"saq bound: {msg}", flush=True))
+    say = (lambda msg: print(f"saq bound: {msg}", flush=True))
+    if args.horizon is not None:
+        head["receding_horizon"] = {"window_s": args.horizon, "preview_s": args.preview}
+        result = bound_receding(problem, laws, args.horizon, args.preview, progress=say)
+    else:
+        result = bound_on_road(problem, laws, progress=say)
 
     rows = ["name,kind,J,efficiency,in_set,outside_share,status"]
     rows.append(f"active-optimum,active,{_fmt(result.active.J)},,False,,{result.active.status}")
@@ -160,7 +171,8 @@ def run(args: argparse.Namespace) -> int:
                         "J_resimulated_exact": resim},
               "solves": [{"warm_start": s.label, "status": s.status, "converged": s.converged,
                           "iterations": s.iterations, "wall_s": round(s.wall_s, 3), "J": s.J}
-                         for s in result.solves]}
+                         for s in result.solves],
+              "solve_wall_s_per_km": sum(s.wall_s for s in result.solves) / (problem.profile.length_m / 1000.0)}
     write_atomic(args.out / RUN_YAML, dump_yaml(record), durable=True)
     if result.J_bound is None:
         print("saq bound: no solve converged: no bound reported (run.yaml has each solve's status)")
