@@ -10,7 +10,7 @@ from typing import Any
 
 from saq_plant.model.params import DEFAULT_PRESET
 from saq_sweep.cli.common import (CliError, add_car_options, check_out, count, nonneg, omega_spec, positive, resolve_params,
-                                  versions)
+                                  road_spec, versions)
 
 __all__ = ["register", "run"]
 
@@ -24,15 +24,6 @@ RUN_YAML = "run.yaml"
 LIMIT_LAWS = "passive,type1,type2star,type4"
 
 
-def _road(text: str) -> Any:
-    from saq_plant.model.road import RoadError, parse_road
-
-    try:
-        return parse_road(text)
-    except RoadError as exc:
-        raise argparse.ArgumentTypeError(str(exc).removeprefix("road: ")) from None
-
-
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:  # type: ignore[type-arg]
     p = subparsers.add_parser(
         "bound", help="the best any semi-active damper can do on a road (clairvoyant optimum), and each law's "
@@ -43,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                     "optimum below and the best passive damper above.")
     add_car_options(p, default_preset=DEFAULT_PRESET)
     what = p.add_mutually_exclusive_group(required=True)
-    what.add_argument("--road", type=_road, metavar="SPEC",
+    what.add_argument("--road", type=road_spec, metavar="SPEC",
                       help="iso8608:CLASS (A-H) | bump:H_M:L_M | pothole:D_M:L_M | step:H_M (with --speed and "
                            "--length or --duration)")
     what.add_argument("--omega", type=omega_spec, metavar="START:STOP:N",

@@ -20,7 +20,7 @@ from saq_plant.shared.errors import RequestError, SaqError
 from saq_plant.shared.protocol import CONTROL_RATE_HZ
 
 __all__ = [
-    "CliError", "Parser", "omega_spec", "nonneg", "positive", "capacity", "check_out",
+    "CliError", "Parser", "omega_spec", "road_spec", "nonneg", "positive", "capacity", "check_out",
     "add_law_options", "law_choice", "require_graph_law", "add_car_options", "resolve_params", "add_graph_options",
     "graph_options", "graph_settings", "flag_of", "user_message",
     "add_bag_compression_option", "add_recording_options", "recording_setup",
@@ -62,6 +62,16 @@ def user_message(exc: SaqError) -> str:
 class Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:  # one line, no usage dump
         raise CliError(message)
+
+
+def road_spec(text: str) -> Any:
+    """argparse type of ``--road``: a ``saq_plant.model.road.RoadSpec``."""
+    from saq_plant.model.road import RoadError, parse_road
+
+    try:
+        return parse_road(text)
+    except RoadError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("road: ")) from None
 
 
 def omega_spec(text: str) -> tuple[float, float, int]:

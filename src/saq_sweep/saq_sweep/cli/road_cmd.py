@@ -5,25 +5,16 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
 from saq_plant.model.params import DEFAULT_PRESET
 from saq_sweep.cli.common import (CliError, add_car_options, add_graph_options, add_law_options, check_out, count,
-                                  graph_settings, law_choice, law_options_record, positive, resolve_params, versions)
+                                  graph_settings, law_choice, law_options_record, positive, resolve_params, road_spec,
+                                  versions)
 
 __all__ = ["register_road", "run_road", "register_road_study", "run_road_study"]
 
 
 # ----------------------------------------------------------------------------- saq road
-
-
-def _road(text: str) -> Any:
-    from saq_plant.model.road import RoadError, parse_road
-
-    try:
-        return parse_road(text)
-    except RoadError as exc:
-        raise argparse.ArgumentTypeError(str(exc).removeprefix("road: ")) from None
 
 
 def register_road(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:  # type: ignore[type-arg]
@@ -36,7 +27,7 @@ def register_road(subparsers: argparse._SubParsersAction) -> argparse.ArgumentPa
                         "lockstep, the ride recorded in DIR/bags/<law>/ and read back from there")
     add_law_options(p)
     add_car_options(p, default_preset=DEFAULT_PRESET)
-    p.add_argument("--road", type=_road, required=True, metavar="SPEC",
+    p.add_argument("--road", type=road_spec, required=True, metavar="SPEC",
                    help="iso8608:CLASS (A-H) | bump:H_M:L_M | pothole:D_M:L_M | step:H_M")
     p.add_argument("--speed", type=positive("speed"), required=True, help="vehicle speed in m/s")
     span = p.add_mutually_exclusive_group(required=True)
