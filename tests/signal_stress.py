@@ -9,9 +9,9 @@ seeded moment from 0 -- the interpreter's start-up included -- to the end of the
 sends one signal to the entry point's process, and checks the stop contract:
 
 * **its own stop:** it exits by itself within ``exit_timeout_s`` (never killed); a node
-  prints one line ``<node>: stopped by <SIGNAL>`` (nothing else after the signal but,
-  while it started, its start-up line); a ``saq`` command ends with ``saq <cmd>:
-  interrupted`` and status 130.  One that had finished before the signal exits 0.
+  prints one line ``<node>: stopped by <SIGNAL>`` (nothing else after the signal but its
+  normal output: INFO log lines, a sweep's finished rows; no warning or error); a
+  ``saq`` command ends with ``saq <cmd>: interrupted`` and status 130.  One that had finished before the signal exits 0.
 * **no traceback:** no process printed ``Traceback`` or ``[FATAL]``.
 * **bags:** every bag the trial began is readable -- finalized, or made readable by
   ``saq reindex`` (reported as such) -- and every message it declares is read
@@ -427,8 +427,10 @@ def _log_lines(path: Path) -> list[str]:
     return path.read_text(errors="replace").splitlines()
 
 
-#: What the sweep node prints of each finished frequency (``saq_sweep.nodes.sweep``).
-_RESULT_ROW = re.compile(r"^[0-9][0-9.eE+-]*,")
+#: A node's normal output: an INFO log line, what the sweep node prints of each finished
+#: frequency (``saq_sweep.nodes.sweep``), a ``# `` summary line (the sweep's lockstep
+#: rate, the road's ride).
+_NORMAL_OUTPUT = re.compile(r"^(\[INFO\] |[0-9][0-9.eE+-]*,|# )")
 
 
 def _own_stop(entry: EntryPoint, trial: Trial, rc: int | None, lines: list[str], wrote: bool,
@@ -446,11 +448,13 @@ def _own_stop(entry: EntryPoint, trial: Trial, rc: int | None, lines: list[str],
         stop = f"{entry.label}: stopped by {name}"
         if rc == 0 and stop not in lines and entry.finite:
             return "ended first"  # done as the signal came: run_main defers it while the interpreter exits
-        # besides the stop line: a start-up log line, and a sweep's finished rows on stdout
-        extra = [ln for ln in lines if ln != stop and not _RESULT_ROW.match(ln)]
+        # besides the stop line only the node's own normal output: INFO log lines (its
+        # start-up line, a run completing as the signal came), a sweep's finished rows and
+        # summary lines on stdout -- no warning, no error
+        extra = [ln for ln in lines if ln != stop and not _NORMAL_OUTPUT.match(ln)]
         stops = lines.count(stop)
-        if stops != 1 or len(extra) > 1:
-            return f"FAIL: {stops} stop lines and {len(extra)} other lines after the signal (status {rc})"
+        if stops != 1 or extra:
+            return f"FAIL: {stops} stop lines, other lines after the signal: {extra[:2]} (status {rc})"
         return "stopped" if rc in (0, 1) else f"FAIL: status {rc}"
     last = lines[-1] if lines else ""
     if rc == 0:

@@ -207,9 +207,10 @@ class ReplayNode(Node):
                 deadline = time.monotonic() + self.config.answer_timeout_s
                 while self.answers == before and time.monotonic() < deadline and not stops:
                     executor.spin_once(timeout_sec=0.01)
-                if self.answers == before:
+                if self.answers == before and not stops:
                     # Nobody answers: carry on without waiting (once), instead of stalling
-                    # for the timeout at every remaining message.
+                    # for the timeout at every remaining message.  (A stop ended the wait:
+                    # that is no lost lockstep.)
                     self.lockstep_lost = True
                     self.get_logger().warning(f"replay: no answer on {self.config.answer_topic} within "
                                               f"{self.config.answer_timeout_s} s; replaying on without lockstep")
