@@ -18,8 +18,9 @@ get their own horizon (start-up, discovery, the running lockstep).
     ROOT=$PWD source scripts/ros_env.sh
     .venv/bin/python benchmarks/stress_signals.py [--entries saq-sweep,plant] [--int 20 --term 20] [--seed 30]
 
-Writes ``benchmarks/results/stress_signals.json`` (one row per entry point, and every
-failed trial) and prints one line per trial; exit status 0 when every trial passed.
+Writes ``benchmarks/results/stress_signals.json`` (``--name``; one row per entry point,
+and every failed trial) and prints one line per trial; exit status 0 when every trial
+passed.
 Each trial's logs and bags stay under ``--out`` (default: a temporary directory,
 removed when every trial passed).  About 1 h on the 2-core machine for 400 signals.
 """
@@ -52,7 +53,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--exit-timeout", type=float, default=20.0, help="wait for each exit (s)")
     ap.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "231")))
     ap.add_argument("--out", type=Path, default=None, help="keep each trial's logs and bags here")
-    ap.add_argument("--no-results", action="store_true", help="do not write benchmarks/results/stress_signals.json")
+    ap.add_argument("--name", default="stress_signals",
+                    help="results file name, benchmarks/results/NAME.json (default stress_signals; two runs of "
+                         "disjoint --entries side by side on other domains take half the time)")
+    ap.add_argument("--no-results", action="store_true", help="do not write the results file")
     a = ap.parse_args(argv)
     entries = [e.strip() for e in a.entries.split(",") if e.strip()]
     unknown = [e for e in entries if e not in ENTRY_POINTS]
@@ -120,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     if not a.no_results:
         from results import write_results
 
-        write_results("stress_signals", {
+        write_results(a.name, {
             "seed": a.seed, "interpreter_floor_s": floor, "idle_share_bar": IDLE_SHARE, "elapsed_s": elapsed,
             "trials": len(results), "passed": len(results) - sum(not r.ok for r in results),
             "entry_points": rows,

@@ -35,4 +35,4 @@ def saq() -> int:
     defer_stop_signals()
     from saq_sweep.cli import main
 
-    return main()  # (returns with them deferred again: a signal while the interpreter exits is moot)
+    return main()  # (returns with them ignored: a signal while the interpreter exits is moot)

@@ -21,7 +21,8 @@ from __future__ import annotations
 import importlib
 import signal
 
-__all__ = ["STOP_SIGNALS", "defer_stop_signals", "release_stop_signals", "stop_signals_deferred", "run_main"]
+__all__ = ["STOP_SIGNALS", "defer_stop_signals", "release_stop_signals", "stop_signals_deferred",
+           "ignore_stop_signals", "run_main"]
 
 #: What stops a node: Ctrl-C (``ros2 run``, ``kill -INT``) and ``kill`` / systemd / launch.
 STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
@@ -37,6 +38,15 @@ def release_stop_signals() -> None:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
 
 
+def ignore_stop_signals() -> None:
+    """Ignore both from now on, in every thread: an executable whose work is done and
+    that is about to exit.  (Blocking covers only the calling thread; DDS, Dask or tqdm
+    threads started while they were released would take the signal, and with the
+    default disposition back in place it would kill the process, its status lost.)"""
+    for s in STOP_SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+
+
 def stop_signals_deferred() -> bool:
     """Whether both are blocked in this thread now (an entry point of this module ran)."""
     return STOP_SIGNALS <= signal.pthread_sigmask(signal.SIG_BLOCK, ())
@@ -45,10 +55,10 @@ def stop_signals_deferred() -> bool:
 def run_main(module: str) -> int:
     """Import ``module`` with the stop signals deferred and return its ``main()``.
 
-    ``main`` releases them while it runs and, entered with them deferred, leaves them
-    deferred when it is done: a signal while the interpreter then exits is moot (the
-    work is finished) and would otherwise turn the exit status into death by the
-    signal, with no line."""
+    ``main`` releases them while it runs and, entered with them deferred, ignores them
+    once it is done (:func:`ignore_stop_signals`): a signal while the interpreter then
+    exits is moot (the work is finished) and would otherwise turn the exit status into
+    death by the signal, with no line."""
     defer_stop_signals()
     return int(importlib.import_module(module).main() or 0)
 

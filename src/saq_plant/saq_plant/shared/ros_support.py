@@ -34,7 +34,8 @@ import rclpy
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
 
-from saq_plant.shared.entry_points import STOP_SIGNALS, defer_stop_signals, release_stop_signals, stop_signals_deferred
+from saq_plant.shared.entry_points import (STOP_SIGNALS, defer_stop_signals, ignore_stop_signals, release_stop_signals,
+                                          stop_signals_deferred)
 from saq_plant.shared.errors import ParameterError, SaqError
 
 __all__ = [
@@ -306,15 +307,15 @@ def run_node(node_factory: Any, args: list[str] | None = None, label: str = "saq
             rclpy.try_shutdown()
         finally:
             faulthandler.cancel_dump_traceback_later()
-        # The node is gone: a signal from here on finds the work done.  The handlers go
-        # back with the signals deferred, and an executable's stay deferred until it has
-        # exited (``entry_points.run_main``), so a late one cannot kill it by the default
-        # action with its status lost; an in-process caller gets them back released.
-        defer_stop_signals()
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-        if not deferred_at_entry:
-            release_stop_signals()
+        # The node is gone: a signal from here on finds the work done.  An executable
+        # (``entry_points.run_main``) ignores them until it has exited, so a late one cannot
+        # kill it by the default action with its status lost; an in-process caller gets
+        # its handlers back.
+        if deferred_at_entry:
+            ignore_stop_signals()
+        else:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
         faulthandler.unregister(signal.SIGUSR1)
         if stops:
             print(f"{label}: stopped by {signal.Signals(stops[0]).name}", file=sys.stderr, flush=True)

@@ -20,7 +20,7 @@ import threading
 from collections.abc import Sequence
 from types import FrameType
 
-from saq_plant.shared.entry_points import defer_stop_signals, release_stop_signals, stop_signals_deferred
+from saq_plant.shared.entry_points import ignore_stop_signals, release_stop_signals, stop_signals_deferred
 from saq_sweep.cli.common import CliError, Parser, user_message
 
 __all__ = ["main", "build_parser", "CliError", "COMMANDS"]
@@ -78,7 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     The ``saq`` console script (``saq_sweep.launch.saq``) enters with both signals
     deferred, so one that arrives while this module imports waits for the ``try`` below,
-    and gets them back deferred: one that comes once the command is done is not acted on.
+    and ignores them once the command is done: one that comes then is not acted on.
     A signal the caller ignores stays ignored (a shell's background job ignores SIGINT)."""
     # The engine works on 8x8 matrices: BLAS threads only add overhead (and contend on a
     # 2-core machine).  Set before numpy is first imported; users can still override.
@@ -106,7 +106,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if deferred_at_entry:
             # Done, the output written: a signal while the interpreter exits is moot; it
-            # would turn the status into death by the signal (the launcher exits with them deferred).
-            defer_stop_signals()
-        if own_term:
+            # would turn the status into death by the signal (entry_points.ignore_stop_signals).
+            ignore_stop_signals()
+        elif own_term:
             signal.signal(signal.SIGTERM, previous_term)
