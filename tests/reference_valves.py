@@ -45,6 +45,10 @@ VALVE_LAWS = ("add", "shadd", "pdd", "clipped-lqr", "active-lqr")
 #: Offset (relative to the range's width) at which the rule is probed on either side of
 #: a candidate attractor; far below any distance between two candidates on the orbits tried.
 PROBE = 1e-9
+#: How far outside [lo, hi] (relative to the width) a candidate still counts as at that end:
+#: round-off of a candidate computed by another formula (seen: SH-ADD at 12 rad/s on
+#: another BLAS kernel).
+ENDS_SLACK = 1e-12
 
 
 class HysteresisError(Exception):
@@ -81,8 +85,11 @@ def fast_valve_force(firm, lo: np.ndarray, hi: np.ndarray, candidates: list[np.n
     found = []  # (attracts, force) per candidate; a candidate at an end may repeat that end
     for end, attracts in ((hi, firm(hi)), (lo, ~firm(lo))):
         found.append((attracts, end))
+    slack = ENDS_SLACK * np.abs(width)
     for c in candidates:
-        inside = (c - lo) * (hi - c) >= 0.0
+        # a candidate computed at an end can land a few ulps outside it: in, at that end
+        inside = (c >= np.minimum(lo, hi) - slack) & (c <= np.maximum(lo, hi) + slack)
+        c = np.clip(c, np.minimum(lo, hi), np.maximum(lo, hi))
         found.append((inside & firm(c - PROBE * width) & ~firm(c + PROBE * width), c))
     low = np.full(lo.shape, np.inf)
     high = np.full(lo.shape, -np.inf)
@@ -102,8 +109,11 @@ def _fast_valve_scalar(firm, lo: float, hi: float, candidates: list[float]) -> f
     if width == 0.0:
         return 0.0
     found = [f for f, attracts in ((hi, bool(firm(hi))), (lo, not firm(lo))) if attracts]
-    found += [c for c in candidates
-              if (c - lo) * (hi - c) >= 0.0 and firm(c - PROBE * width) and not firm(c + PROBE * width)]
+    a, b = min(lo, hi), max(lo, hi)
+    slack = ENDS_SLACK * abs(width)
+    # a candidate computed at an end can land a few ulps outside it: in, at that end
+    inside = [min(max(c, a), b) for c in candidates if a - slack <= c <= b + slack]
+    found += [c for c in inside if firm(c - PROBE * width) and not firm(c + PROBE * width)]
     if not found or max(found) - min(found) > 1e-12 * abs(width):
         raise HysteresisError(f"the fast valve has {len(found)} attractors at one state")
     return min(found)

@@ -36,6 +36,12 @@ from saq_sweep.analysis.ride import passive_transmissibility
 
 P = preset("chalasani")
 A = 0.01
+#: The engine's steady-state tolerance here: well below every bar, so that the comparison
+#: is of the integrations, not of where the period test stopped.  At its default (1e-6) a
+#: plain orbit is accepted within 1e-6 when Newton's polish fails -- type 2 at 40 rad/s
+#: (contraction 0.85 a period) failed it on one host's OpenBLAS kernels (Haswell path on a
+#: Zen 5 CPU) and passed it on another's (SkylakeX): 1.3e-6 off against a 2e-8 bar.
+ENGINE_TOL = 1e-10
 
 #: law -> the frequencies (rad/s) compared; 4.08 rad/s = w1/2 (lock-up, §2.5), 8.16 = w1.
 POINTS: dict[str, tuple[float, ...]] = {
@@ -75,7 +81,7 @@ def reference_for(name: str, omega: float) -> Reference:
 @pytest.mark.parametrize("name,omega", CASES, ids=[f"{n}-{w:g}" for n, w in CASES])
 def test_engine_matches_an_independent_event_driven_integration(name, omega):
     law = make_law(name, {}, omega1_rad_s=P.omega1_rad_s, m1_kg=P.m1_kg, car=P)
-    engine = steady_state(P, law, omega, A)
+    engine = steady_state(P, law, omega, A, tol=ENGINE_TOL)
     assert engine.converged, engine.reason
     ref = reference_for(name, omega).steady(max_periods=600)
     assert ref.settled, (name, omega, ref.reason)

@@ -174,3 +174,38 @@ def test_a_stopped_sweep_node_releases_the_plant_and_keeps_what_it_finished(tmp_
         stop_processes(procs, 20.0)
         for f in logs.values():
             f.close()
+
+
+def test_a_stop_that_a_finalizer_swallowed_is_delivered_again(monkeypatch, capsys):
+    """A signal's KeyboardInterrupt raised inside a ``__del__`` (rclpy's loggers, seen in
+    the stress run: "Exception ignored in: RcutilsLogger.__del__" and ``saq road`` ran on
+    to status 0) cannot propagate; ``saq``'s unraisable hook sends the stop again, so
+    the command still ends "interrupted" with status 130 and no traceback."""
+    import time
+
+    from saq_sweep import cli
+
+    class Finalizer:
+        def __del__(self) -> None:
+            raise KeyboardInterrupt  # as a stop signal arriving inside a finalizer does
+
+    def command(_args) -> int:
+        Finalizer()
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline:  # the redelivered stop ends this
+            time.sleep(0.01)
+        return 0
+
+    real = cli.build_parser
+
+    def parser(only=None):
+        p = real(only)
+        for action in p._subparsers._group_actions:
+            for sub in action.choices.values():
+                sub.set_defaults(func=command)
+        return p
+
+    monkeypatch.setattr(cli, "build_parser", parser)
+    assert cli.main(["laws"]) == 130
+    err = capsys.readouterr().err
+    assert err.strip().splitlines()[-1] == "saq laws: interrupted" and "Traceback" not in err, err

@@ -19,6 +19,7 @@ import sys
 import threading
 from collections.abc import Sequence
 from types import FrameType
+from typing import Any
 
 from saq_plant.shared.entry_points import ignore_stop_signals, release_stop_signals, stop_signals_deferred
 from saq_sweep.cli.common import CliError, Parser, user_message
@@ -72,6 +73,33 @@ def _interrupt(signum: int, _frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
+def _redeliver_swallowed_stop(previous: Any) -> Any:
+    """A ``sys.unraisablehook`` that gives a stop back when a finalizer swallowed it.
+
+    A signal's ``KeyboardInterrupt`` raised while Python runs a ``__del__`` (rclpy's
+    loggers, DDS handles) cannot propagate: CPython prints "Exception ignored in ..."
+    with a traceback and the command runs on as if never stopped.  This sends the stop
+    again, a moment later from a timer thread (raised from inside the hook it would be
+    swallowed the same way), so the main thread takes it outside the finalizer and
+    ``main`` says "interrupted"; a second swallow re-arms it.  Any other unraisable
+    exception goes to ``previous``."""
+
+    def hook(unraisable: Any) -> None:
+        if unraisable.exc_type is not KeyboardInterrupt:
+            previous(unraisable)
+            return
+        signum = signal.SIGINT if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN else signal.SIGTERM
+        timer = threading.Timer(REDELIVER_S, os.kill, (os.getpid(), signum))
+        timer.daemon = True
+        timer.start()
+
+    return hook
+
+
+#: How long after a swallowed stop it is sent again (the finalizer has returned by then).
+REDELIVER_S = 0.01
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one ``saq`` command; SIGINT and SIGTERM at any moment end it with
     ``saq <cmd>: interrupted`` and status 130, what it finished on disk.
@@ -93,6 +121,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     own_term = previous_term is not signal.SIG_IGN and threading.current_thread() is threading.main_thread()
     if own_term:
         signal.signal(signal.SIGTERM, _interrupt)
+    previous_hook = sys.unraisablehook
+    sys.unraisablehook = _redeliver_swallowed_stop(previous_hook)
     try:
         release_stop_signals()  # a deferred signal is raised here, inside the try
         args = parser.parse_args(argv)
@@ -104,6 +134,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
     finally:
+        sys.unraisablehook = previous_hook
         if deferred_at_entry:
             # Done, the output written: a signal while the interpreter exits is moot; it
             # would turn the status into death by the signal (entry_points.ignore_stop_signals).
