@@ -260,6 +260,15 @@ def before_entry_point(pid: int) -> bool:
     return not blocked and not term_caught
 
 
+def _wait_entered(proc: subprocess.Popen, timeout_s: float) -> None:
+    """Until ``proc`` has reached SAQ's entry point (or exited): the harness's own stop
+    signals to the other roles must not land in their interpreter's start-up, which
+    only the trial's signal is there to probe."""
+    deadline = time.monotonic() + timeout_s
+    while proc.poll() is None and before_entry_point(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.01)  # poll interval of a condition wait
+
+
 def interpreter_floor_s(repeats: int = 5) -> float:
     """The shortest time this interpreter takes to start and exit (``python -c pass``,
     site and the ROS wheels' ``.pth`` included): a signal before SAQ's first line lands
@@ -511,6 +520,7 @@ def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fix
                 # the car without its controller: the plant's fail-safe, then the schedule's stop
                 failsafe = _wait_for_line(log_paths["plant"], logs["plant"], "FAIL-SAFE", FAILSAFE_WAIT_S)
             if driver is not target and driver.poll() is None:
+                _wait_entered(driver, exit_timeout_s)  # (not the trial's signal: past its interpreter start-up)
                 driver.send_signal(signal.SIGINT)  # the sweep or road node stopped next
             try:
                 driver.wait(timeout=exit_timeout_s)
@@ -520,6 +530,8 @@ def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fix
             if (procs["plant"].poll() is None and driver.poll() is not None
                     and _wait_for_line(log_paths["plant"], logs["plant"], PLANT_UP, exit_timeout_s)):
                 idle = _idle_share(procs["plant"].pid)
+        for p in procs.values():
+            _wait_entered(p, exit_timeout_s)
         killed = stop_processes(procs, exit_timeout_s)
         leftovers = [f"{r}: killed" for r in killed] + _sessions_left(procs, 10.0)
     finally:

@@ -150,13 +150,16 @@ def open_executor(scheduler: str, workers: int | None, *, connect_timeout_s: flo
         with dask.config.set(LOCAL_CONFIG), _quiet_logger("distributed"), contextlib.ExitStack() as stack:
             # A stop while the workers start waits until the cluster can be closed: a
             # KeyboardInterrupt inside LocalCluster() leaves it to Dask's atexit close,
-            # which fails with a traceback on workers still starting (issue 30).
+            # which fails with a traceback on workers still starting (issue 30).  The
+            # workers log CRITICAL only: a stopped run closes the scheduler under them and
+            # a heartbeat in flight logged "Failed to communicate with scheduler" with its
+            # traceback; a failed task reaches the user through the client all the same.
             deferred = stop_signals_deferred()
             defer_stop_signals()
             try:
                 cluster = stack.enter_context(LocalCluster(
                     n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
-                    silence_logs=logging.ERROR, memory_limit=0))
+                    silence_logs=logging.CRITICAL, memory_limit=0))
                 client = stack.enter_context(Client(cluster))
             finally:
                 if not deferred:
