@@ -42,6 +42,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 import random
 import re
@@ -66,6 +67,8 @@ IDLE_SHARE = 0.05
 #: ... over this long, measured after ``IDLE_SETTLE_S``.
 IDLE_WINDOW_S = 1.5
 IDLE_SETTLE_S = 0.3
+#: Windows tried before the plant counts as not holding (it must settle within them).
+IDLE_WINDOWS = 3
 #: The plant's start-up line (``saq_plant.node.PlantNode``): it is built, its timers run.
 PLANT_UP = "[saq_plant]: plant "
 #: How long a controller trial waits for the plant's fail-safe line (its time-out is 0.5 s).
@@ -377,13 +380,21 @@ def cpu_seconds(pid: int) -> float:
 
 
 def _idle_share(pid: int) -> float | None:
+    """The plant's share of a core over ``IDLE_WINDOW_S``, after ``IDLE_SETTLE_S``: the
+    first window under ``IDLE_SHARE`` of up to ``IDLE_WINDOWS`` (a plant just up may
+    still be discovering its peers on a loaded machine), else the last."""
     time.sleep(IDLE_SETTLE_S)
+    share = None
     try:
-        c0, t0 = cpu_seconds(pid), time.monotonic()
-        time.sleep(IDLE_WINDOW_S)
-        return (cpu_seconds(pid) - c0) / (time.monotonic() - t0)
+        for _ in range(IDLE_WINDOWS):
+            c0, t0 = cpu_seconds(pid), time.monotonic()
+            time.sleep(IDLE_WINDOW_S)
+            share = (cpu_seconds(pid) - c0) / (time.monotonic() - t0)
+            if share < IDLE_SHARE:
+                break
     except (FileNotFoundError, ProcessLookupError):
         return None  # it exited meanwhile
+    return share
 
 
 def stop_processes(procs: dict[str, subprocess.Popen], timeout_s: float) -> list[str]:
@@ -430,6 +441,16 @@ def _wait_for_line(path: Path, log: io.BufferedWriter, text: str, timeout_s: flo
             return True
         time.sleep(0.05)  # poll interval of a condition wait
     return False
+
+
+_LOG_STAMP = re.compile(r"^\[(?:DEBUG|INFO|WARN|ERROR|FATAL)\] \[(\d+\.\d+)\]")
+
+
+def _log_stamp(line: str) -> float:
+    """The wall-clock stamp of a ROS log line (``[WARN] [1798119258.0015] [node]: ...``);
+    +inf for any other line (counted as after the signal)."""
+    m = _LOG_STAMP.match(line)
+    return float(m.group(1)) if m else math.inf
 
 
 def _log_lines(path: Path) -> list[str]:
@@ -490,6 +511,7 @@ def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fix
     procs: dict[str, subprocess.Popen] = {}
     signalled = False
     pre_entry = False
+    signal_wall_s = math.inf
     idle: float | None = None
     failsafe: bool | None = None
     before = 0
@@ -506,6 +528,7 @@ def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fix
             logs[entry.target].flush()
             before = len(_log_lines(log_paths[entry.target]))
             pre_entry = before_entry_point(target.pid)
+            signal_wall_s = time.time()
             target.send_signal(trial.signum)
             signalled = True
         try:
@@ -542,7 +565,9 @@ def run_trial(trial: Trial, work: Path, domain_id: int, fixtures: Fixtures = Fix
         for f in logs.values():
             f.close()
     markers = [f"{r}: {ln.strip()}" for r in cmds for ln in _log_lines(log_paths[r]) if any(m in ln for m in _MARKERS)]
-    lines = _log_lines(log_paths[entry.target])[before:]
+    # after the signal: the lines counted then on, less log lines stamped before it (a
+    # node writes its log itself; a line can reach the file after the count)
+    lines = [ln for ln in _log_lines(log_paths[entry.target])[before:] if _log_stamp(ln) >= signal_wall_s - 1e-3]
     wrote = _wrote_anything(entry, work)
     outcome = _own_stop(entry, trial, rc, lines, wrote, signalled, pre_entry)
     if outcome == "interpreter":
