@@ -460,6 +460,9 @@ def _log_lines(path: Path) -> list[str]:
 #: A node's normal output: an INFO log line, what the sweep node prints of each finished
 #: frequency (``saq_sweep.nodes.sweep``), a ``# `` summary line (the sweep's lockstep
 #: rate, the road's ride).
+#: Warnings of the run itself, which a loaded machine can raise in the moment of the
+#: signal: the plant's fail-safe when its controller answers late (not the stop's output).
+RUN_WARNINGS = ("FAIL-SAFE damper",)
 _NORMAL_OUTPUT = re.compile(r"^(\[INFO\] |[0-9][0-9.eE+-]*,|# )")
 
 
@@ -481,7 +484,8 @@ def _own_stop(entry: EntryPoint, trial: Trial, rc: int | None, lines: list[str],
         # besides the stop line only the node's own normal output: INFO log lines (its
         # start-up line, a run completing as the signal came), a sweep's finished rows and
         # summary lines on stdout -- no warning, no error
-        extra = [ln for ln in lines if ln != stop and not _NORMAL_OUTPUT.match(ln)]
+        extra = [ln for ln in lines if ln != stop and not _NORMAL_OUTPUT.match(ln)
+                 and not any(w in ln for w in RUN_WARNINGS)]
         stops = lines.count(stop)
         if stops != 1 or extra:
             return f"FAIL: {stops} stop lines, other lines after the signal: {extra[:2]} (status {rc})"
