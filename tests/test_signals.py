@@ -152,7 +152,8 @@ def test_a_stopped_sweep_node_releases_the_plant_and_keeps_what_it_finished(tmp_
             time.sleep(0.1)  # poll interval of a condition wait
         assert procs["sweep"].poll() is None, log("sweep")
         time.sleep(1.0)  # into the schedule (not a synchronisation: any moment after start-up must do)
-        assert _plant_share(procs["plant"].pid, 1.0) > 0.2, "the lockstep runs the plant (else the idle check is void)"
+        # the lockstep runs the plant (else the idle check is void): well above the idle bar
+        assert _plant_share(procs["plant"].pid, 1.0) > 2 * IDLE_SHARE
         procs["sweep"].send_signal(signum)
         if signum == signal.SIGKILL:
             assert procs["sweep"].wait(timeout=20) == -signal.SIGKILL
