@@ -127,7 +127,6 @@ class EntryPoint:
     label: str                    # the node's stop-line label, or the saq sub-command
     horizon_s: float
     build: Callable[[Path, Fixtures], dict[str, list[str]]]
-    needs: tuple[str, ...] = ()   # Fixtures fields it uses
     outputs: tuple[str, ...] = ()  # what the target itself writes, relative to the trial's directory
     finite: bool = True           # it ends by itself (the plant, controller and live nodes run until stopped)
 
@@ -154,8 +153,7 @@ ENTRY_POINTS: dict[str, EntryPoint] = {e.name: e for e in (
     EntryPoint("road", "ros2 run saq_sweep road", "driver", "node", "road", 4.0,
                lambda w, fx: _graph(ros2_run("saq_sweep", "road", "road:=iso8608:C", "length_m:=120",
                                              f"bag_path:={w / 'bag'}")), outputs=("bag", ".bag.partial")),
-    EntryPoint("replay", "ros2 run saq_sweep replay", "target", "node", "replay", 18.0, _replay_build,
-               needs=("replay_bag",)),
+    EntryPoint("replay", "ros2 run saq_sweep replay", "target", "node", "replay", 18.0, _replay_build),
     EntryPoint("live", "ros2 run saq_sweep live", "live", "node", "live", 6.0,
                lambda w, fx: {**_graph(_sweep_node(w, _ENDLESS_SWEEP)),
                               "live": ros2_run("saq_sweep", "live", "port:=0")}, finite=False),

@@ -115,9 +115,6 @@ class BoundProblem:
         """x3' on each interval (the base is linear between samples)."""
         return np.repeat(np.diff(np.asarray(self.profile.z_m, dtype=float)) / self.sample_s, self.substeps)
 
-    def c_of_zeta(self, zeta: float) -> float:
-        return self.params.c_from_zeta(zeta)
-
     def as_dict(self) -> dict[str, Any]:
         return {"car": self.params.as_dict(), "road": self.profile.spec.label, "seed": self.profile.seed,
                 "speed_m_s": self.speed_m_s, "length_m": self.profile.length_m,
@@ -264,11 +261,21 @@ def objective_of_ride(problem: BoundProblem, history: Any) -> float:
 # -- the transcription -----------------------------------------------------------
 
 
+def _car_rate(params: QuarterCarParams, x: Any, force: Any, base_rate: Any) -> Any:
+    """x' of the module docstring's car for CasADi columns of states ``x`` (4 x n), the
+    damper force and x3' per column: the one home of the transcriptions' dynamics."""
+    import casadi as ca
+
+    m1, m2, k1, k2 = params.m1_kg, params.m2_kg, params.k1_N_m, params.k2_N_m
+    return ca.vertcat(x[2, :] - x[3, :], x[3, :] - base_rate, (-k1 * x[0, :] - force) / m1,
+                      (k1 * x[0, :] + force - k2 * x[1, :]) / m2)
+
+
 def _solve(problem: BoundProblem, warm: WarmStart, *, semi_active: bool, x0: np.ndarray | None = None) -> Solve:
     import casadi as ca
 
     p = problem.params
-    m1, m2, k1, k2, w1 = p.m1_kg, p.m2_kg, p.k1_N_m, p.k2_N_m, p.omega1_rad_s
+    m1, k1, k2, w1 = p.m1_kg, p.k1_N_m, p.k2_N_m, p.omega1_rad_s
     N, h = problem.n_intervals, problem.h_s
     opti = ca.Opti()
     X = opti.variable(4, N + 1)
@@ -283,14 +290,11 @@ def _solve(problem: BoundProblem, warm: WarmStart, *, semi_active: bool, x0: np.
     else:
         Fa = Fb = U
 
-    def rate(x: Any, f: Any) -> Any:
-        return ca.vertcat(x[2, :] - x[3, :], x[3, :] - R, (-k1 * x[0, :] - f) / m1, (k1 * x[0, :] + f - k2 * x[1, :]) / m2)
-
     def integrand(x: Any, f: Any) -> Any:
         return (((-k1 * x[0, :] - f) / m1) ** 2 + problem.rho_t * (k2 * x[1, :] / m1) ** 2
                 + problem.rho_z * (w1 ** 2 * x[0, :]) ** 2)
 
-    opti.subject_to(Xb - Xa == h / 2 * (rate(Xa, Fa) + rate(Xb, Fb)))
+    opti.subject_to(Xb - Xa == h / 2 * (_car_rate(p, Xa, Fa, R) + _car_rate(p, Xb, Fb, R)))
     J = h / 2 * ca.sum2(integrand(Xa, Fa) + integrand(Xb, Fb)) / problem.duration_s
     opti.minimize(J)
     opti.set_initial(U, np.asarray(warm.c_N_s_m, dtype=float).reshape(1, -1))
@@ -502,7 +506,7 @@ def periodic_limit(params: QuarterCarParams, omega_rad_s: float, c_min_N_s_m: fl
     cs = np.linspace(c_min_N_s_m, c_max_N_s_m, PASSIVE_GRID)
     T_passive = np.array([passive_transmissibility(params, c, np.array([omega_rad_s]))[0, 0] for c in cs])
     best = int(np.argmin(T_passive))
-    m1, m2, k1, k2 = params.m1_kg, params.m2_kg, params.k1_N_m, params.k2_N_m
+    m1, k1 = params.m1_kg, params.k1_N_m
     w, A, N = float(omega_rad_s), float(amplitude_m), int(n_intervals)
     h = 2.0 * math.pi / w / N
     r = A * w * np.cos(w * h * np.arange(N + 1))  # x3' at the nodes
@@ -514,10 +518,7 @@ def periodic_limit(params: QuarterCarParams, omega_rad_s: float, c_min_N_s_m: fl
     Ra, Rb = ca.DM(r[:-1].reshape(1, -1)), ca.DM(r[1:].reshape(1, -1))
     Fa, Fb = U * (Xa[2, :] - Xa[3, :]), U * (Xb[2, :] - Xb[3, :])
 
-    def rate(x: Any, f: Any, rr: Any) -> Any:
-        return ca.vertcat(x[2, :] - x[3, :], x[3, :] - rr, (-k1 * x[0, :] - f) / m1, (k1 * x[0, :] + f - k2 * x[1, :]) / m2)
-
-    opti.subject_to(Xb - Xa == h / 2 * (rate(Xa, Fa, Ra) + rate(Xb, Fb, Rb)))
+    opti.subject_to(Xb - Xa == h / 2 * (_car_rate(params, Xa, Fa, Ra) + _car_rate(params, Xb, Fb, Rb)))
     opti.subject_to(X[:, 0] == X[:, -1])
     opti.subject_to(opti.bounded(c_min_N_s_m, U, c_max_N_s_m))
     for acc in ((-k1 * Xa[0, :] - Fa) / m1, (-k1 * Xb[0, :] - Fb) / m1):
