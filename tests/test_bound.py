@@ -14,7 +14,8 @@ pytest.importorskip("casadi")
 from saq_controller.laws import LawChoice  # noqa: E402
 from saq_plant.model.params import preset  # noqa: E402
 from saq_plant.model.road import make_profile, parse_road, ride  # noqa: E402
-from saq_sweep.bound.nlp import (BoundError, BoundProblem, bound_on_road, exact_objective,  # noqa: E402
+from saq_controller.laws import LAWS  # noqa: E402
+from saq_sweep.bound.nlp import (OBJECTIVES, BoundError, BoundProblem, bound_on_road, exact_objective,  # noqa: E402
                                  objective_of_ride, passive_optimum, periodic_limit, receding_horizon)
 
 CAR = preset("chalasani")
@@ -33,6 +34,16 @@ def solved(request):
     return problem, bound_on_road(problem, [LawChoice.of(n) for n in IN_SET + ("type1",)])
 
 
+@pytest.fixture(scope="module", params=[("iso8608:C", "comfort"), ("iso8608:C", "road-holding"),
+                                        ("bump:0.05:2", "comfort"), ("bump:0.05:2", "road-holding")])
+def weighted(request):
+    """The issue's two weightings (``OBJECTIVES``) on both roads, with every registry law."""
+    road, name = request.param
+    o = OBJECTIVES[name]
+    problem = _problem(road, 10.0, rho_a=o.rho_a, rho_t=o.rho_t, rho_z=o.rho_z)
+    return problem, bound_on_road(problem, [LawChoice.of(n) for n in LAWS])
+
+
 def test_the_bracket_holds_active_below_bound_below_every_law_and_the_best_passive(solved):
     """Must-show 1: J_active <= J_bound <= J_law for every law whose force is in the set,
     each a warm start; J_bound <= J_passive-optimal -- and the bound is a real gain over
@@ -49,7 +60,26 @@ def test_the_bracket_holds_active_below_bound_below_every_law_and_the_best_passi
     # type 1 commands a force sky-hook cannot keep within a viscous range: flagged, not ordered
     assert not next(r for r in res.laws if r.law == "type1").in_set
     # every warm start converged, none to a point worse than the best passive damper
-    assert all(s.converged and s.J <= res.J_passive for s in res.solves), [(s.label, s.status, s.J) for s in res.solves]
+    assert all(s.converged and s.J_exact <= res.J_passive for s in res.solves), [
+        (s.label, s.status, s.J_exact) for s in res.solves]
+
+
+def test_the_bracket_holds_for_comfort_and_road_holding_with_every_law(weighted):
+    """Must-show 1 on the other objectives: every registry law ridden and used as a warm
+    start; J_active <= J_bound <= J_law for each whose force is in the set, J_bound below
+    the best passive damper; the bound's schedule re-simulated within 1 % of the
+    transcription's J (must-show 2) and its force dissipative (F vr >= 0)."""
+    problem, res = weighted
+    assert res.active.converged and res.best is not None
+    assert len(res.laws) == len(LAWS) and len(res.solves) == len(LAWS) + 1
+    assert res.active.J <= res.J_bound < 0.95 * res.J_passive
+    in_set = [r for r in res.laws if r.in_set]
+    assert len(in_set) >= 4, [(r.law, r.outside_share) for r in res.laws]
+    for r in in_set:
+        assert res.J_bound <= r.J, (r.law, r.J, res.J_bound)
+    assert abs(res.best.J - res.J_bound) <= 0.01 * res.J_bound, (res.best.J, res.J_bound)
+    vr = res.best.states[:-1, 2] - res.best.states[:-1, 3]
+    assert np.all(res.best.force_N * vr >= 0.0)
 
 
 def test_the_optimal_schedule_resimulated_exactly_gives_the_same_J(solved):
@@ -58,7 +88,8 @@ def test_the_optimal_schedule_resimulated_exactly_gives_the_same_J(solved):
     states agree too."""
     problem, res = solved
     J, states = exact_objective(problem, res.best.c_N_s_m)
-    assert abs(J - res.J_bound) <= 0.01 * res.J_bound
+    assert J == res.J_bound  # the bound is its schedule's exact J
+    assert abs(J - res.best.J) <= 0.01 * J
     scale = np.abs(states).max(axis=0)
     assert np.all(np.abs(states - res.best.states).max(axis=0) <= 0.01 * scale)
 
@@ -104,7 +135,7 @@ def test_saq_bound_writes_the_table_and_refuses_bad_input_in_one_line(tmp_path, 
     assert main(["bound", "--road", "iso8608:C", "--speed", "20", "--length", "4", "--laws", "add,type1",
                  "--out", str(out)]) == 0
     rows = (out / "bound.csv").read_text().splitlines()
-    assert rows[0] == "name,kind,J,efficiency,in_set,outside_share,status"
+    assert rows[0] == "name,kind,J,efficiency,in_set,outside_share,stroke_m,status"
     names = [r.split(",")[0] for r in rows[1:]]
     assert names == ["active-optimum", "sa-bound", "passive-optimal", "add", "type1"]
     J = {r.split(",")[0]: float(r.split(",")[2]) for r in rows[1:]}
@@ -118,11 +149,24 @@ def test_saq_bound_writes_the_table_and_refuses_bad_input_in_one_line(tmp_path, 
     J_rh = {r.split(",")[0]: float(r.split(",")[2]) for r in (rh / "bound.csv").read_text().splitlines()[1:]}
     assert J_rh["active-optimum"] <= J_rh["sa-bound"] <= J_rh["passive-optimal"]
     assert "solve_wall_s_per_km:" in (rh / "run.yaml").read_text()
+    many = tmp_path / "many"
+    assert main(["bound", "--road", "iso8608:C", "--speed", "20", "--length", "2", "--laws", "add",
+                 "--objective", "comfort,road-holding", "--seed", "0,1", "--out", str(many)]) == 0
+    cases = (many / "cases.csv").read_text().splitlines()
+    assert cases[0].startswith("folder,objective,seed,J_active,J_bound,") and cases[0].endswith(",efficiency_add")
+    assert [c.split(",")[0] for c in cases[1:]] == ["comfort_seed0", "comfort_seed1", "road-holding_seed0",
+                                                    "road-holding_seed1"]
+    for c in cases[1:]:
+        assert (many / c.split(",")[0] / "bound.csv").is_file() and (many / c.split(",")[0] / "bound.png").is_file()
     capsys.readouterr()
     for argv, line in (
             (["--zeta-min", "0.5", "--zeta-max", "0.2"], "saq bound: error: zeta-max: must be > zeta-min 0.5 (got 0.2)"),
             (["--laws", "sky"], "saq bound: error: laws: unknown law 'sky'"),
-            (["--omega", "1:10:3"], "saq bound: error: argument --omega: not allowed with argument --road")):
+            (["--omega", "1:10:3"], "saq bound: error: argument --omega: not allowed with argument --road"),
+            (["--objective", "ride"], "saq bound: error: argument --objective: unknown objective 'ride'"),
+            (["--seed", "1,1"], "saq bound: error: argument --seed: expected distinct seeds"),
+            (["--z-max", "0.0001"], "saq bound: error: z-max: even the firmest damper"),
+            (["--scheduler", "udp://x"], "saq bound: error: --scheduler: expected none, local or tcp://HOST:PORT")):
         bad = tmp_path / "bad"
         assert main(["bound", "--road", "iso8608:C", "--speed", "20", "--length", "4", *argv, "--out", str(bad)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
@@ -186,3 +230,48 @@ def test_receding_horizon_stitches_windows_close_to_the_full_horizon_bound(solve
     assert active.converged and abs(active.J - J_active) <= 1e-3 * J_active and active.J <= rh.J
     with pytest.raises(BoundError, match="^horizon:"):
         receding_horizon(problem, 0.0, 0.1, c_p)
+
+
+def test_the_working_space_limit_binds_the_bound_and_the_passive_reference():
+    """``z_max`` as a constraint: on the bump the unlimited bound strokes further than a
+    limit set below that stroke; with the limit the bound's stroke (its schedule
+    re-simulated exactly) keeps it, the best passive damper keeps it (a firmer c), a law
+    that strokes beyond it is flagged and left out of the ordering -- and the limit costs
+    J.  A limit that no constant damper keeps is refused, naming z_max."""
+    free = _problem("bump:0.05:2", 10.0)
+    laws = [LawChoice.of(n) for n in ("passive", "type4", "add")]
+    a = bound_on_road(free, laws)
+    stroke_free = float(np.abs(exact_objective(free, a.best.c_N_s_m)[1][:, 0]).max())
+    firm = CAR.c_from_zeta(2.0)
+    stroke_firm = float(np.abs(exact_objective(free, np.full(free.n_intervals, firm))[1][:, 0]).max())
+    z_max = 0.5 * (stroke_free + stroke_firm)
+    assert stroke_firm < z_max < stroke_free
+    limited = _problem("bump:0.05:2", 10.0, z_max_m=z_max)
+    b = bound_on_road(limited, laws)
+    assert b.best is not None
+    _, states = exact_objective(limited, b.best.c_N_s_m)
+    assert np.abs(states[:, 0]).max() <= z_max * (1 + 1e-3)
+    c_p, _ = passive_optimum(limited)
+    assert np.abs(exact_objective(limited, np.full(limited.n_intervals, c_p))[1][:, 0]).max() <= z_max
+    for r in b.laws:
+        assert r.in_set == (r.stroke_m <= z_max and next(x for x in a.laws if x.law == r.law).in_set)
+        if r.in_set:
+            assert b.J_bound <= r.J
+    assert b.J_bound > a.J_bound
+    with pytest.raises(BoundError, match="^z_max: even the firmest damper"):
+        passive_optimum(_problem("bump:0.05:2", 10.0, z_max_m=0.5 * stroke_firm))
+
+
+def test_the_solves_on_dask_give_what_they_give_in_process():
+    """``executor``: the warm-started solves as tasks on a local Dask cluster return the
+    same solves (the same J, bit for bit: the same pure function of the same inputs)."""
+    from saq_sweep.design.execute import open_executor
+
+    problem = _problem("iso8608:C", 4.0)
+    laws = [LawChoice.of(n) for n in ("add", "type4")]
+    here = bound_on_road(problem, laws)
+    with open_executor("local", 2) as executor:
+        there = bound_on_road(problem, laws, executor=executor)
+    assert [s.label for s in there.solves] == [s.label for s in here.solves]
+    assert [s.J_exact for s in there.solves] == [s.J_exact for s in here.solves]
+    assert there.J_bound == here.J_bound

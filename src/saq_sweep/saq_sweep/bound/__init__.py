@@ -8,10 +8,11 @@ evaluation on some automotive semi-active suspension control methods: a comparat
 study on a single-corner model", Annu. Rev. Control 36(1):148-160, §4: the "optimal"
 clairvoyant controller between the passive and the active optimum).
 
-* ``problem``: ``BoundProblem`` -- the car (any preset), the road (``saq_plant.model.road``
+* ``objectives``: the named weightings of J (comfort, road-holding, the LQR laws').
+* ``nlp``: ``BoundProblem`` -- the car (any preset), the road (``saq_plant.model.road``
   profile at a speed: the base linear between samples, as the exact engine's ``ride``),
-  the objective and the semi-active set (a viscous range ``c(t)`` in ``[c_min, c_max]``).
-* ``nlp``: the transcription (trapezoidal collocation on the road's samples, ``substeps``
+  the objective, a working-space limit and the semi-active set (a viscous range ``c(t)``
+  in ``[c_min, c_max]``); the transcription (trapezoidal collocation on the road's samples, ``substeps``
   intervals each, ``c`` piecewise constant) solved by IPOPT through CasADi; the active
   optimum (the same problem with the force free: a convex QP); the best constant-``c``
   passive damper; warm starts from every law's own ride; ``bound_on_road``.

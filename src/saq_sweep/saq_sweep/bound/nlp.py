@@ -7,9 +7,19 @@ The car is the thesis' 2-DOF quarter car (Eqs. 2.1-2.2, no guide friction) on a 
 
     m1 v1' = -K1 z - F,     m2 v2' = K1 z + F - K2 zt,     z' = vr,     zt' = v2 - x3'
 
-The objective, as the registry's LQR laws weigh it (``clipped-lqr``, ``active-lqr``)::
+The objective, a weighted sum of three accelerations squared (m^2/s^4)::
 
-    J = (1/T) int_0^T [ x1''^2 + rho_t (K2 zt / m1)^2 + rho_z (w1^2 z)^2 ] dt    (m^2/s^4)
+    J = (1/T) int_0^T [ rho_a x1''^2 + rho_t (K2 zt / m1)^2 + rho_z (w1^2 z)^2 ] dt
+
+``K2 zt`` is the dynamic tyre force (tyre force less the static load) and ``w1^2 z`` the
+deflection as an acceleration, so the weights are pure numbers.  The named weightings
+(``OBJECTIVES``): ``lqr`` as the registry's LQR laws weigh the states (``clipped-lqr``,
+``active-lqr``), ``comfort`` the body's acceleration alone and ``road-holding`` the
+dynamic tyre force alone -- the two ends of the comfort/road-holding trade-off against
+which semi-active benchmarks are stated (Poussot-Vassal, Spelta, Sename, Savaresi &
+Dugard 2012, Annu. Rev. Control 36(1):148, Sec. 2).  A working-space limit ``|z| <=
+z_max`` is a constraint, not a weight: the bound, the active optimum and the best passive
+damper all keep it, and a law that breaks it is flagged, not compared.
 
 The semi-active set is a viscous range: ``F = c(t) vr`` with ``c`` in ``[c_min, c_max]``
 (every such force is dissipative, ``F vr >= 0``).  The transcription: trapezoidal
@@ -41,16 +51,24 @@ import scipy.linalg
 from saq_plant.model.params import QuarterCarParams
 from saq_plant.model.road import RoadProfile, ride
 from saq_plant.shared.errors import SaqError
+from saq_sweep.bound.objectives import DEFAULT_OBJECTIVE, OBJECTIVES, Objective
 
-__all__ = ["BoundError", "BoundProblem", "WarmStart", "Solve", "LawRide", "BoundResult", "IPOPT_TOL",
+__all__ = ["BoundError", "Objective", "OBJECTIVES", "DEFAULT_OBJECTIVE", "IPOPT_OPTIONS", "BoundProblem", "WarmStart", "Solve", "LawRide", "BoundResult", "IPOPT_TOL",
            "objective_of_ride", "exact_objective", "solve_semi_active", "active_optimum", "passive_optimum",
-           "law_ride", "bound_on_road", "PeriodicLimit", "periodic_limit", "PERIODIC_INTERVALS",
+           "law_ride", "check_working_space", "bound_on_road", "PeriodicLimit", "periodic_limit", "PERIODIC_INTERVALS",
            "RecedingHorizon", "receding_horizon", "bound_receding"]
 
 #: IPOPT's convergence tolerance (its ``tol``: scaled KKT error).
 IPOPT_TOL = 1e-9
 #: IPOPT's iteration limit per solve.
 IPOPT_MAX_ITER = 3000
+#: Every solve's IPOPT options.  The adaptive barrier update (Nocedal, Waechter & Waltz
+#: 2009, "Adaptive barrier update strategies for nonlinear interior methods", SIAM J.
+#: Optim. 19(4):1674) and the warm-start initial point (the start is a feasible ride, not
+#: a guess) take the 10 s class-C road from 410 iterations and 72 s to about 230 and 21 s
+#: on one core here, for the same J to 1e-4 (``benchmarks/bench_bound.py`` times them).
+IPOPT_OPTIONS: dict[str, Any] = {"print_level": 0, "sb": "yes", "tol": IPOPT_TOL, "max_iter": IPOPT_MAX_ITER,
+                                 "mu_strategy": "adaptive", "warm_start_init_point": "yes"}
 #: A law's force lies in the set when ``F / vr`` is within ``[c_min, c_max]`` (this
 #: relative slack) wherever ``|vr|`` exceeds ``VR_FLOOR_M_S``.
 SET_SLACK = 1e-6
@@ -59,6 +77,8 @@ VR_FLOOR_M_S = 1e-9
 
 class BoundError(SaqError):
     """Bad input to the bound (the message names the parameter)."""
+
+
 
 
 @dataclass(frozen=True)
@@ -73,6 +93,8 @@ class BoundProblem:
     rho_t: float = 0.1
     rho_z: float = 1.0
     substeps: int = 1
+    rho_a: float = 1.0
+    z_max_m: float | None = None
 
     def __post_init__(self) -> None:
         if self.params.friction_N != 0.0:
@@ -84,10 +106,14 @@ class BoundProblem:
         if not (math.isfinite(self.c_max_N_s_m) and self.c_max_N_s_m > self.c_min_N_s_m):
             raise BoundError(f"c_max: must be finite and > c_min {self.c_min_N_s_m:g} N s/m "
                              f"(got {self.c_max_N_s_m!r})")
-        for name in ("rho_t", "rho_z"):
+        for name in ("rho_a", "rho_t", "rho_z"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise BoundError(f"{name}: must be a finite number >= 0 (got {v!r})")
+        if self.rho_a + self.rho_t + self.rho_z == 0.0:
+            raise BoundError("rho_a: the weights are all 0 (J would be 0 for any damper)")
+        if self.z_max_m is not None and not (math.isfinite(self.z_max_m) and self.z_max_m > 0.0):
+            raise BoundError(f"z_max: must be > 0 m (got {self.z_max_m!r})")
         if not (isinstance(self.substeps, int) and self.substeps >= 1):
             raise BoundError(f"substeps: must be an integer >= 1 (got {self.substeps!r})")
         if len(self.profile.z_m) < 2:
@@ -119,7 +145,8 @@ class BoundProblem:
         return {"car": self.params.as_dict(), "road": self.profile.spec.label, "seed": self.profile.seed,
                 "speed_m_s": self.speed_m_s, "length_m": self.profile.length_m,
                 "dx_m": self.profile.dx_m, "c_min_N_s_m": self.c_min_N_s_m, "c_max_N_s_m": self.c_max_N_s_m,
-                "rho_t": self.rho_t, "rho_z": self.rho_z, "substeps": self.substeps, "h_s": self.h_s,
+                "rho_a": self.rho_a, "rho_t": self.rho_t, "rho_z": self.rho_z, "z_max_m": self.z_max_m,
+                "substeps": self.substeps, "h_s": self.h_s,
                 "n_intervals": self.n_intervals}
 
 
@@ -135,7 +162,9 @@ class WarmStart:
 
 @dataclass(frozen=True)
 class Solve:
-    """One IPOPT solve.  ``J`` only when it converged (``None`` otherwise)."""
+    """One IPOPT solve.  ``J`` (the transcription's) only when it converged (``None``
+    otherwise); ``J_exact``: its schedule re-simulated exactly (``exact_objective``), where
+    computed."""
 
     label: str
     status: str
@@ -146,22 +175,27 @@ class Solve:
     c_N_s_m: np.ndarray = field(repr=False)   # per interval (the active optimum: F in N)
     states: np.ndarray = field(repr=False)    # (n_intervals + 1, 4)
     force_N: np.ndarray = field(repr=False)   # at the start of each interval
+    J_exact: float | None = None
 
 
 @dataclass(frozen=True)
 class LawRide:
-    """A registry law's own ride (the exact engine) and where its force lies."""
+    """A registry law's own ride (the exact engine) and where its force lies.  ``in_set``:
+    its force lies in the semi-active set and its stroke within ``z_max`` (if any)."""
 
     law: str
     J: float
     in_set: bool
     outside_share: float        # of the samples with |vr| > VR_FLOOR_M_S, outside [c_min, c_max]
     warm: WarmStart = field(repr=False)
+    stroke_m: float = 0.0       # max |z| of the ride
 
 
 @dataclass(frozen=True)
 class BoundResult:
-    """The bracket: ``J_active <= J_bound <= J_passive`` and every in-set law's J."""
+    """The bracket: ``J_active <= J_bound <= J_passive`` and every in-set law's J.
+    ``J_bound`` is what the best schedule achieves, re-simulated exactly: a feasible
+    semi-active ride's own J, not the transcription's estimate of it (``best.J``)."""
 
     problem: BoundProblem
     active: Solve
@@ -193,7 +227,8 @@ def _matrices(p: BoundProblem, c: float) -> tuple[np.ndarray, np.ndarray, np.nda
                   [-k1 / m1, 0.0, -c / m1, c / m1],
                   [k1 / m2, -k2 / m2, c / m2, -c / m2]])
     B = np.array([[0.0, 0.0], [-1.0, 0.0], [0.0, -1.0 / m1], [0.0, 1.0 / m2]])
-    C = np.array([[-k1 / m1, 0.0, -c / m1, c / m1, 0.0, -1.0 / m1],
+    ra = math.sqrt(p.rho_a)
+    C = np.array([[-ra * k1 / m1, 0.0, -ra * c / m1, ra * c / m1, 0.0, -ra / m1],
                   [0.0, math.sqrt(p.rho_t) * k2 / m1, 0.0, 0.0, 0.0, 0.0],
                   [math.sqrt(p.rho_z) * w1 ** 2, 0.0, 0.0, 0.0, 0.0, 0.0]])
     return A, B, C
@@ -252,7 +287,7 @@ def objective_of_ride(problem: BoundProblem, history: Any) -> float:
     """J of an exact-engine ride (``RideHistory``), trapezoidal on the road's samples."""
     p = problem.params
     w1 = p.omega1_rad_s
-    integrand = (np.asarray(history.x1ddot_m_s2) ** 2
+    integrand = (problem.rho_a * np.asarray(history.x1ddot_m_s2) ** 2
                  + problem.rho_t * (p.k2_N_m * np.asarray(history.tire_m) / p.m1_kg) ** 2
                  + problem.rho_z * (w1 ** 2 * np.asarray(history.z_m)) ** 2)
     return float(np.trapezoid(integrand, dx=problem.sample_s) / problem.duration_s)
@@ -291,17 +326,18 @@ def _solve(problem: BoundProblem, warm: WarmStart, *, semi_active: bool, x0: np.
         Fa = Fb = U
 
     def integrand(x: Any, f: Any) -> Any:
-        return (((-k1 * x[0, :] - f) / m1) ** 2 + problem.rho_t * (k2 * x[1, :] / m1) ** 2
+        return (problem.rho_a * ((-k1 * x[0, :] - f) / m1) ** 2 + problem.rho_t * (k2 * x[1, :] / m1) ** 2
                 + problem.rho_z * (w1 ** 2 * x[0, :]) ** 2)
 
     opti.subject_to(Xb - Xa == h / 2 * (_car_rate(p, Xa, Fa, R) + _car_rate(p, Xb, Fb, R)))
+    if problem.z_max_m is not None:
+        opti.subject_to(opti.bounded(-problem.z_max_m, X[0, 1:], problem.z_max_m))
     J = h / 2 * ca.sum2(integrand(Xa, Fa) + integrand(Xb, Fb)) / problem.duration_s
     opti.minimize(J)
     opti.set_initial(U, np.asarray(warm.c_N_s_m, dtype=float).reshape(1, -1))
     if warm.states is not None:
         opti.set_initial(X, np.asarray(warm.states, dtype=float).T)
-    opti.solver("ipopt", {"print_time": False},
-                {"print_level": 0, "sb": "yes", "tol": IPOPT_TOL, "max_iter": IPOPT_MAX_ITER})
+    opti.solver("ipopt", {"print_time": False}, dict(IPOPT_OPTIONS))
     t0 = time.perf_counter()
     try:
         sol = opti.solve()
@@ -389,21 +425,46 @@ def active_optimum(problem: BoundProblem) -> Solve:
     return _solve(problem, WarmStart("active", np.zeros(problem.n_intervals)), semi_active=False)
 
 
+def _stroke_m(problem: BoundProblem, c: float) -> float:
+    """max |z| of the constant damper ``c`` on the problem's road (at the interval ends)."""
+    return float(np.abs(exact_objective(problem, np.full(problem.n_intervals, c))[1][:, 0]).max())
+
+
+def check_working_space(problem: BoundProblem) -> None:
+    """``BoundError`` when even the firmest constant damper strokes beyond ``z_max`` on the
+    problem's road (then no passive reference keeps the limit)."""
+    if problem.z_max_m is not None:
+        stroke = _stroke_m(problem, problem.c_max_N_s_m)
+        if stroke > problem.z_max_m:
+            raise BoundError(f"z_max: even the firmest damper, {problem.c_max_N_s_m:.0f} N s/m, strokes {stroke:.4g} m "
+                             f"on this road, beyond {problem.z_max_m:g} m")
+
+
 def passive_optimum(problem: BoundProblem, *, xatol_N_s_m: float = 1.0) -> tuple[float, float]:
     """(c, J) of the best constant ``c`` in ``[c_min, c_max]`` (bounded Brent on
-    :func:`exact_objective`)."""
-    from scipy.optimize import minimize_scalar
+    :func:`exact_objective`) that keeps ``|z| <= z_max``: with a working-space limit the
+    softest such ``c`` is found first (bisection, to ``xatol_N_s_m``: the stroke falls as
+    ``c`` grows) and the search runs above it; ``BoundError`` when even ``c_max`` strikes."""
+    from scipy.optimize import brentq, minimize_scalar
 
     n = problem.n_intervals
+    lo, hi = problem.c_min_N_s_m, problem.c_max_N_s_m
 
     def J(c: float) -> float:
         return exact_objective(problem, np.full(n, c))[0]
 
-    res = minimize_scalar(J, bounds=(problem.c_min_N_s_m, problem.c_max_N_s_m), method="bounded",
-                          options={"xatol": xatol_N_s_m})
-    ends = [(J(problem.c_min_N_s_m), problem.c_min_N_s_m), (J(problem.c_max_N_s_m), problem.c_max_N_s_m),
-            (float(res.fun), float(res.x))]
-    j, c = min(ends)
+    if problem.z_max_m is not None:
+        z_max = problem.z_max_m
+        check_working_space(problem)
+        if _stroke_m(problem, lo) > z_max:
+            lo = float(brentq(lambda c: _stroke_m(problem, c) - z_max, lo, hi, xtol=xatol_N_s_m))
+            while _stroke_m(problem, lo) > z_max:  # brentq's root may lie a hair on the striking side
+                lo = min(hi, lo + xatol_N_s_m)
+    res = minimize_scalar(J, bounds=(lo, hi), method="bounded", options={"xatol": xatol_N_s_m})
+    candidates = [(J(lo), lo), (J(hi), hi)]
+    if problem.z_max_m is None or _stroke_m(problem, float(res.x)) <= problem.z_max_m:
+        candidates.append((float(res.fun), float(res.x)))
+    j, c = min(candidates)
     return c, j
 
 
@@ -429,13 +490,18 @@ def law_ride(problem: BoundProblem, choice: Any) -> LawRide:
         t_i = np.arange(problem.n_intervals + 1) * problem.h_s
         states = np.column_stack([np.interp(t_i, t_s, states[:, j]) for j in range(4)])
     warm = WarmStart(choice.name, np.repeat(per_sample, problem.substeps), states)
-    return LawRide(choice.name, objective_of_ride(problem, h), share == 0.0, share, warm)
+    stroke = float(np.abs(np.asarray(h.z_m)).max())
+    within = problem.z_max_m is None or stroke <= problem.z_max_m
+    return LawRide(choice.name, objective_of_ride(problem, h), share == 0.0 and within, share, warm, stroke)
 
 
-def bound_on_road(problem: BoundProblem, laws: Sequence[Any] = (), *, progress: Any = None) -> BoundResult:
+def bound_on_road(problem: BoundProblem, laws: Sequence[Any] = (), *, progress: Any = None,
+                  executor: Any = None) -> BoundResult:
     """The bracket and the bound: the active optimum, the best passive damper, each law's
     ride (``LawChoice``), and the semi-active NLP from the passive optimum and from
-    every law's ride; the best converged solve is the bound."""
+    every law's ride; the best converged solve is the bound.  ``executor``
+    (``saq_sweep.design.execute.Executor``): where the warm-started solves run, as tasks
+    (default: one after the other, here)."""
     say = progress or (lambda _msg: None)
     active = active_optimum(problem)
     say(f"active optimum: {active.status}, {active.iterations} iterations")
@@ -449,15 +515,27 @@ def bound_on_road(problem: BoundProblem, laws: Sequence[Any] = (), *, progress: 
         rides.append(r)
         starts.append(r.warm)
         say(f"{r.law}: J = {r.J:.6g}, force {'in' if r.in_set else 'outside'} the set")
-    solves = []
-    for w in starts:
-        s = solve_semi_active(problem, w)
-        solves.append(s)
-        say(f"from {w.label}: {s.status}, {s.iterations} iterations, J = {s.J if s.J is not None else 'n/a'}")
-    done = [s for s in solves if s.converged and s.J is not None]
-    best = min(done, key=lambda s: s.J) if done else None  # type: ignore[arg-type, return-value]
+    solved: dict[int, Solve] = {}
+    runs = executor.map(solve_semi_active, problem, starts) if executor is not None else (
+        (k, solve_semi_active(problem, w)) for k, w in enumerate(starts))
+    for k, s in runs:
+        solved[k] = s
+        say(f"from {s.label}: {s.status}, {s.iterations} iterations, {s.wall_s:.1f} s, "
+            f"J = {s.J if s.J is not None else 'n/a'}")
+    solves = [_with_exact_J(problem, solved[k]) for k in range(len(starts))]
+    done = [s for s in solves if s.J_exact is not None]
+    best = min(done, key=lambda s: s.J_exact) if done else None  # type: ignore[arg-type, return-value]
     return BoundResult(problem, active, c_p, J_p, tuple(rides), tuple(solves),
-                       best.J if best is not None else None, best)
+                       best.J_exact if best is not None else None, best)
+
+
+def _with_exact_J(problem: BoundProblem, s: Solve) -> Solve:
+    """``s`` with its schedule's exact J, when it converged (a failed solve gets none)."""
+    from dataclasses import replace
+
+    if not s.converged:
+        return s
+    return replace(s, J_exact=exact_objective(problem, s.c_N_s_m)[0])
 
 
 # -- the periodic semi-active limit (harmonic base) ------------------------------
@@ -526,8 +604,7 @@ def periodic_limit(params: QuarterCarParams, omega_rad_s: float, c_min_N_s_m: fl
     opti.minimize(s)
     opti.set_initial(U, np.full((1, N), cs[best]))
     opti.set_initial(s, float(T_passive[best]) * A * w)
-    opti.solver("ipopt", {"print_time": False},
-                {"print_level": 0, "sb": "yes", "tol": IPOPT_TOL, "max_iter": IPOPT_MAX_ITER})
+    opti.solver("ipopt", {"print_time": False}, dict(IPOPT_OPTIONS))
     t0 = time.perf_counter()
     try:
         sol = opti.solve()
@@ -547,7 +624,7 @@ def _as_solve(label: str, rh: RecedingHorizon, *, semi_active: bool) -> Solve:
         sorted({w[0] for w in rh.windows if not w[1]}))
     force = rh.c_N_s_m * (rh.states[:-1, 2] - rh.states[:-1, 3]) if semi_active else rh.c_N_s_m
     return Solve(label, status, rh.converged, sum(w[2] for w in rh.windows), rh.wall_s, rh.J, rh.c_N_s_m,
-                 rh.states, force)
+                 rh.states, force, rh.J)
 
 
 def bound_receding(problem: BoundProblem, laws: Sequence[Any], window_s: float, preview_s: float, *,

@@ -9,8 +9,9 @@ from pathlib import Path
 from typing import Any
 
 from saq_plant.model.params import DEFAULT_PRESET
-from saq_sweep.cli.common import (CliError, add_car_options, check_out, count, nonneg, omega_spec, positive, resolve_params,
-                                  road_spec, versions)
+from saq_sweep.bound.objectives import DEFAULT_OBJECTIVE, OBJECTIVES
+from saq_sweep.cli.common import (CliError, add_car_options, add_scheduler_options, check_out, count, nonneg,
+                                  omega_spec, positive, resolve_params, road_spec, versions)
 
 __all__ = ["register", "run"]
 
@@ -20,6 +21,8 @@ FIGURE = "bound.png"
 LIMIT_CSV = "limit.csv"
 LIMIT_FIGURE = "limit.png"
 RUN_YAML = "run.yaml"
+#: With several objectives or seeds: one row per case (its folder, J's and efficiencies).
+CASES_CSV = "cases.csv"
 #: The laws drawn above the periodic limit by default (the thesis' Fig. 3.25 set and type 4).
 LIMIT_LAWS = "passive,type1,type2star,type4"
 
@@ -28,8 +31,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "bound", help="the best any semi-active damper can do on a road (clairvoyant optimum), and each law's "
                       "efficiency against it",
-        description="Solve for the damper schedule c(t) in [c_min, c_max] that minimises J = (1/T) int [x1''^2 + "
-                    "rho_t (K2 zt/m1)^2 + rho_z (w1^2 z)^2] dt with full knowledge of the road (CasADi + IPOPT), "
+        description="Solve for the damper schedule c(t) in [c_min, c_max] that minimises J = (1/T) int [rho_a x1''^2 + "
+                    "rho_t (K2 zt/m1)^2 + rho_z (w1^2 z)^2] dt, optionally with |z| <= z_max, with full knowledge of the road (CasADi + IPOPT), "
                     "warm-started from the best passive damper and every law's ride; bracketed by the active "
                     "optimum below and the best passive damper above.")
     add_car_options(p, default_preset=DEFAULT_PRESET)
@@ -44,17 +47,26 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     span = p.add_mutually_exclusive_group()
     span.add_argument("--length", type=positive("length"), help="road length in m")
     span.add_argument("--duration", type=positive("duration"), help="ride duration in s (length = speed x duration)")
-    p.add_argument("--seed", type=count("seed"), default=0, help="random-phase seed of an ISO 8608 profile (default 0)")
+    p.add_argument("--seed", type=_seeds, default=(0,), metavar="S[,S...]",
+                   help="random-phase seed(s) of an ISO 8608 profile (default 0); several: one case per seed")
     p.add_argument("--dx", type=positive("dx"), default=0.02,
                    help="profile sample spacing in m (default 0.02: 1 kHz at 20 m/s)")
     p.add_argument("--zeta-min", type=nonneg("zeta-min"), default=0.05,
                    help="softest damper, as a damping ratio: c_min = 2 zeta_min w1 m1 (default 0.05)")
     p.add_argument("--zeta-max", type=positive("zeta-max"), default=2.0,
                    help="firmest damper, as a damping ratio: c_max = 2 zeta_max w1 m1 (default 2)")
-    p.add_argument("--rho-t", type=nonneg("rho-t"), default=0.1,
-                   help="weight on the dynamic tyre force, as (K2 zt / m1)^2 (default 0.1, as the LQR laws)")
-    p.add_argument("--rho-z", type=nonneg("rho-z"), default=1.0,
-                   help="weight on the suspension deflection, as (w1^2 z)^2 (default 1, as the LQR laws)")
+    p.add_argument("--objective", type=_objectives, default=(DEFAULT_OBJECTIVE,), metavar="NAME[,NAME...]",
+                   help="the weights (rho_a, rho_t, rho_z): " + "; ".join(
+                       f"{o.name} ({o.rho_a:g}, {o.rho_t:g}, {o.rho_z:g}): {o.about}" for o in OBJECTIVES.values())
+                   + f" (default {DEFAULT_OBJECTIVE}); several: one case per objective")
+    p.add_argument("--rho-a", type=nonneg("rho-a"), default=None, help="override the objective's weight on x1''^2")
+    p.add_argument("--rho-t", type=nonneg("rho-t"), default=None,
+                   help="override the objective's weight on the dynamic tyre force, as (K2 zt / m1)^2")
+    p.add_argument("--rho-z", type=nonneg("rho-z"), default=None,
+                   help="override the objective's weight on the suspension deflection, as (w1^2 z)^2")
+    p.add_argument("--z-max", type=positive("z-max"), default=None, metavar="M",
+                   help="working-space limit |z| <= M m, a constraint on the bound, the active optimum and the best "
+                        "passive damper; a law that strokes further is flagged (default: none)")
     p.add_argument("--laws", default=None, metavar="LAWS",
                    help="comma-separated registry laws at their default gains: with --road each ridden, a warm start "
                         f"and a row (default all; 'none': only the passive optimum); with --omega swept by the exact "
@@ -66,9 +78,30 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="with --horizon: road seconds each window sees beyond what it keeps (default 1)")
     p.add_argument("--substeps", type=count("substeps", minimum=1), default=1,
                    help="transcription intervals per road sample (default 1; 2 halves the grid)")
+    add_scheduler_options(p, default="none")
     p.add_argument("--out", type=Path, required=True, help="output folder (must not exist or be empty)")
     p.set_defaults(func=run)
     return p
+
+
+def _objectives(text: str) -> tuple[str, ...]:
+    """argparse type of ``--objective``: names of ``OBJECTIVES``, comma-separated."""
+    names = tuple(s.strip() for s in text.split(",") if s.strip())
+    for n in names:
+        if n not in OBJECTIVES:
+            raise argparse.ArgumentTypeError(f"unknown objective {n!r} (one of {', '.join(OBJECTIVES)})")
+    if not names or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f"expected distinct names of {', '.join(OBJECTIVES)}, got {text!r}")
+    return names
+
+
+def _seeds(text: str) -> tuple[int, ...]:
+    """argparse type of ``--seed``: integers >= 0, comma-separated, distinct."""
+    parse = count("seed")
+    seeds = tuple(parse(s.strip()) for s in text.split(","))
+    if len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(f"expected distinct seeds, got {text!r}")
+    return seeds
 
 
 def _laws(text: str) -> list[Any]:
@@ -88,19 +121,22 @@ def _fmt(v: float | None) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    import contextlib
+
     from saq_plant.model.road import RoadError, make_profile
-    from saq_plant.shared.atomic import write_atomic
-    from saq_sweep.bound.nlp import (IPOPT_MAX_ITER, IPOPT_TOL, BoundProblem, bound_on_road, bound_receding,
-                                     exact_objective)
-    from saq_sweep.io.runyaml import dump_yaml
+    from saq_sweep.bound.nlp import BoundError, BoundProblem, check_working_space
+    from saq_sweep.design.execute import open_executor, parse_scheduler
 
     check_out(args.out)
     if args.zeta_max <= args.zeta_min:
         raise CliError(f"zeta-max: must be > zeta-min {args.zeta_min:g} (got {args.zeta_max:g})")
     params = resolve_params(args)
+    scheduler = parse_scheduler(args.scheduler)
     if args.omega is not None:
         for flag, value in (("speed", args.speed), ("length", args.length), ("duration", args.duration),
-                            ("substeps", None if args.substeps == 1 else args.substeps), ("horizon", args.horizon)):
+                            ("substeps", None if args.substeps == 1 else args.substeps), ("horizon", args.horizon),
+                            ("z-max", args.z_max), ("seed", None if args.seed == (0,) else args.seed),
+                            ("objective", None if args.objective == (DEFAULT_OBJECTIVE,) else args.objective)):
             if value is not None:
                 raise CliError(f"{flag}: only with --road (--omega sweeps the harmonic base)")
         return _run_periodic(args, params, _laws(args.laws or LIMIT_LAWS))
@@ -110,39 +146,88 @@ def run(args: argparse.Namespace) -> int:
         raise CliError("length: --length or --duration is required with --road")
     laws = _laws(args.laws or "all")
     length = args.length if args.length is not None else args.speed * args.duration
-    try:
-        profile = make_profile(args.road, length, args.seed, dx_m=args.dx)
-    except RoadError as exc:
-        raise CliError(str(exc)) from None
-    problem = BoundProblem(params, profile, args.speed, params.c_from_zeta(args.zeta_min),
-                           params.c_from_zeta(args.zeta_max), rho_t=args.rho_t, rho_z=args.rho_z,
-                           substeps=args.substeps)
-    head = {"command": "saq bound", "problem": problem.as_dict(), "laws": [c.name for c in laws],
-            "solver": {"name": "ipopt (casadi)", "tol": IPOPT_TOL, "max_iter": IPOPT_MAX_ITER,
-                       "transcription": "trapezoidal collocation, c piecewise constant per interval"}}
+    cases = []
+    for name in args.objective:
+        o = OBJECTIVES[name]
+        weights = {w: getattr(o, w) if getattr(args, w) is None else getattr(args, w) for w in ("rho_a", "rho_t", "rho_z")}
+        for seed in args.seed:
+            try:
+                profile = make_profile(args.road, length, seed, dx_m=args.dx)
+            except RoadError as exc:
+                raise CliError(str(exc)) from None
+            problem = BoundProblem(params, profile, args.speed, params.c_from_zeta(args.zeta_min),
+                                   params.c_from_zeta(args.zeta_max), substeps=args.substeps, z_max_m=args.z_max,
+                                   **weights)
+            try:
+                check_working_space(problem)
+            except BoundError as exc:
+                raise CliError(str(exc).replace("z_max:", "z-max:", 1)) from None
+            folder = args.out if len(args.objective) * len(args.seed) == 1 else args.out / f"{name}_seed{seed}"
+            cases.append((name, seed, problem, folder))
+    with contextlib.ExitStack() as stack:
+        executor = None if scheduler == "none" else stack.enter_context(open_executor(
+            scheduler, args.workers, connect_timeout_s=args.connect_timeout,
+            workers_timeout_s=6.0 * args.connect_timeout))
+        return _run_cases(args, cases, laws, executor)
+
+
+def _run_cases(args: argparse.Namespace, cases: list[Any], laws: list[Any], executor: Any) -> int:
+    """Each case in turn (its solves as tasks on ``executor``), its files in its folder as
+    it is done; with several cases ``cases.csv`` gains its row then too."""
+    from saq_plant.shared.atomic import write_atomic
+
     args.out.mkdir(parents=True, exist_ok=True)
-    write_atomic(args.out / RUN_YAML, dump_yaml({**head, "completed": False, "versions": versions()}), durable=True)
-    say = (lambda msg: print(f"saq bound: {msg}", flush=True))
+    rows = ["folder,objective,seed,J_active,J_bound,J_passive_optimal,c_passive_optimal_N_s_m,status"
+            + "".join(f",efficiency_{c.name}" for c in laws)]
+    failed = 0
+    for name, seed, problem, folder in cases:
+        prefix = "" if folder == args.out else f"{folder.name}: "
+        result = _run_case(args, problem, laws, executor, folder, prefix, {"objective": name, "seed": seed})
+        if result is None or result.J_bound is None:
+            failed += 1
+        if folder != args.out and result is not None:
+            effs = "".join(f",{_fmt(result.efficiency(r.J))}" for r in result.laws)
+            rows.append(f"{folder.name},{name},{seed},{_fmt(result.active.J)},{_fmt(result.J_bound)},"
+                        f"{_fmt(result.J_passive)},{result.passive_c_N_s_m!r},"
+                        f"{result.best.status if result.best is not None else 'not_converged'}{effs}")
+            write_atomic(args.out / CASES_CSV, "\n".join(rows) + "\n")
+    if len(cases) > 1:
+        print(f"saq bound: wrote {args.out}/{CASES_CSV} and one folder per case")
+    return 1 if failed else 0
+
+
+def _run_case(args: argparse.Namespace, problem: Any, laws: list[Any], executor: Any, folder: Path, prefix: str,
+              case: dict[str, Any]) -> Any:
+    from saq_plant.shared.atomic import write_atomic
+    from saq_sweep.bound.nlp import IPOPT_OPTIONS, bound_on_road, bound_receding, exact_objective
+    from saq_sweep.io.runyaml import dump_yaml
+
+    head = {"command": "saq bound", **case, "problem": problem.as_dict(), "laws": [c.name for c in laws],
+            "executor": executor.record() if executor is not None else {"scheduler": "none", "workers": 1},
+            "solver": {"name": "ipopt (casadi)", "options": dict(IPOPT_OPTIONS),
+                       "transcription": "trapezoidal collocation, c piecewise constant per interval"}}
+    folder.mkdir(parents=True, exist_ok=True)
+    write_atomic(folder / RUN_YAML, dump_yaml({**head, "completed": False, "versions": versions()}), durable=True)
+    say = (lambda msg: print(f"saq bound: {prefix}{msg}", flush=True))
     if args.horizon is not None:
         head["receding_horizon"] = {"window_s": args.horizon, "preview_s": args.preview}
         result = bound_receding(problem, laws, args.horizon, args.preview, progress=say)
     else:
-        result = bound_on_road(problem, laws, progress=say)
+        result = bound_on_road(problem, laws, progress=say, executor=executor)
 
-    rows = ["name,kind,J,efficiency,in_set,outside_share,status"]
-    rows.append(f"active-optimum,active,{_fmt(result.active.J)},,False,,{result.active.status}")
+    rows = ["name,kind,J,efficiency,in_set,outside_share,stroke_m,status"]
+    rows.append(f"active-optimum,active,{_fmt(result.active.J)},,False,,,{result.active.status}")
     best_status = result.best.status if result.best is not None else "not_converged"
-    rows.append(f"sa-bound,bound,{_fmt(result.J_bound)},1.0,True,0.0,{best_status}")
-    rows.append(f"passive-optimal,passive,{_fmt(result.J_passive)},0.0,True,0.0,ok")
+    rows.append(f"sa-bound,bound,{_fmt(result.J_bound)},1.0,True,0.0,,{best_status}")
+    rows.append(f"passive-optimal,passive,{_fmt(result.J_passive)},0.0,True,0.0,,ok")
     for r in result.laws:
-        rows.append(f"{r.law},law,{_fmt(r.J)},{_fmt(result.efficiency(r.J))},{r.in_set},{r.outside_share!r},ok")
+        rows.append(f"{r.law},law,{_fmt(r.J)},{_fmt(result.efficiency(r.J))},{r.in_set},{r.outside_share!r},"
+                    f"{r.stroke_m!r},ok")
     files = {BOUND_CSV: "\n".join(rows) + "\n"}
-    resim = None
     if result.best is not None:
         import numpy as np
 
         best = result.best
-        resim, _ = exact_objective(problem, best.c_N_s_m)
         t = np.arange(problem.n_intervals + 1) * problem.h_s
         c = np.append(best.c_N_s_m, np.nan)
         f = np.append(best.force_N, np.nan)
@@ -150,32 +235,36 @@ def run(args: argparse.Namespace) -> int:
         lines += [",".join(_fmt(v) for v in (t[k], c[k], f[k], *best.states[k])) for k in range(len(t))]
         files[OPTIMAL_CSV] = "\n".join(lines) + "\n"
     for name, text in files.items():
-        write_atomic(args.out / name, text)
+        write_atomic(folder / name, text)
     from saq_sweep.plots.bound import plot_bound
 
-    plot_bound(result, args.out / FIGURE)
+    plot_bound(result, folder / FIGURE, title=f"{problem.profile.spec.label} at {problem.speed_m_s:g} m/s, "
+                                              f"objective {case['objective']}: J against the bracket")
     record = {**head, "completed": True, "versions": versions(),
               "active": {"status": result.active.status, "iterations": result.active.iterations,
-                         "J": result.active.J},
+                         "J": result.active.J, "J_resimulated_exact": None if result.active.J is None else
+                         exact_objective(problem, 0.0 * result.active.c_N_s_m, force_N=result.active.c_N_s_m)[0]},
               "passive_optimal": {"c_N_s_m": result.passive_c_N_s_m, "J": result.J_passive},
               "bound": {"J": result.J_bound, "from": result.best.label if result.best else None,
-                        "J_resimulated_exact": resim},
+                        "J_transcription": result.best.J if result.best else None},
               "solves": [{"warm_start": s.label, "status": s.status, "converged": s.converged,
-                          "iterations": s.iterations, "wall_s": round(s.wall_s, 3), "J": s.J}
+                          "iterations": s.iterations, "wall_s": round(s.wall_s, 3), "J_transcription": s.J,
+                          "J": s.J_exact}
                          for s in result.solves],
               "solve_wall_s_per_km": sum(s.wall_s for s in result.solves) / (problem.profile.length_m / 1000.0)}
-    write_atomic(args.out / RUN_YAML, dump_yaml(record), durable=True)
+    write_atomic(folder / RUN_YAML, dump_yaml(record), durable=True)
     if result.J_bound is None:
-        print("saq bound: no solve converged: no bound reported (run.yaml has each solve's status)")
-        return 1
-    print(f"saq bound: J active {result.active.J:.6g} <= bound {result.J_bound:.6g} <= passive-optimal "
-          f"{result.J_passive:.6g} (c = {result.passive_c_N_s_m:.1f} N s/m); re-simulated exactly {resim:.6g}")
+        print(f"saq bound: {prefix}no solve converged: no bound reported (run.yaml has each solve's status)")
+        return result
+    print(f"saq bound: {prefix}J active {result.active.J:.6g} <= bound {result.J_bound:.6g} <= passive-optimal "
+          f"{result.J_passive:.6g} (c = {result.passive_c_N_s_m:.1f} N s/m); the transcription's J {result.best.J:.6g}")
     for r in result.laws:
         eff = result.efficiency(r.J)
-        print(f"saq bound: {r.law:<11} J {r.J:.6g}, efficiency {eff:.3f}" + ("" if r.in_set else
-              f" (force outside the set on {100 * r.outside_share:.0f} % of the samples)"))
-    print(f"saq bound: wrote {args.out}/{BOUND_CSV}, {OPTIMAL_CSV}, {FIGURE} and {RUN_YAML}")
-    return 0
+        print(f"saq bound: {prefix}{r.law:<11} J {r.J:.6g}, efficiency " + ("n/a" if eff is None else f"{eff:.3f}")
+              + ("" if r.in_set else f" (outside the set: force on {100 * r.outside_share:.0f} % of the samples, "
+                 f"stroke {r.stroke_m:.4g} m)"))
+    print(f"saq bound: {prefix}wrote {folder}/{BOUND_CSV}, {OPTIMAL_CSV}, {FIGURE} and {RUN_YAML}")
+    return result
 
 
 def _run_periodic(args: argparse.Namespace, params: Any, laws: list[Any]) -> int:
@@ -183,7 +272,7 @@ def _run_periodic(args: argparse.Namespace, params: Any, laws: list[Any]) -> int
     sweep, ``limit.csv`` rewritten as each frequency is done, ``limit.png``, ``run.yaml``."""
     from saq_plant.model.steady import log_omegas, sweep
     from saq_plant.shared.atomic import write_atomic
-    from saq_sweep.bound.nlp import IPOPT_MAX_ITER, IPOPT_TOL, PERIODIC_INTERVALS, periodic_limit
+    from saq_sweep.bound.nlp import IPOPT_OPTIONS, PERIODIC_INTERVALS, periodic_limit
     from saq_sweep.io.runyaml import dump_yaml
     from saq_sweep.plots.bound import plot_limit
 
@@ -193,7 +282,7 @@ def _run_periodic(args: argparse.Namespace, params: Any, laws: list[Any]) -> int
     head = {"command": "saq bound --omega", "car": params.as_dict(), "omega_rad_s": [float(w) for w in omegas],
             "c_min_N_s_m": c_min, "c_max_N_s_m": c_max, "objective": "T_acc = max|x1''| / (A w) (epigraph)",
             "laws": [c.name for c in laws],
-            "solver": {"name": "ipopt (casadi)", "tol": IPOPT_TOL, "max_iter": IPOPT_MAX_ITER,
+            "solver": {"name": "ipopt (casadi)", "options": dict(IPOPT_OPTIONS),
                        "transcription": f"trapezoidal collocation, {PERIODIC_INTERVALS} intervals per period, "
                                         "periodic boundary condition, c piecewise constant"}}
     args.out.mkdir(parents=True, exist_ok=True)

@@ -20,7 +20,7 @@ from saq_plant.shared.errors import RequestError, SaqError
 from saq_plant.shared.protocol import CONTROL_RATE_HZ
 
 __all__ = [
-    "CliError", "Parser", "omega_spec", "road_spec", "nonneg", "positive", "capacity", "check_out",
+    "CliError", "Parser", "omega_spec", "road_spec", "nonneg", "positive", "capacity", "check_out", "add_scheduler_options",
     "add_law_options", "law_choice", "require_graph_law", "add_car_options", "resolve_params", "add_graph_options",
     "graph_options", "graph_settings", "flag_of", "user_message",
     "add_bag_compression_option", "add_recording_options", "recording_setup",
@@ -148,6 +148,18 @@ def capacity(text: str) -> float:
     if not (math.isfinite(v) and 0.0 < v <= 1.0):
         raise argparse.ArgumentTypeError(f"must be a fraction in (0, 1] or a percentage (got {text})")
     return v
+
+
+def add_scheduler_options(p: argparse.ArgumentParser, *, default: str) -> None:
+    """``--scheduler``, ``--workers``, ``--connect-timeout``: where a command's tasks run
+    (``saq_sweep.design.execute.open_executor``)."""
+    p.add_argument("--scheduler", default=default, metavar="none|local|tcp://HOST:PORT",
+                   help="none: serial in this process; local: a Dask LocalCluster on 127.0.0.1; "
+                        f"tcp://HOST:PORT: a running Dask scheduler (default {default})")
+    p.add_argument("--workers", type=count("workers", minimum=1), default=None,
+                   help="local: worker processes (default: one per CPU); tcp: wait for this many")
+    p.add_argument("--connect-timeout", dest="connect_timeout", type=positive("connect-timeout"), default=10.0,
+                   metavar="S", help="tcp: seconds to reach the scheduler (default 10); workers get 6 times that")
 
 
 def check_out(out: Path) -> None:

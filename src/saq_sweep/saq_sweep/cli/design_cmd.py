@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from saq_sweep.cli.common import (CliError, add_car_options, add_law_options, check_out, count, law_choice, omega_spec, positive,
+from saq_sweep.cli.common import (CliError, add_car_options, add_law_options, add_scheduler_options, check_out, count, law_choice, omega_spec, positive,
                                   resolve_params, versions)
 from saq_plant.model.params import DEFAULT_PRESET
 
@@ -62,13 +62,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--reference", default=DEFAULT_REFERENCE, metavar="START:STOP:N",
                    help=f"the passive reference curve: N log-spaced zeta (default {DEFAULT_REFERENCE}; 'none': "
                         "no reference)")
-    p.add_argument("--scheduler", default="local", metavar="none|local|tcp://HOST:PORT",
-                   help="none: serial in this process; local: a Dask LocalCluster on 127.0.0.1 (default); "
-                        "tcp://HOST:PORT: a running Dask scheduler")
-    p.add_argument("--workers", type=count("workers", minimum=1), default=None,
-                   help="local: worker processes (default: one per CPU); tcp: wait for this many")
-    p.add_argument("--connect-timeout", dest="connect_timeout", type=positive("connect-timeout"), default=10.0,
-                   metavar="S", help="tcp: seconds to reach the scheduler (default 10); workers get 6 times that")
+    add_scheduler_options(p, default="local")
     p.add_argument("--chunk", type=count("chunk", minimum=1), default=None,
                    help="designs per Dask task (default: sized from the first design's time)")
     p.add_argument("--out", type=Path, required=True, help="output folder (must not exist or be empty)")

@@ -24,7 +24,7 @@ import contextlib
 import logging
 import math
 import re
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -97,17 +97,25 @@ class Executor:
     def run(self, problem: DesignProblem, chunks: Sequence[Sequence[tuple[int, tuple[float, ...]]]]
             ) -> Iterator[list[DesignRow]]:
         """Each chunk's rows, as chunks finish (any order)."""
+        for _, rows in self.map(evaluate_chunk, problem, [list(c) for c in chunks]):
+            yield rows
+
+    def map(self, fn: Callable[[Any, Any], Any], shared: Any, items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        """``(k, fn(shared, items[k]))`` as each task finishes (any order on Dask).  ``fn``
+        must be importable on the workers (it is pickled by reference); ``shared`` is sent
+        to every worker once."""
         if self.client is None:
-            for c in chunks:
-                yield evaluate_chunk(problem, c)
+            for k, item in enumerate(items):
+                yield k, fn(shared, item)
             return
         from distributed import as_completed
 
-        shared = self.client.scatter(problem, broadcast=True, hash=False)
-        futures = [self.client.submit(evaluate_chunk, shared, list(c), pure=False) for c in chunks]
+        scattered = self.client.scatter(shared, broadcast=True, hash=False)
+        futures = [self.client.submit(fn, scattered, item, pure=False) for item in items]
+        index = {f.key: k for k, f in enumerate(futures)}
         try:
             for fut in as_completed(futures):
-                yield fut.result()
+                yield index[fut.key], fut.result()
         finally:  # interrupted (Ctrl-C, or the caller stopped): nothing left running
             self.client.cancel(futures)
 
