@@ -19,11 +19,12 @@ declare -A RUNS=(
   [probe_search]="benchmarks/probe_search.py --laws type4 --presets chalasani --omega 12:45:24 --probe 12 --jobs 2"
   [bench_graph]="benchmarks/bench_graph.py --windows 100 --repeat 1"
   [check_discovery]="benchmarks/check_discovery.py --probes 20"
+  [bench_bound]="benchmarks/bench_bound.py"
   [stress_signals_nodes]="benchmarks/stress_signals.py --entries plant,controller,sweep,road,replay,live --name stress_signals_nodes --seed 30"
   [stress_signals_commands]="benchmarks/stress_signals.py --entries saq-sweep,saq-road,saq-demo,saq-design --name stress_signals_commands --seed 31"
 )
 # the stress runs take 30-60 min each: named, not in the default order
-ORDER=(startup_floor bench_sink bench_road bench_sweep bench_throughput probe_search bench_graph check_discovery)
+ORDER=(startup_floor bench_sink bench_road bench_sweep bench_throughput probe_search bench_graph check_discovery bench_bound)
 [ "$#" -gt 0 ] && ORDER=("$@")
 for name in "${ORDER[@]}"; do
   cmd="${RUNS[$name]:-}"
