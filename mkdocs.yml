@@ -43,6 +43,7 @@ nav:
   - Getting started: getting-started.md
   - Command line: cli.md
   - Control laws: laws.md
+  - The semi-active bound: bound.md
   - Adding a law of a new kind: extending.md
   - ROS interface: ros-interface.md
   - Engines and accuracy: engines-and-accuracy.md

@@ -135,7 +135,7 @@ def test_saq_bound_writes_the_table_and_refuses_bad_input_in_one_line(tmp_path, 
     assert main(["bound", "--road", "iso8608:C", "--speed", "20", "--length", "4", "--laws", "add,type1",
                  "--out", str(out)]) == 0
     rows = (out / "bound.csv").read_text().splitlines()
-    assert rows[0] == "name,kind,J,efficiency,in_set,outside_share,stroke_m,status"
+    assert rows[0] == "name,kind,J,efficiency,in_set,outside_share,stroke_m,force_max_N,status"
     names = [r.split(",")[0] for r in rows[1:]]
     assert names == ["active-optimum", "sa-bound", "passive-optimal", "add", "type1"]
     J = {r.split(",")[0]: float(r.split(",")[2]) for r in rows[1:]}
@@ -166,6 +166,7 @@ def test_saq_bound_writes_the_table_and_refuses_bad_input_in_one_line(tmp_path, 
             (["--objective", "ride"], "saq bound: error: argument --objective: unknown objective 'ride'"),
             (["--seed", "1,1"], "saq bound: error: argument --seed: expected distinct seeds"),
             (["--z-max", "0.0001"], "saq bound: error: z-max: even the firmest damper"),
+            (["--f-max", "0.01"], "saq bound: error: f-max: even the softest damper"),
             (["--scheduler", "udp://x"], "saq bound: error: --scheduler: expected none, local or tcp://HOST:PORT")):
         bad = tmp_path / "bad"
         assert main(["bound", "--road", "iso8608:C", "--speed", "20", "--length", "4", *argv, "--out", str(bad)]) == 2
@@ -275,3 +276,71 @@ def test_the_solves_on_dask_give_what_they_give_in_process():
     assert [s.label for s in there.solves] == [s.label for s in here.solves]
     assert [s.J_exact for s in there.solves] == [s.J_exact for s in here.solves]
     assert there.J_bound == here.J_bound
+
+
+def test_the_wk_filter_state_space_is_iso_2631s_weighting():
+    """The Wk filter the bound adds to the model (``wk_state_space``, 8 states) has the
+    frequency response of ISO 2631-1 Annex A's Wk (``wk_response``, the product of the
+    four sections' transfer functions), 0.01 Hz to 1 kHz, to 1e-10."""
+    from saq_sweep.analysis.ride import wk_response, wk_state_space
+
+    A, B, C, D = wk_state_space()
+    assert A.shape == (8, 8) and D == 0.0 and np.linalg.eigvals(A).real.max() < 0
+    f = np.logspace(-2, 3, 120)
+    H = np.array([(C @ np.linalg.solve(2j * np.pi * x * np.eye(8) - A, B))[0, 0] + D for x in f])
+    assert np.abs(H / wk_response(f) - 1.0).max() <= 1e-10
+
+
+def test_the_wk_weighted_comfort_bound_against_the_ride_metrics_weighting():
+    """``comfort-wk``: the exact re-simulation with the filter's states (a constant damper)
+    against the exact engine's ride weighted as the ride metrics weigh it (FFT times
+    Wk(j w)) within 1e-3; then the bracket with the filter in the NLP: J_active <= J_bound
+    <= every in-set law, below the best passive damper, the transcription within 1 % of
+    the exact J."""
+    o = OBJECTIVES["comfort-wk"]
+    problem = _problem("iso8608:C", 10.0, rho_a=o.rho_a, rho_t=o.rho_t, rho_z=o.rho_z, wk=o.wk)
+    assert problem.n_states == 12
+    c = CAR.c_from_zeta(0.3)
+    J_exact, _ = exact_objective(problem, np.full(problem.n_intervals, c))
+    history = ride(CAR, LawChoice.of("passive", {"zeta": 0.3}).build(CAR), problem.profile, problem.speed_m_s)
+    assert abs(objective_of_ride(problem, history) - J_exact) <= 1e-3 * J_exact
+    res = bound_on_road(problem, [LawChoice.of(n) for n in ("add", "type4", "shadd")])
+    assert res.best is not None and res.active.converged
+    assert res.active.J <= res.J_bound < 0.95 * res.J_passive
+    for r in res.laws:
+        assert r.in_set and res.J_bound <= r.J, (r.law, r.J, res.J_bound)
+    assert abs(res.best.J - res.J_bound) <= 0.01 * res.J_bound
+
+
+def test_the_force_limit_binds_the_bound_the_active_optimum_and_the_passive_reference():
+    """``f_max`` (the damper's force limit) as a constraint: set below the unlimited
+    bound's peak force on the bump (and above the softest damper's), the bound's force
+    keeps it at every node, so does the active optimum's, the best passive damper keeps it
+    (a softer c), a law that pushes harder is flagged -- and the limit costs J.  A limit
+    below what the softest damper pushes is refused, naming f_max."""
+    free = _problem("bump:0.05:2", 10.0)
+    laws = [LawChoice.of(n) for n in ("passive", "type4", "add")]
+    a = bound_on_road(free, laws)
+    peak = float(np.abs(a.best.force_N).max())
+    soft = CAR.c_from_zeta(0.05)
+    _, soft_states = exact_objective(free, np.full(free.n_intervals, soft))
+    soft_peak = float(np.abs(soft * (soft_states[:, 2] - soft_states[:, 3])).max())
+    f_max = 0.5 * (peak + soft_peak)
+    assert soft_peak < f_max < peak
+    limited = _problem("bump:0.05:2", 10.0, f_max_N=f_max)
+    b = bound_on_road(limited, laws)
+    assert b.best is not None and b.active.converged
+    vr = b.best.states[:, 2] - b.best.states[:, 3]
+    assert np.abs(b.best.c_N_s_m * vr[:-1]).max() <= f_max * (1 + 1e-6)
+    assert np.abs(b.best.c_N_s_m * vr[1:]).max() <= f_max * (1 + 1e-6)
+    assert np.abs(b.active.force_N).max() <= f_max * (1 + 1e-6)
+    c_p, _ = passive_optimum(limited)
+    _, states = exact_objective(limited, np.full(limited.n_intervals, c_p))
+    assert np.abs(c_p * (states[:, 2] - states[:, 3])).max() <= f_max
+    for r in b.laws:
+        assert r.in_set == (r.force_max_N <= f_max * (1 + 1e-6) and next(x for x in a.laws if x.law == r.law).in_set)
+        if r.in_set:
+            assert b.J_bound <= r.J
+    assert a.J_bound < b.J_bound < b.J_passive
+    with pytest.raises(BoundError, match="^f_max: even the softest damper"):
+        passive_optimum(_problem("bump:0.05:2", 10.0, f_max_N=0.5 * soft_peak))

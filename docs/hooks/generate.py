@@ -10,7 +10,7 @@ Committed pages hold markers; at build time ``on_page_markdown`` replaces each o
   ``results-index`` (every file in ``benchmarks/results/``);
 * ``<!-- results: NAME -->`` -- ``benchmarks/results/NAME.json`` (written by a benchmark
   through ``benchmarks/results.py``) rendered with its script, arguments, date, machine
-  and commit.
+  and commit; ``<!-- results: NAME KEY -->`` -- one entry of its results.
 
 An unknown marker, or a results marker whose file is missing, fails the build
 (``PluginError``), so ``mkdocs build --strict`` in CI (``tests/test_docs.py``) catches it.
@@ -360,8 +360,22 @@ def _render_dict(data: dict[str, Any], depth: int = 0, title: str | None = None)
     return "\n".join(out)
 
 
-def results(name: str) -> str:
+def results(name: str, key: str | None = None) -> str:
+    """The results file ``name``: its provenance and every result; with ``key``, one
+    entry of its results (a table or section) under a one-line provenance (the page
+    shows the whole file's header once, with a marker without a key)."""
     rec = _load_results(name)
+    if key is not None:
+        data = rec.get("results") or {}
+        if key not in data:
+            raise PluginError(f"docs: results marker {name!r}: no entry {key!r} in benchmarks/results/{name}.json "
+                              f"(entries: {', '.join(data)})")
+        where = f"*From `benchmarks/results/{name}.json`, entry `{key}` (commit `{(rec.get('commit') or 'unknown')[:12]}`, " \
+                f"{rec.get('date', '?')}).*\n\n"
+        value = data[key]
+        body = _render_value(key, value, 0) if isinstance(value, (list, dict)) else _table(["setting", "value"],
+                                                                                           [[key, _fmt(value)]])
+        return where + body + "\n"
     m = rec.get("machine") or {}
     commit = rec.get("commit") or "unknown"
     dirty = " (working tree with uncommitted changes)" if rec.get("tree_dirty") else ""
@@ -410,7 +424,7 @@ def expand(markdown: str, page_path: str = "") -> str:
     def sub(m: re.Match[str]) -> str:
         kind, name, arg = m.group(1), m.group(2), m.group(3)
         if kind == "results":
-            return results(name)
+            return results(name, arg)
         if name not in GENERATORS:
             raise PluginError(f"docs: {page_path}: unknown marker 'generated: {name}' (known: {', '.join(GENERATORS)})")
         if name == "cli-command":

@@ -37,7 +37,7 @@ import numpy as np
 
 __all__ = ["G_M_S2", "wk_response", "wk_weight", "RideMetrics", "ride_metrics", "METRICS_HEADER", "RIDE_COLUMNS",
            "metrics_row",
-           "passive_closed_form", "passive_acc_psd", "passive_transmissibility", "ClosedForm", "PSD_SEGMENT_S"]
+           "wk_state_space", "passive_closed_form", "passive_acc_psd", "passive_transmissibility", "ClosedForm", "PSD_SEGMENT_S"]
 
 #: Welch segment length of the x1'' PSD plots (s): 0.05 Hz resolution.
 PSD_SEGMENT_S = 20.0
@@ -63,6 +63,35 @@ def wk_response(f_hz: np.ndarray | float) -> np.ndarray:
     hs = (1.0 + s / (q5 * w["f5"]) + s**2 / w["f5"] ** 2) / (1.0 + s / (q6 * w["f6"]) + s**2 / w["f6"] ** 2) \
         * (w["f5"] / w["f6"]) ** 2
     return hh * hl * ht * hs
+
+
+def wk_state_space() -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(A, B, C, D) of Wk (ISO 2631-1 Annex A), 8 states: the four sections of
+    :func:`wk_response` in series (high-pass, low-pass, transition, upward step), each
+    section N(s)/(s^2 + w0 s/Q + w0^2) with states ``x1' = w0 x2``, ``x2' = w0 (-x1 -
+    x2/Q + u)`` -- both of the input's size, so that an optimiser sees them on one scale.
+    D is 0 (the low-pass makes Wk strictly proper)."""
+    w = {k: 2.0 * math.pi * v for k, v in _WK.items() if k.startswith("f")}
+    q1, q4, q5, q6 = _WK["q1"], _WK["q4"], _WK["q5"], _WK["q6"]
+    # (w0, Q, d, r1, r0): N(s) = d D(s) + r1 s + r0
+    sections = ((w["f1"], q1, 1.0, -w["f1"] / q1, -w["f1"] ** 2),
+                (w["f2"], q1, 0.0, 0.0, w["f2"] ** 2),
+                (w["f4"], q4, 0.0, w["f4"] ** 2 / w["f3"], w["f4"] ** 2),
+                (w["f6"], q6, 1.0, w["f5"] / q5 - w["f6"] / q6, w["f5"] ** 2 - w["f6"] ** 2))
+    A = np.zeros((0, 0))
+    B = np.zeros((0, 1))
+    C = np.zeros((1, 0))
+    D = 1.0
+    for w0, q, d, r1, r0 in sections:
+        a = np.array([[0.0, w0], [-w0, -w0 / q]])
+        b = np.array([[0.0], [w0]])
+        c = np.array([[r0 / w0 ** 2, r1 / w0]])
+        n = A.shape[0]  # this section after the ones before: its input is their output C x + D u
+        A = np.block([[A, np.zeros((n, 2))], [b @ C, a]])
+        B = np.vstack([B, b * D])
+        C = np.hstack([d * C, c])
+        D = d * D
+    return A, B, C, D
 
 
 def wk_weight(acc_m_s2: np.ndarray, dt_s: float) -> np.ndarray:

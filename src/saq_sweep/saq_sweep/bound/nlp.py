@@ -19,7 +19,11 @@ dynamic tyre force alone -- the two ends of the comfort/road-holding trade-off a
 which semi-active benchmarks are stated (Poussot-Vassal, Spelta, Sename, Savaresi &
 Dugard 2012, Annu. Rev. Control 36(1):148, Sec. 2).  A working-space limit ``|z| <=
 z_max`` is a constraint, not a weight: the bound, the active optimum and the best passive
-damper all keep it, and a law that breaks it is flagged, not compared.
+damper all keep it, and a law that breaks it is flagged, not compared; so is the damper's
+force limit ``|F| <= f_max``.  With ``wk`` the acceleration term weighs ISO 2631-1's
+Wk-weighted ``a_w`` instead of ``x1''``: the filter's eight states
+(``saq_sweep.analysis.ride.wk_state_space``) join the car's, driven by ``x1''``, in the
+transcription and in the exact re-simulation alike.
 
 The semi-active set is a viscous range: ``F = c(t) vr`` with ``c`` in ``[c_min, c_max]``
 (every such force is dissipative, ``F vr >= 0``).  The transcription: trapezoidal
@@ -55,7 +59,7 @@ from saq_sweep.bound.objectives import DEFAULT_OBJECTIVE, OBJECTIVES, Objective
 
 __all__ = ["BoundError", "Objective", "OBJECTIVES", "DEFAULT_OBJECTIVE", "IPOPT_OPTIONS", "BoundProblem", "WarmStart", "Solve", "LawRide", "BoundResult", "IPOPT_TOL",
            "objective_of_ride", "exact_objective", "solve_semi_active", "active_optimum", "passive_optimum",
-           "law_ride", "check_working_space", "bound_on_road", "PeriodicLimit", "periodic_limit", "PERIODIC_INTERVALS",
+           "law_ride", "check_working_space", "passive_range", "bound_on_road", "PeriodicLimit", "periodic_limit", "PERIODIC_INTERVALS",
            "RecedingHorizon", "receding_horizon", "bound_receding"]
 
 #: IPOPT's convergence tolerance (its ``tol``: scaled KKT error).
@@ -95,6 +99,8 @@ class BoundProblem:
     substeps: int = 1
     rho_a: float = 1.0
     z_max_m: float | None = None
+    f_max_N: float | None = None   # |F| <= f_max: the damper's force limit
+    wk: bool = False            # weigh a_w (ISO 2631-1 Wk of x1'') instead of x1''
 
     def __post_init__(self) -> None:
         if self.params.friction_N != 0.0:
@@ -114,10 +120,17 @@ class BoundProblem:
             raise BoundError("rho_a: the weights are all 0 (J would be 0 for any damper)")
         if self.z_max_m is not None and not (math.isfinite(self.z_max_m) and self.z_max_m > 0.0):
             raise BoundError(f"z_max: must be > 0 m (got {self.z_max_m!r})")
+        if self.f_max_N is not None and not (math.isfinite(self.f_max_N) and self.f_max_N > 0.0):
+            raise BoundError(f"f_max: must be > 0 N (got {self.f_max_N!r})")
         if not (isinstance(self.substeps, int) and self.substeps >= 1):
             raise BoundError(f"substeps: must be an integer >= 1 (got {self.substeps!r})")
         if len(self.profile.z_m) < 2:
             raise BoundError("road: needs at least two samples")
+
+    @property
+    def n_states(self) -> int:
+        """The car's four states, and the Wk filter's eight after them when ``wk``."""
+        return 12 if self.wk else 4
 
     @property
     def sample_s(self) -> float:
@@ -146,6 +159,8 @@ class BoundProblem:
                 "speed_m_s": self.speed_m_s, "length_m": self.profile.length_m,
                 "dx_m": self.profile.dx_m, "c_min_N_s_m": self.c_min_N_s_m, "c_max_N_s_m": self.c_max_N_s_m,
                 "rho_a": self.rho_a, "rho_t": self.rho_t, "rho_z": self.rho_z, "z_max_m": self.z_max_m,
+                "f_max_N": self.f_max_N,
+                "acceleration_weighting": "ISO 2631-1 Wk" if self.wk else "none",
                 "substeps": self.substeps, "h_s": self.h_s,
                 "n_intervals": self.n_intervals}
 
@@ -181,7 +196,8 @@ class Solve:
 @dataclass(frozen=True)
 class LawRide:
     """A registry law's own ride (the exact engine) and where its force lies.  ``in_set``:
-    its force lies in the semi-active set and its stroke within ``z_max`` (if any)."""
+    its force lies in the semi-active set, within ``f_max``, and its stroke within
+    ``z_max`` (each if any)."""
 
     law: str
     J: float
@@ -189,6 +205,7 @@ class LawRide:
     outside_share: float        # of the samples with |vr| > VR_FLOOR_M_S, outside [c_min, c_max]
     warm: WarmStart = field(repr=False)
     stroke_m: float = 0.0       # max |z| of the ride
+    force_max_N: float = 0.0    # max |F| of the ride
 
 
 @dataclass(frozen=True)
@@ -227,21 +244,41 @@ def _matrices(p: BoundProblem, c: float) -> tuple[np.ndarray, np.ndarray, np.nda
                   [-k1 / m1, 0.0, -c / m1, c / m1],
                   [k1 / m2, -k2 / m2, c / m2, -c / m2]])
     B = np.array([[0.0, 0.0], [-1.0, 0.0], [0.0, -1.0 / m1], [0.0, 1.0 / m2]])
+    acc = np.array([[-k1 / m1, 0.0, -c / m1, c / m1, 0.0, -1.0 / m1]])  # x1'' as a row of [x; u]
     ra = math.sqrt(p.rho_a)
-    C = np.array([[-ra * k1 / m1, 0.0, -ra * c / m1, ra * c / m1, 0.0, -ra / m1],
-                  [0.0, math.sqrt(p.rho_t) * k2 / m1, 0.0, 0.0, 0.0, 0.0],
-                  [math.sqrt(p.rho_z) * w1 ** 2, 0.0, 0.0, 0.0, 0.0, 0.0]])
-    return A, B, C
+    tyre = np.array([[0.0, math.sqrt(p.rho_t) * k2 / m1, 0.0, 0.0, 0.0, 0.0]])
+    deflection = np.array([[math.sqrt(p.rho_z) * w1 ** 2, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    if not p.wk:
+        return A, B, np.vstack([ra * acc, tyre, deflection])
+    # the Wk filter's states after the car's, driven by x1''; J weighs its output a_w (D = 0)
+    Aw, Bw, Cw, _ = _wk()
+    nw = Aw.shape[0]
+    A_full = np.block([[A, np.zeros((4, nw))], [Bw @ acc[:, :4], Aw]])
+    B_full = np.vstack([B, Bw @ acc[:, 4:]])
+
+    def wide(row: np.ndarray, filter_part: np.ndarray) -> np.ndarray:
+        return np.hstack([row[:, :4], filter_part, row[:, 4:]])
+
+    C = np.vstack([wide(np.zeros((1, 6)), ra * Cw), wide(tyre, np.zeros((1, nw))),
+                   wide(deflection, np.zeros((1, nw)))])
+    return A_full, B_full, C
+
+
+def _wk() -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    from saq_sweep.analysis.ride import wk_state_space
+
+    return wk_state_space()
 
 
 def _interval_map(p: BoundProblem, c: float, h: float) -> tuple[np.ndarray, np.ndarray]:
     """(Phi, Q): w(t + h) = Phi w(t) and int_0^h |C w|^2 = w' Q w for w = [x; u], exactly
     (Van Loan) for constant ``c`` and inputs ``u``."""
     A, B, C = _matrices(p, c)
-    n = 6
+    nx = A.shape[0]
+    n = nx + 2
     F = np.zeros((n, n))
-    F[:4, :4] = A
-    F[:4, 4:] = B
+    F[:nx, :nx] = A
+    F[:nx, nx:] = B
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n] = -F.T
     M[:n, n:] = C.T @ C
@@ -267,8 +304,8 @@ def exact_objective(problem: BoundProblem, c_N_s_m: np.ndarray, force_N: np.ndar
     r = problem.base_rate_m_s()
     h = problem.h_s
     cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-    x = np.zeros(4)
-    states = np.empty((len(c) + 1, 4))
+    x = np.zeros(problem.n_states)
+    states = np.empty((len(c) + 1, problem.n_states))
     states[0] = x
     total = 0.0
     for k, (ck, rk, fk) in enumerate(zip(c, r, f)):
@@ -278,16 +315,22 @@ def exact_objective(problem: BoundProblem, c_N_s_m: np.ndarray, force_N: np.ndar
         Phi, Q = maps
         w = np.array([*x, rk, fk])
         total += float(w @ Q @ w)
-        x = (Phi @ w)[:4]
+        x = (Phi @ w)[:problem.n_states]
         states[k + 1] = x
     return total / problem.duration_s, states
 
 
 def objective_of_ride(problem: BoundProblem, history: Any) -> float:
-    """J of an exact-engine ride (``RideHistory``), trapezoidal on the road's samples."""
+    """J of an exact-engine ride (``RideHistory``), trapezoidal on the road's samples; with
+    ``wk`` the acceleration weighted as the ride metrics weigh it (``wk_weight``)."""
     p = problem.params
     w1 = p.omega1_rad_s
-    integrand = (problem.rho_a * np.asarray(history.x1ddot_m_s2) ** 2
+    acc = np.asarray(history.x1ddot_m_s2, dtype=float)
+    if problem.wk:
+        from saq_sweep.analysis.ride import wk_weight
+
+        acc = wk_weight(acc, problem.sample_s)
+    integrand = (problem.rho_a * acc ** 2
                  + problem.rho_t * (p.k2_N_m * np.asarray(history.tire_m) / p.m1_kg) ** 2
                  + problem.rho_z * (w1 ** 2 * np.asarray(history.z_m)) ** 2)
     return float(np.trapezoid(integrand, dx=problem.sample_s) / problem.duration_s)
@@ -313,7 +356,7 @@ def _solve(problem: BoundProblem, warm: WarmStart, *, semi_active: bool, x0: np.
     m1, k1, k2, w1 = p.m1_kg, p.k1_N_m, p.k2_N_m, p.omega1_rad_s
     N, h = problem.n_intervals, problem.h_s
     opti = ca.Opti()
-    X = opti.variable(4, N + 1)
+    X = opti.variable(problem.n_states, N + 1)
     U = opti.variable(1, N)
     R = ca.DM(problem.base_rate_m_s().reshape(1, -1))
     # from rest on the first sample, as ``ride`` (or where the previous window left the car)
@@ -325,13 +368,33 @@ def _solve(problem: BoundProblem, warm: WarmStart, *, semi_active: bool, x0: np.
     else:
         Fa = Fb = U
 
+    def body_acceleration(x: Any, f: Any) -> Any:
+        return (-k1 * x[0, :] - f) / m1
+
+    if problem.wk:  # the filter's states, driven by x1''; its output a_w is what J weighs
+        Aw, Bw, Cw, _ = (ca.DM(m) for m in _wk())
+
+        def rate(x: Any, f: Any) -> Any:
+            return ca.vertcat(_car_rate(p, x[:4, :], f, R), Aw @ x[4:, :] + Bw @ body_acceleration(x, f))
+
+        def weighted(x: Any, f: Any) -> Any:
+            return Cw @ x[4:, :]
+    else:
+        def rate(x: Any, f: Any) -> Any:
+            return _car_rate(p, x, f, R)
+
+        weighted = body_acceleration
+
     def integrand(x: Any, f: Any) -> Any:
-        return (problem.rho_a * ((-k1 * x[0, :] - f) / m1) ** 2 + problem.rho_t * (k2 * x[1, :] / m1) ** 2
+        return (problem.rho_a * weighted(x, f) ** 2 + problem.rho_t * (k2 * x[1, :] / m1) ** 2
                 + problem.rho_z * (w1 ** 2 * x[0, :]) ** 2)
 
-    opti.subject_to(Xb - Xa == h / 2 * (_car_rate(p, Xa, Fa, R) + _car_rate(p, Xb, Fb, R)))
+    opti.subject_to(Xb - Xa == h / 2 * (rate(Xa, Fa) + rate(Xb, Fb)))
     if problem.z_max_m is not None:
         opti.subject_to(opti.bounded(-problem.z_max_m, X[0, 1:], problem.z_max_m))
+    if problem.f_max_N is not None:  # at both ends of every interval (the one-sided values where c switches)
+        for f in ((Fa, Fb) if semi_active else (U,)):
+            opti.subject_to(opti.bounded(-problem.f_max_N, f, problem.f_max_N))
     J = h / 2 * ca.sum2(integrand(Xa, Fa) + integrand(Xb, Fb)) / problem.duration_s
     opti.minimize(J)
     opti.set_initial(U, np.asarray(warm.c_N_s_m, dtype=float).reshape(1, -1))
@@ -395,7 +458,7 @@ def receding_horizon(problem: BoundProblem, window_s: float, preview_s: float, c
     samples = len(z) - 1
     keep_n = max(1, int(round(window_s / problem.sample_s)))
     view_n = int(round(preview_s / problem.sample_s))
-    x0 = np.zeros(4)
+    x0 = np.zeros(problem.n_states)
     parts, windows = [], []
     t0 = time.perf_counter()
     for k0 in range(0, samples, keep_n):
@@ -425,44 +488,84 @@ def active_optimum(problem: BoundProblem) -> Solve:
     return _solve(problem, WarmStart("active", np.zeros(problem.n_intervals)), semi_active=False)
 
 
+def _extremes(problem: BoundProblem, c: float) -> tuple[float, float]:
+    """(max |z|, max |F|) of the constant damper ``c`` on the problem's road (at the interval ends)."""
+    states = exact_objective(problem, np.full(problem.n_intervals, c))[1]
+    return float(np.abs(states[:, 0]).max()), float(np.abs(c * (states[:, 2] - states[:, 3])).max())
+
+
 def _stroke_m(problem: BoundProblem, c: float) -> float:
-    """max |z| of the constant damper ``c`` on the problem's road (at the interval ends)."""
-    return float(np.abs(exact_objective(problem, np.full(problem.n_intervals, c))[1][:, 0]).max())
+    return _extremes(problem, c)[0]
+
+
+def _force_N(problem: BoundProblem, c: float) -> float:
+    return _extremes(problem, c)[1]
 
 
 def check_working_space(problem: BoundProblem) -> None:
-    """``BoundError`` when even the firmest constant damper strokes beyond ``z_max`` on the
-    problem's road (then no passive reference keeps the limit)."""
+    """``BoundError`` when no constant damper in the range keeps the limits on the
+    problem's road: the firmest strokes beyond ``z_max``, the softest pushes beyond
+    ``f_max`` (then no passive reference exists)."""
     if problem.z_max_m is not None:
         stroke = _stroke_m(problem, problem.c_max_N_s_m)
         if stroke > problem.z_max_m:
             raise BoundError(f"z_max: even the firmest damper, {problem.c_max_N_s_m:.0f} N s/m, strokes {stroke:.4g} m "
                              f"on this road, beyond {problem.z_max_m:g} m")
+    if problem.f_max_N is not None:
+        force = _force_N(problem, problem.c_min_N_s_m)
+        if force > problem.f_max_N:
+            raise BoundError(f"f_max: even the softest damper, {problem.c_min_N_s_m:.0f} N s/m, pushes {force:.4g} N "
+                             f"on this road, beyond {problem.f_max_N:g} N")
+
+
+def passive_range(problem: BoundProblem, xatol_N_s_m: float) -> tuple[float, float]:
+    """The constant dampers that keep the limits: ``[lo, hi]`` within ``[c_min, c_max]``.
+    The stroke falls and the force grows as ``c`` grows (checked at the ends found), so
+    each limit cuts one side, found by bisection to ``xatol_N_s_m``."""
+    from scipy.optimize import brentq
+
+    check_working_space(problem)
+    lo, hi = problem.c_min_N_s_m, problem.c_max_N_s_m
+    if problem.z_max_m is not None and _stroke_m(problem, lo) > problem.z_max_m:
+        z_max = problem.z_max_m
+        lo = float(brentq(lambda c: _stroke_m(problem, c) - z_max, lo, hi, xtol=xatol_N_s_m))
+        while _stroke_m(problem, lo) > z_max and lo < hi:  # brentq's root may lie a hair on the striking side
+            lo = min(hi, lo + xatol_N_s_m)
+    if problem.f_max_N is not None and _force_N(problem, hi) > problem.f_max_N:
+        f_max = problem.f_max_N
+        hi = float(brentq(lambda c: _force_N(problem, c) - f_max, problem.c_min_N_s_m, hi, xtol=xatol_N_s_m))
+        while _force_N(problem, hi) > f_max and hi > problem.c_min_N_s_m:
+            hi = max(problem.c_min_N_s_m, hi - xatol_N_s_m)
+    if lo > hi or not _keeps_limits(problem, lo) or not _keeps_limits(problem, hi):
+        raise BoundError(f"f_max: no constant damper keeps both limits on this road (|z| <= {problem.z_max_m} m needs "
+                         f"c >= {lo:.0f} N s/m, |F| <= {problem.f_max_N} N needs c <= {hi:.0f} N s/m)")
+    return lo, hi
+
+
+def _keeps_limits(problem: BoundProblem, c: float) -> bool:
+    stroke, force = _extremes(problem, c)
+    return ((problem.z_max_m is None or stroke <= problem.z_max_m)
+            and (problem.f_max_N is None or force <= problem.f_max_N))
 
 
 def passive_optimum(problem: BoundProblem, *, xatol_N_s_m: float = 1.0) -> tuple[float, float]:
     """(c, J) of the best constant ``c`` in ``[c_min, c_max]`` (bounded Brent on
-    :func:`exact_objective`) that keeps ``|z| <= z_max``: with a working-space limit the
-    softest such ``c`` is found first (bisection, to ``xatol_N_s_m``: the stroke falls as
-    ``c`` grows) and the search runs above it; ``BoundError`` when even ``c_max`` strikes."""
-    from scipy.optimize import brentq, minimize_scalar
+    :func:`exact_objective`) that keeps ``|z| <= z_max`` and ``|F| <= f_max``: with a
+    limit the range that keeps it is found first (``passive_range``) and the search runs
+    within it; ``BoundError`` when no constant damper keeps the limits."""
+    from scipy.optimize import minimize_scalar
 
     n = problem.n_intervals
-    lo, hi = problem.c_min_N_s_m, problem.c_max_N_s_m
 
     def J(c: float) -> float:
         return exact_objective(problem, np.full(n, c))[0]
 
-    if problem.z_max_m is not None:
-        z_max = problem.z_max_m
-        check_working_space(problem)
-        if _stroke_m(problem, lo) > z_max:
-            lo = float(brentq(lambda c: _stroke_m(problem, c) - z_max, lo, hi, xtol=xatol_N_s_m))
-            while _stroke_m(problem, lo) > z_max:  # brentq's root may lie a hair on the striking side
-                lo = min(hi, lo + xatol_N_s_m)
+    lo, hi = passive_range(problem, xatol_N_s_m)
+    if hi - lo <= xatol_N_s_m:
+        return lo, J(lo)
     res = minimize_scalar(J, bounds=(lo, hi), method="bounded", options={"xatol": xatol_N_s_m})
     candidates = [(J(lo), lo), (J(hi), hi)]
-    if problem.z_max_m is None or _stroke_m(problem, float(res.x)) <= problem.z_max_m:
+    if _keeps_limits(problem, float(res.x)):
         candidates.append((float(res.fun), float(res.x)))
     j, c = min(candidates)
     return c, j
@@ -489,10 +592,14 @@ def law_ride(problem: BoundProblem, choice: Any) -> LawRide:
         t_s = np.arange(len(states)) * problem.sample_s
         t_i = np.arange(problem.n_intervals + 1) * problem.h_s
         states = np.column_stack([np.interp(t_i, t_s, states[:, j]) for j in range(4)])
+    if problem.wk:  # the filter's states too: those of the clipped schedule's own ride
+        states = exact_objective(problem, np.repeat(per_sample, problem.substeps))[1]
     warm = WarmStart(choice.name, np.repeat(per_sample, problem.substeps), states)
     stroke = float(np.abs(np.asarray(h.z_m)).max())
-    within = problem.z_max_m is None or stroke <= problem.z_max_m
-    return LawRide(choice.name, objective_of_ride(problem, h), share == 0.0 and within, share, warm, stroke)
+    force = float(np.abs(fd).max())
+    within = ((problem.z_max_m is None or stroke <= problem.z_max_m)
+              and (problem.f_max_N is None or force <= problem.f_max_N * (1 + SET_SLACK)))
+    return LawRide(choice.name, objective_of_ride(problem, h), share == 0.0 and within, share, warm, stroke, force)
 
 
 def bound_on_road(problem: BoundProblem, laws: Sequence[Any] = (), *, progress: Any = None,

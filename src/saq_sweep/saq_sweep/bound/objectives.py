@@ -27,12 +27,14 @@ class Objective:
     rho_t: float
     rho_z: float
     about: str
+    wk: bool = False    # the acceleration ISO 2631-1 Wk-weighted (the filter's states join the model)
 
 
 #: The named weightings of ``saq bound --objective`` (module docstring).
 OBJECTIVES: dict[str, Objective] = {o.name: o for o in (
     Objective("lqr", 1.0, ClippedLQR.rho_t, ClippedLQR.rho_z, "the registry's LQR weights (clipped-lqr, active-lqr)"),
     Objective("comfort", 1.0, 0.0, 0.0, "the body's acceleration alone"),
+    Objective("comfort-wk", 1.0, 0.0, 0.0, "the body's acceleration alone, ISO 2631-1 Wk-weighted (a_w)", wk=True),
     Objective("road-holding", 0.0, 1.0, 0.0, "the dynamic tyre force alone"),
 )}
 DEFAULT_OBJECTIVE = "lqr"

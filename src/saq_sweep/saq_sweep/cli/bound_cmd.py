@@ -67,6 +67,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument("--z-max", type=positive("z-max"), default=None, metavar="M",
                    help="working-space limit |z| <= M m, a constraint on the bound, the active optimum and the best "
                         "passive damper; a law that strokes further is flagged (default: none)")
+    p.add_argument("--f-max", type=positive("f-max"), default=None, metavar="N",
+                   help="the damper's force limit |F| <= N newtons, a constraint on the bound, the active optimum and "
+                        "the best passive damper; a law whose force exceeds it is flagged (default: none)")
     p.add_argument("--laws", default=None, metavar="LAWS",
                    help="comma-separated registry laws at their default gains: with --road each ridden, a warm start "
                         f"and a row (default all; 'none': only the passive optimum); with --omega swept by the exact "
@@ -124,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
     import contextlib
 
     from saq_plant.model.road import RoadError, make_profile
-    from saq_sweep.bound.nlp import BoundError, BoundProblem, check_working_space
+    from saq_sweep.bound.nlp import BoundError, BoundProblem, check_working_space, passive_range
     from saq_sweep.design.execute import open_executor, parse_scheduler
 
     check_out(args.out)
@@ -135,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
     if args.omega is not None:
         for flag, value in (("speed", args.speed), ("length", args.length), ("duration", args.duration),
                             ("substeps", None if args.substeps == 1 else args.substeps), ("horizon", args.horizon),
-                            ("z-max", args.z_max), ("seed", None if args.seed == (0,) else args.seed),
+                            ("z-max", args.z_max), ("f-max", args.f_max), ("seed", None if args.seed == (0,) else args.seed),
                             ("objective", None if args.objective == (DEFAULT_OBJECTIVE,) else args.objective)):
             if value is not None:
                 raise CliError(f"{flag}: only with --road (--omega sweeps the harmonic base)")
@@ -157,11 +160,16 @@ def run(args: argparse.Namespace) -> int:
                 raise CliError(str(exc)) from None
             problem = BoundProblem(params, profile, args.speed, params.c_from_zeta(args.zeta_min),
                                    params.c_from_zeta(args.zeta_max), substeps=args.substeps, z_max_m=args.z_max,
-                                   **weights)
+                                   f_max_N=args.f_max, wk=o.wk, **weights)
             try:
                 check_working_space(problem)
+                if problem.z_max_m is not None and problem.f_max_N is not None:
+                    passive_range(problem, 1.0)  # the two limits together
             except BoundError as exc:
-                raise CliError(str(exc).replace("z_max:", "z-max:", 1)) from None
+                message = str(exc)
+                for field, flag in (("z_max:", "z-max:"), ("f_max:", "f-max:")):
+                    message = message.replace(field, flag, 1) if message.startswith(field) else message
+                raise CliError(message) from None
             folder = args.out if len(args.objective) * len(args.seed) == 1 else args.out / f"{name}_seed{seed}"
             cases.append((name, seed, problem, folder))
     with contextlib.ExitStack() as stack:
@@ -215,14 +223,14 @@ def _run_case(args: argparse.Namespace, problem: Any, laws: list[Any], executor:
     else:
         result = bound_on_road(problem, laws, progress=say, executor=executor)
 
-    rows = ["name,kind,J,efficiency,in_set,outside_share,stroke_m,status"]
-    rows.append(f"active-optimum,active,{_fmt(result.active.J)},,False,,,{result.active.status}")
+    rows = ["name,kind,J,efficiency,in_set,outside_share,stroke_m,force_max_N,status"]
+    rows.append(f"active-optimum,active,{_fmt(result.active.J)},,False,,,,{result.active.status}")
     best_status = result.best.status if result.best is not None else "not_converged"
-    rows.append(f"sa-bound,bound,{_fmt(result.J_bound)},1.0,True,0.0,,{best_status}")
-    rows.append(f"passive-optimal,passive,{_fmt(result.J_passive)},0.0,True,0.0,,ok")
+    rows.append(f"sa-bound,bound,{_fmt(result.J_bound)},1.0,True,0.0,,,{best_status}")
+    rows.append(f"passive-optimal,passive,{_fmt(result.J_passive)},0.0,True,0.0,,,ok")
     for r in result.laws:
         rows.append(f"{r.law},law,{_fmt(r.J)},{_fmt(result.efficiency(r.J))},{r.in_set},{r.outside_share!r},"
-                    f"{r.stroke_m!r},ok")
+                    f"{r.stroke_m!r},{r.force_max_N!r},ok")
     files = {BOUND_CSV: "\n".join(rows) + "\n"}
     if result.best is not None:
         import numpy as np
@@ -232,7 +240,7 @@ def _run_case(args: argparse.Namespace, problem: Any, laws: list[Any], executor:
         c = np.append(best.c_N_s_m, np.nan)
         f = np.append(best.force_N, np.nan)
         lines = ["t_s,c_N_s_m,force_N,z_m,zt_m,v1_m_s,v2_m_s"]
-        lines += [",".join(_fmt(v) for v in (t[k], c[k], f[k], *best.states[k])) for k in range(len(t))]
+        lines += [",".join(_fmt(v) for v in (t[k], c[k], f[k], *best.states[k, :4])) for k in range(len(t))]
         files[OPTIMAL_CSV] = "\n".join(lines) + "\n"
     for name, text in files.items():
         write_atomic(folder / name, text)
@@ -262,7 +270,7 @@ def _run_case(args: argparse.Namespace, problem: Any, laws: list[Any], executor:
         eff = result.efficiency(r.J)
         print(f"saq bound: {prefix}{r.law:<11} J {r.J:.6g}, efficiency " + ("n/a" if eff is None else f"{eff:.3f}")
               + ("" if r.in_set else f" (outside the set: force on {100 * r.outside_share:.0f} % of the samples, "
-                 f"stroke {r.stroke_m:.4g} m)"))
+                 f"stroke {r.stroke_m:.4g} m, force up to {r.force_max_N:.4g} N)"))
     print(f"saq bound: {prefix}wrote {folder}/{BOUND_CSV}, {OPTIMAL_CSV}, {FIGURE} and {RUN_YAML}")
     return result
 
