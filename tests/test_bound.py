@@ -11,12 +11,12 @@ import pytest
 
 pytest.importorskip("casadi")
 
-from saq_controller.laws import LawChoice  # noqa: E402
+from saq_controller.laws import LAWS, LawChoice  # noqa: E402
 from saq_plant.model.params import preset  # noqa: E402
 from saq_plant.model.road import make_profile, parse_road, ride  # noqa: E402
-from saq_controller.laws import LAWS  # noqa: E402
-from saq_sweep.bound.nlp import (OBJECTIVES, BoundError, BoundProblem, bound_on_road, exact_objective,  # noqa: E402
+from saq_sweep.bound.nlp import (BoundError, BoundProblem, bound_on_road, bounds_on_roads, exact_objective,  # noqa: E402
                                  objective_of_ride, passive_optimum, periodic_limit, receding_horizon)
+from saq_sweep.bound.objectives import OBJECTIVES  # noqa: E402
 
 CAR = preset("chalasani")
 #: Laws whose force lies in the viscous range [zeta 0.05, zeta 2] (checked: ``in_set``).
@@ -276,6 +276,12 @@ def test_the_solves_on_dask_give_what_they_give_in_process():
     assert [s.label for s in there.solves] == [s.label for s in here.solves]
     assert [s.J_exact for s in there.solves] == [s.J_exact for s in here.solves]
     assert there.J_bound == here.J_bound
+    # several problems: every start of every problem one batch of tasks, each result as it completes
+    other = _problem("bump:0.05:2", 8.0)
+    with open_executor("local", 2) as executor:
+        both = dict(bounds_on_roads([problem, other], laws, executor=executor))
+    assert both[0].J_bound == here.J_bound
+    assert both[1].J_bound == bound_on_road(other, laws).J_bound
 
 
 def test_the_wk_filter_state_space_is_iso_2631s_weighting():

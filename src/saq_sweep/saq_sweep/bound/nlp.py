@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -59,7 +59,7 @@ from saq_sweep.bound.objectives import DEFAULT_OBJECTIVE, OBJECTIVES, Objective
 
 __all__ = ["BoundError", "Objective", "OBJECTIVES", "DEFAULT_OBJECTIVE", "IPOPT_OPTIONS", "BoundProblem", "WarmStart", "Solve", "LawRide", "BoundResult", "IPOPT_TOL",
            "objective_of_ride", "exact_objective", "solve_semi_active", "active_optimum", "passive_optimum",
-           "law_ride", "check_working_space", "passive_range", "bound_on_road", "PeriodicLimit", "periodic_limit", "PERIODIC_INTERVALS",
+           "law_ride", "bounds_on_roads", "solve_start", "check_working_space", "passive_range", "bound_on_road", "PeriodicLimit", "periodic_limit", "PERIODIC_INTERVALS",
            "RecedingHorizon", "receding_horizon", "bound_receding"]
 
 #: IPOPT's convergence tolerance (its ``tol``: scaled KKT error).
@@ -609,7 +609,47 @@ def bound_on_road(problem: BoundProblem, laws: Sequence[Any] = (), *, progress: 
     every law's ride; the best converged solve is the bound.  ``executor``
     (``saq_sweep.design.execute.Executor``): where the warm-started solves run, as tasks
     (default: one after the other, here)."""
-    say = progress or (lambda _msg: None)
+    say = None if progress is None else (lambda _k, msg: progress(msg))
+    [(_, result)] = list(bounds_on_roads([problem], laws, progress=say, executor=executor))
+    return result
+
+
+def bounds_on_roads(problems: Sequence[BoundProblem], laws: Sequence[Any] = (), *, progress: Any = None,
+                    executor: Any = None) -> Iterator[tuple[int, BoundResult]]:
+    """``(k, bound_on_road(problems[k], laws))`` as each problem's last solve finishes: the
+    references and warm starts of every problem first (here), then every warm-started
+    solve of every problem as one batch of tasks on ``executor``, so that a cluster
+    with more workers than one problem has starts is kept busy.  ``progress`` gets
+    ``(k, message)``."""
+    say = progress or (lambda _k, _msg: None)
+    prepared = []
+    for k, problem in enumerate(problems):
+        prepared.append(_references(problem, laws, lambda msg, k=k: say(k, msg)))
+    items = [(k, w) for k, (_, _, _, _, starts) in enumerate(prepared) for w in starts]
+    runs = executor.map(solve_start, tuple(problems), items) if executor is not None else (
+        (i, solve_start(problems, item)) for i, item in enumerate(items))
+    solved: dict[int, Solve] = {}
+    left = [len(p[4]) for p in prepared]
+    for i, s in runs:
+        k = items[i][0]
+        solved[i] = s
+        left[k] -= 1
+        say(k, f"from {s.label}: {s.status}, {s.iterations} iterations, {s.wall_s:.1f} s, "
+               f"J = {s.J if s.J is not None else 'n/a'}")
+        if left[k] == 0:
+            mine = [solved[j] for j, (kk, _) in enumerate(items) if kk == k]
+            yield k, _assemble(problems[k], prepared[k], mine)
+
+
+def solve_start(problems: Sequence[BoundProblem], item: tuple[int, WarmStart]) -> Solve:
+    """One task of :func:`bounds_on_roads`: problem ``item[0]`` from warm start ``item[1]``."""
+    k, warm = item
+    return solve_semi_active(problems[k], warm)
+
+
+def _references(problem: BoundProblem, laws: Sequence[Any], say: Any
+                ) -> tuple[Solve, float, float, tuple[LawRide, ...], tuple[WarmStart, ...]]:
+    """(active optimum, passive c, passive J, the laws' rides, the warm starts)."""
     active = active_optimum(problem)
     say(f"active optimum: {active.status}, {active.iterations} iterations")
     c_p, J_p = passive_optimum(problem)
@@ -622,17 +662,15 @@ def bound_on_road(problem: BoundProblem, laws: Sequence[Any] = (), *, progress: 
         rides.append(r)
         starts.append(r.warm)
         say(f"{r.law}: J = {r.J:.6g}, force {'in' if r.in_set else 'outside'} the set")
-    solved: dict[int, Solve] = {}
-    runs = executor.map(solve_semi_active, problem, starts) if executor is not None else (
-        (k, solve_semi_active(problem, w)) for k, w in enumerate(starts))
-    for k, s in runs:
-        solved[k] = s
-        say(f"from {s.label}: {s.status}, {s.iterations} iterations, {s.wall_s:.1f} s, "
-            f"J = {s.J if s.J is not None else 'n/a'}")
-    solves = [_with_exact_J(problem, solved[k]) for k in range(len(starts))]
+    return active, c_p, J_p, tuple(rides), tuple(starts)
+
+
+def _assemble(problem: BoundProblem, prepared: tuple[Any, ...], solved: Sequence[Solve]) -> BoundResult:
+    active, c_p, J_p, rides, _ = prepared
+    solves = [_with_exact_J(problem, s) for s in solved]
     done = [s for s in solves if s.J_exact is not None]
     best = min(done, key=lambda s: s.J_exact) if done else None  # type: ignore[arg-type, return-value]
-    return BoundResult(problem, active, c_p, J_p, tuple(rides), tuple(solves),
+    return BoundResult(problem, active, c_p, J_p, rides, tuple(solves),
                        best.J_exact if best is not None else None, best)
 
 

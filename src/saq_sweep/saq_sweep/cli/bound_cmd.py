@@ -180,48 +180,67 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_cases(args: argparse.Namespace, cases: list[Any], laws: list[Any], executor: Any) -> int:
-    """Each case in turn (its solves as tasks on ``executor``), its files in its folder as
-    it is done; with several cases ``cases.csv`` gains its row then too."""
+    """Every case's references here, then all their warm-started solves as one batch of
+    tasks on ``executor`` (``bounds_on_roads``); each case's files reach its folder as its
+    last solve finishes, and with several cases ``cases.csv`` gains its row then too.
+    By receding horizon (``--horizon``) the cases run one after the other."""
     from saq_plant.shared.atomic import write_atomic
+    from saq_sweep.bound.nlp import bound_receding, bounds_on_roads
 
     args.out.mkdir(parents=True, exist_ok=True)
-    rows = ["folder,objective,seed,J_active,J_bound,J_passive_optimal,c_passive_optimal_N_s_m,status"
-            + "".join(f",efficiency_{c.name}" for c in laws)]
+    header = ("folder,objective,seed,J_active,J_bound,J_passive_optimal,c_passive_optimal_N_s_m,status"
+              + "".join(f",efficiency_{c.name}" for c in laws))
+    heads = [_start_case(args, problem, laws, executor, folder, {"objective": name, "seed": seed})
+             for name, seed, problem, folder in cases]
+    prefixes = ["" if folder == args.out else f"{folder.name}: " for *_, folder in cases]
+    if args.horizon is not None:
+        results = ((k, bound_receding(problem, laws, args.horizon, args.preview,
+                                      progress=lambda msg, k=k: print(f"saq bound: {prefixes[k]}{msg}", flush=True)))
+                   for k, (_, _, problem, _) in enumerate(cases))
+    else:
+        results = bounds_on_roads([c[2] for c in cases], laws, executor=executor,
+                                  progress=lambda k, msg: print(f"saq bound: {prefixes[k]}{msg}", flush=True))
+    rows: dict[int, str] = {}
     failed = 0
-    for name, seed, problem, folder in cases:
-        prefix = "" if folder == args.out else f"{folder.name}: "
-        result = _run_case(args, problem, laws, executor, folder, prefix, {"objective": name, "seed": seed})
-        if result is None or result.J_bound is None:
+    for k, result in results:
+        name, seed, problem, folder = cases[k]
+        _finish_case(problem, result, folder, prefixes[k], heads[k])
+        if result.J_bound is None:
             failed += 1
-        if folder != args.out and result is not None:
+        if folder != args.out:
             effs = "".join(f",{_fmt(result.efficiency(r.J))}" for r in result.laws)
-            rows.append(f"{folder.name},{name},{seed},{_fmt(result.active.J)},{_fmt(result.J_bound)},"
-                        f"{_fmt(result.J_passive)},{result.passive_c_N_s_m!r},"
-                        f"{result.best.status if result.best is not None else 'not_converged'}{effs}")
-            write_atomic(args.out / CASES_CSV, "\n".join(rows) + "\n")
+            rows[k] = (f"{folder.name},{name},{seed},{_fmt(result.active.J)},{_fmt(result.J_bound)},"
+                       f"{_fmt(result.J_passive)},{result.passive_c_N_s_m!r},"
+                       f"{result.best.status if result.best is not None else 'not_converged'}{effs}")
+            write_atomic(args.out / CASES_CSV, "\n".join([header] + [rows[j] for j in sorted(rows)]) + "\n")
     if len(cases) > 1:
         print(f"saq bound: wrote {args.out}/{CASES_CSV} and one folder per case")
     return 1 if failed else 0
 
 
-def _run_case(args: argparse.Namespace, problem: Any, laws: list[Any], executor: Any, folder: Path, prefix: str,
-              case: dict[str, Any]) -> Any:
+def _start_case(args: argparse.Namespace, problem: Any, laws: list[Any], executor: Any, folder: Path,
+                case: dict[str, Any]) -> dict[str, Any]:
+    """The case's ``run.yaml`` head, written (``completed: false``) before anything is solved."""
     from saq_plant.shared.atomic import write_atomic
-    from saq_sweep.bound.nlp import IPOPT_OPTIONS, bound_on_road, bound_receding, exact_objective
+    from saq_sweep.bound.nlp import IPOPT_OPTIONS
     from saq_sweep.io.runyaml import dump_yaml
 
     head = {"command": "saq bound", **case, "problem": problem.as_dict(), "laws": [c.name for c in laws],
             "executor": executor.record() if executor is not None else {"scheduler": "none", "workers": 1},
             "solver": {"name": "ipopt (casadi)", "options": dict(IPOPT_OPTIONS),
                        "transcription": "trapezoidal collocation, c piecewise constant per interval"}}
-    folder.mkdir(parents=True, exist_ok=True)
-    write_atomic(folder / RUN_YAML, dump_yaml({**head, "completed": False, "versions": versions()}), durable=True)
-    say = (lambda msg: print(f"saq bound: {prefix}{msg}", flush=True))
     if args.horizon is not None:
         head["receding_horizon"] = {"window_s": args.horizon, "preview_s": args.preview}
-        result = bound_receding(problem, laws, args.horizon, args.preview, progress=say)
-    else:
-        result = bound_on_road(problem, laws, progress=say, executor=executor)
+    folder.mkdir(parents=True, exist_ok=True)
+    write_atomic(folder / RUN_YAML, dump_yaml({**head, "completed": False, "versions": versions()}), durable=True)
+    return head
+
+
+def _finish_case(problem: Any, result: Any, folder: Path, prefix: str, head: dict[str, Any]) -> None:
+    """A case's ``bound.csv``, ``optimal.csv``, ``bound.png`` and completed ``run.yaml``."""
+    from saq_plant.shared.atomic import write_atomic
+    from saq_sweep.bound.nlp import exact_objective
+    from saq_sweep.io.runyaml import dump_yaml
 
     rows = ["name,kind,J,efficiency,in_set,outside_share,stroke_m,force_max_N,status"]
     rows.append(f"active-optimum,active,{_fmt(result.active.J)},,False,,,,{result.active.status}")
@@ -247,7 +266,7 @@ def _run_case(args: argparse.Namespace, problem: Any, laws: list[Any], executor:
     from saq_sweep.plots.bound import plot_bound
 
     plot_bound(result, folder / FIGURE, title=f"{problem.profile.spec.label} at {problem.speed_m_s:g} m/s, "
-                                              f"objective {case['objective']}: J against the bracket")
+                                              f"objective {head['objective']}: J against the bracket")
     record = {**head, "completed": True, "versions": versions(),
               "active": {"status": result.active.status, "iterations": result.active.iterations,
                          "J": result.active.J, "J_resimulated_exact": None if result.active.J is None else
@@ -263,7 +282,7 @@ def _run_case(args: argparse.Namespace, problem: Any, laws: list[Any], executor:
     write_atomic(folder / RUN_YAML, dump_yaml(record), durable=True)
     if result.J_bound is None:
         print(f"saq bound: {prefix}no solve converged: no bound reported (run.yaml has each solve's status)")
-        return result
+        return
     print(f"saq bound: {prefix}J active {result.active.J:.6g} <= bound {result.J_bound:.6g} <= passive-optimal "
           f"{result.J_passive:.6g} (c = {result.passive_c_N_s_m:.1f} N s/m); the transcription's J {result.best.J:.6g}")
     for r in result.laws:
@@ -272,7 +291,6 @@ def _run_case(args: argparse.Namespace, problem: Any, laws: list[Any], executor:
               + ("" if r.in_set else f" (outside the set: force on {100 * r.outside_share:.0f} % of the samples, "
                  f"stroke {r.stroke_m:.4g} m, force up to {r.force_max_N:.4g} N)"))
     print(f"saq bound: {prefix}wrote {folder}/{BOUND_CSV}, {OPTIMAL_CSV}, {FIGURE} and {RUN_YAML}")
-    return result
 
 
 def _run_periodic(args: argparse.Namespace, params: Any, laws: list[Any]) -> int:
