@@ -55,6 +55,10 @@ from saq_sweep.bound.nlp import (BoundProblem, WarmStart, bound_on_road, bound_r
                                  exact_objective, solve_semi_active)
 from saq_sweep.bound.objectives import OBJECTIVES  # noqa: E402
 from saq_sweep.plots.bound import plot_bound  # noqa: E402
+from saq_sweep.cli import main as saq_main  # noqa: E402  (imported before the run: a run uses one version of the code)
+
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from results import write_results  # noqa: E402
 
 CAR = "chalasani"
 SPEED_M_S = 20.0
@@ -106,6 +110,9 @@ def _case(params, name: str, road: str, length_m: float, objective: str, laws) -
         "solves": [{"warm_start": s.label, "status": s.status, "iterations": s.iterations,
                     "wall_s": round(s.wall_s, 2), "J": s.J_exact} for s in res.solves],
         "all_converged": all(s.converged for s in res.solves) and res.active.converged,
+        # the local optima the starts reach (the problem is nonconvex): their spread above the best
+        "J_starts_spread": (max(s.J_exact for s in res.solves if s.J_exact is not None) - res.J_bound) / res.J_bound
+        if res.best else None,
         "wall_s_bracket": round(wall, 1), "wall_s_solves_sum": round(sum(solve_walls), 1),
         "wall_s_solve_max": round(max(solve_walls), 1), "wall_s_solve_median": round(float(np.median(solve_walls)), 1),
     }
@@ -114,12 +121,10 @@ def _case(params, name: str, road: str, length_m: float, objective: str, laws) -
 
 
 def _periodic(omega: str) -> dict:
-    from saq_sweep.cli import main
-
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "limit"
         t0 = time.perf_counter()
-        rc = main(["bound", "--omega", omega, "--preset", CAR, "--out", str(out)])
+        rc = saq_main(["bound", "--omega", omega, "--preset", CAR, "--out", str(out)])
         wall = time.perf_counter() - t0
         with open(out / "limit.csv", newline="") as fh:
             rows = list(csv.DictReader(fh))
@@ -170,6 +175,25 @@ def main() -> int:
             for r in record["laws"]:
                 e = r["efficiency"]
                 table[r["law"]][key] = ("—" if e is None else f"{e:.3f}") + ("" if r["in_set"] else " †")
+    def record(stage: str, receding: dict | None = None, periodic: dict | None = None) -> None:
+        """The results so far, rewritten after each stage (a late failure loses nothing)."""
+        road_solves = [s for k, c in cases.items() if k.startswith("road_") for s in c["solves"]]
+        timing = {"target_solve_s": SOLVE_TARGET_S, "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+                  "road_solve_max_s": max((s["wall_s"] for s in road_solves), default=None),
+                  "road_solve_median_s": float(np.median([s["wall_s"] for s in road_solves])) if road_solves else None,
+                  "road_solves": len(road_solves),
+                  "road_bracket_wall_s": [c["wall_s_bracket"] for k, c in cases.items() if k.startswith("road_")]}
+        timing["met"] = timing["road_solve_max_s"] is not None and timing["road_solve_max_s"] <= SOLVE_TARGET_S
+        write_results(name, {
+            "completed": stage, "car": CAR, "speed_m_s": SPEED_M_S, "dx_m": DX_M, "c_range": "zeta 0.05 to 2",
+            "efficiency_table": list(table.values()),
+            "efficiency_note": "(J_passive − J_law)/(J_passive − J_bound): 1 at the bound, 0 at the best passive "
+                               "damper, negative below it; † the law's force leaves [c_min, c_max], so the bound does "
+                               "not bound it (its efficiency may exceed 1)",
+            "timing_one_core": timing, "cases": cases, "receding_horizon": receding, "periodic_limit": periodic},
+            script=__file__)
+
+    record("cases")
     rh_problem = _problem(params, "iso8608:C", args.rh_length, "lqr")
     t0 = time.perf_counter()
     rh = bound_receding(rh_problem, [], 1.0, 1.0)
@@ -180,24 +204,9 @@ def main() -> int:
                 "wall_s_bound": round(rh.solves[0].wall_s, 1), "wall_s_active": round(rh.active.wall_s, 1),
                 "wall_s_total": round(rh_wall, 1),
                 "bound_wall_s_per_km": round(rh.solves[0].wall_s / (args.rh_length / 1000.0), 1)}
+    record("cases, receding horizon", receding)
     periodic = _periodic(args.omega)
-    road_solves = [s for k, c in cases.items() if k.startswith("road_") for s in c["solves"]]
-    timing = {"target_solve_s": SOLVE_TARGET_S, "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
-              "road_solve_max_s": max((s["wall_s"] for s in road_solves), default=None),
-              "road_solve_median_s": float(np.median([s["wall_s"] for s in road_solves])) if road_solves else None,
-              "road_solves": len(road_solves)}
-    timing["met"] = timing["road_solve_max_s"] is not None and timing["road_solve_max_s"] <= SOLVE_TARGET_S
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from results import write_results
-
-    write_results(name, {
-        "car": CAR, "speed_m_s": SPEED_M_S, "dx_m": DX_M, "c_range": "zeta 0.05 to 2",
-        "efficiency_table": list(table.values()),
-        "efficiency_note": "(J_passive − J_law)/(J_passive − J_bound): 1 at the bound, 0 at the best passive damper, "
-                           "negative below it; † the law's force leaves [c_min, c_max], so the bound does not bound it "
-                           "(its efficiency may exceed 1)",
-        "timing_one_core": timing, "cases": cases, "receding_horizon": receding, "periodic_limit": periodic},
-        script=__file__)
+    record("all", receding, periodic)
     ok = all(c["all_converged"] for c in cases.values()) and receding["converged"] and periodic["exit_status"] == 0
     return 0 if ok else 1
 
