@@ -16,7 +16,9 @@ each comfort-weighted and road-holding-weighted (``saq_sweep.bound.objectives``)
 case: the bracket (active optimum, the bound re-simulated exactly, the best passive
 damper), each law's J, efficiency and whether its force and stroke are in the set, and
 each warm-started solve's status, iterations and wall time.  Convergence (must-show 2):
-the solve from the best passive damper again with the grid halved (``substeps`` 2).
+``saq bound``'s own grid check (the best schedule re-solved on the halved grid, ≤ 1 %);
+where it fails the case is solved again with twice the intervals per sample, as the
+command advises, and every attempt is recorded.
 
 Time (must-show 5): one process, one BLAS thread (``OPENBLAS_NUM_THREADS=1``, set here
 before numpy loads), the solves one after the other (``executor`` none): the wall time of
@@ -51,8 +53,7 @@ DOCS = ROOT / "docs"
 from saq_controller.laws import LAWS, LawChoice  # noqa: E402
 from saq_plant.model.params import preset  # noqa: E402
 from saq_plant.model.road import make_profile, parse_road  # noqa: E402
-from saq_sweep.bound.nlp import (BoundProblem, WarmStart, bound_on_road, bound_receding,  # noqa: E402
-                                 exact_objective, solve_semi_active)
+from saq_sweep.bound.nlp import BoundProblem, bound_on_road, bound_receding  # noqa: E402
 from saq_sweep.bound.objectives import OBJECTIVES  # noqa: E402
 from saq_sweep.plots.bound import plot_bound  # noqa: E402
 from saq_sweep.cli import main as saq_main  # noqa: E402  (imported before the run: a run uses one version of the code)
@@ -67,6 +68,8 @@ ROADS = {"road": ("iso8608:C", 200.0), "bump": ("bump:0.05:2", 40.0)}
 CASE_OBJECTIVES = ("comfort", "road-holding")
 #: must-show 5's bar: one solve of the 10 s road at 1 kHz on one core.
 SOLVE_TARGET_S = 120.0
+#: The finest transcription a case is tried on (intervals per road sample).
+MAX_SUBSTEPS = 4
 #: The figures this run draws into docs/ (the bound page shows them).
 FIGURE = "bound_{case}.png"
 LIMIT_FIGURE = "bound_limit_chalasani.png"
@@ -79,29 +82,38 @@ def _problem(params, road: str, length_m: float, objective: str, substeps: int =
                         rho_z=o.rho_z, substeps=substeps)
 
 
-def _halved(params, road: str, length_m: float, objective: str, coarse) -> dict:
-    """The solve from the best passive damper with two intervals per sample, against the
-    same start on the road's own grid."""
-    fine = _problem(params, road, length_m, objective, substeps=2)
-    start = next(s for s in coarse.solves if s.label == "passive-optimal")
-    c = np.full(fine.n_intervals, coarse.passive_c_N_s_m)
-    _, states = exact_objective(fine, c)
-    s = solve_semi_active(fine, WarmStart("passive-optimal", c, states))
-    J_fine = exact_objective(fine, s.c_N_s_m)[0] if s.converged else None
-    return {"status": s.status, "iterations": s.iterations, "wall_s": round(s.wall_s, 2),
-            "J_grid": start.J_exact, "J_halved_grid": J_fine,
-            "relative_change": None if J_fine is None else abs(J_fine - start.J_exact) / J_fine}
-
-
 def _case(params, name: str, road: str, length_m: float, objective: str, laws) -> tuple[dict, object]:
-    problem = _problem(params, road, length_m, objective)
+    """The bound with its grid check at one interval per road sample; where the check
+    fails, again with the intervals doubled (what ``saq bound`` tells its user to do),
+    until it holds or ``MAX_SUBSTEPS`` is passed.  Every attempt is recorded."""
+    attempts = []
+    substeps = 1
+    while True:
+        out, res = _attempt(params, name, road, length_m, objective, laws, substeps)
+        attempts.append(out)
+        if res.status != "grid_not_converged" or 2 * substeps > MAX_SUBSTEPS:
+            break
+        substeps *= 2
+    final = dict(attempts[-1])
+    final["earlier_attempts"] = [{k: a[k] for k in ("substeps", "status", "J_bound", "grid_check", "wall_s_bracket")}
+                                 for a in attempts[:-1]]
+    # the 1 kHz grid's times (must-show 5): the first attempt, one interval per road sample
+    final["at_1kHz"] = {"wall_s_bracket": attempts[0]["wall_s_bracket"],
+                        "solve_wall_s": [x["wall_s"] for x in attempts[0]["solves"]]}
+    return final, res
+
+
+def _attempt(params, name: str, road: str, length_m: float, objective: str, laws, substeps: int
+             ) -> tuple[dict, object]:
+    problem = _problem(params, road, length_m, objective, substeps=substeps)
     t0 = time.perf_counter()
-    res = bound_on_road(problem, laws, progress=lambda m: print(f"{name} {objective}: {m}", flush=True))
+    res = bound_on_road(problem, laws, progress=lambda m: print(f"{name} {objective} x{substeps}: {m}", flush=True))
     wall = time.perf_counter() - t0
     solve_walls = [s.wall_s for s in res.solves]
     out = {
-        "road": road, "length_m": length_m, "duration_s": problem.duration_s, "n_intervals": problem.n_intervals,
-        "objective": objective, "J_active": res.active.J, "J_bound": res.J_bound,
+        "road": road, "length_m": length_m, "duration_s": problem.duration_s, "substeps": substeps,
+        "n_intervals": problem.n_intervals, "objective": objective, "status": res.status,
+        "J_active": res.active.J, "J_bound": res.J_bound,
         "J_bound_transcription": res.best.J if res.best else None,
         "bound_from": res.best.label if res.best else None, "J_passive_optimal": res.J_passive,
         "c_passive_optimal_N_s_m": res.passive_c_N_s_m,
@@ -109,14 +121,17 @@ def _case(params, name: str, road: str, length_m: float, objective: str, laws) -
                   "force_outside_share": r.outside_share} for r in res.laws],
         "solves": [{"warm_start": s.label, "status": s.status, "iterations": s.iterations,
                     "wall_s": round(s.wall_s, 2), "J": s.J_exact} for s in res.solves],
-        "all_converged": all(s.converged for s in res.solves) and res.active.converged,
+        "all_converged": all(s.converged for s in res.solves) and res.active.converged and res.status == "converged",
         # the local optima the starts reach (the problem is nonconvex): their spread above the best
-        "J_starts_spread": (max(s.J_exact for s in res.solves if s.J_exact is not None) - res.J_bound) / res.J_bound
-        if res.best else None,
+        "J_starts_spread": (max(s.J_exact for s in res.solves if s.J_exact is not None) - res.best.J_exact)
+        / res.best.J_exact if res.best else None,
         "wall_s_bracket": round(wall, 1), "wall_s_solves_sum": round(sum(solve_walls), 1),
         "wall_s_solve_max": round(max(solve_walls), 1), "wall_s_solve_median": round(float(np.median(solve_walls)), 1),
     }
-    out["convergence_halved_grid"] = _halved(params, road, length_m, objective, res)
+    g = res.grid
+    out["grid_check"] = None if g is None else {
+        "substeps": g.substeps, "J_grid": g.J_grid, "J_halved_grid": g.J_halved, "relative_change": g.relative_change,
+        "converged": g.converged, "status": g.status, "iterations": g.iterations, "wall_s": round(g.wall_s, 1)}
     return out, res
 
 
@@ -177,13 +192,14 @@ def main() -> int:
                 table[r["law"]][key] = ("—" if e is None else f"{e:.3f}") + ("" if r["in_set"] else " †")
     def record(stage: str, receding: dict | None = None, periodic: dict | None = None) -> None:
         """The results so far, rewritten after each stage (a late failure loses nothing)."""
-        road_solves = [s for k, c in cases.items() if k.startswith("road_") for s in c["solves"]]
+        road = [c["at_1kHz"] for k, c in cases.items() if k.startswith("road_")]
+        walls = [w for c in road for w in c["solve_wall_s"]]
         timing = {"target_solve_s": SOLVE_TARGET_S, "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
-                  "road_solve_max_s": max((s["wall_s"] for s in road_solves), default=None),
-                  "road_solve_median_s": float(np.median([s["wall_s"] for s in road_solves])) if road_solves else None,
-                  "road_solves": len(road_solves),
-                  "road_bracket_wall_s": [c["wall_s_bracket"] for k, c in cases.items() if k.startswith("road_")]}
-        timing["met"] = timing["road_solve_max_s"] is not None and timing["road_solve_max_s"] <= SOLVE_TARGET_S
+                  "road_1kHz_solve_max_s": max(walls, default=None),
+                  "road_1kHz_solve_median_s": float(np.median(walls)) if walls else None,
+                  "road_1kHz_solves": len(walls),
+                  "road_1kHz_bracket_wall_s": [c["wall_s_bracket"] for c in road]}
+        timing["met"] = bool(walls) and max(walls) <= SOLVE_TARGET_S
         write_results(name, {
             "completed": stage, "car": CAR, "speed_m_s": SPEED_M_S, "dx_m": DX_M, "c_range": "zeta 0.05 to 2",
             "efficiency_table": list(table.values()),

@@ -50,6 +50,7 @@ def test_the_bracket_holds_active_below_bound_below_every_law_and_the_best_passi
     the best passive damper, not the passive point returned."""
     problem, res = solved
     assert res.active.converged and res.best is not None and res.best.converged
+    assert res.status == "converged" and res.grid.converged
     assert res.active.J <= res.J_bound
     assert res.J_bound < 0.95 * res.J_passive
     in_set = [r for r in res.laws if r.in_set]
@@ -70,7 +71,7 @@ def test_the_bracket_holds_for_comfort_and_road_holding_with_every_law(weighted)
     the best passive damper; the bound's schedule re-simulated within 1 % of the
     transcription's J (must-show 2) and its force dissipative (F vr >= 0)."""
     problem, res = weighted
-    assert res.active.converged and res.best is not None
+    assert res.active.converged and res.best is not None and res.status == "converged", (res.status, res.grid)
     assert len(res.laws) == len(LAWS) and len(res.solves) == len(LAWS) + 1
     assert res.active.J <= res.J_bound < 0.95 * res.J_passive
     in_set = [r for r in res.laws if r.in_set]
@@ -95,13 +96,37 @@ def test_the_optimal_schedule_resimulated_exactly_gives_the_same_J(solved):
 
 
 def test_the_bound_converges_when_the_grid_is_halved():
-    """Must-show 2 (first half): J_bound changes by <= 1 % with two intervals per sample."""
+    """Must-show 2 (first half): J_bound changes by <= 1 % with two intervals per sample
+    -- solved from all its starts on each grid, and the bound's own grid check (its best
+    schedule re-solved on the halved grid) agrees with that."""
     coarse = _problem("iso8608:C", 10.0)
     fine = _problem("iso8608:C", 10.0, substeps=2)
     a = bound_on_road(coarse, [LawChoice.of("add")])
-    b = bound_on_road(fine, [LawChoice.of("add")])
-    assert a.J_bound is not None and b.J_bound is not None
+    b = bound_on_road(fine, [LawChoice.of("add")], grid_check=False)
+    assert a.J_bound is not None and b.J_bound is not None and b.grid is None
     assert abs(a.J_bound - b.J_bound) <= 0.01 * b.J_bound, (a.J_bound, b.J_bound)
+    assert a.status == "converged" and a.grid.converged and a.grid.substeps == 2
+    assert abs(a.grid.J_halved - b.J_bound) <= 0.01 * b.J_bound
+
+
+def test_a_bound_whose_grid_has_not_converged_reports_no_number(monkeypatch, tmp_path, capsys):
+    """Where the halved grid moves J by more than the bar, no J_bound and no efficiency
+    are reported -- the status says why and the command tells the user what to rerun
+    (the bar made tiny here to force it), exiting 1."""
+    from saq_sweep.bound import nlp
+    from saq_sweep.cli import main
+
+    monkeypatch.setattr(nlp, "GRID_TOL", 1e-12)
+    res = bound_on_road(_problem("iso8608:C", 4.0), [LawChoice.of("add")])
+    assert res.status == "grid_not_converged" and res.J_bound is None and not res.grid.converged
+    assert res.grid.relative_change > 1e-12 and res.efficiency(res.laws[0].J) is None
+    out = tmp_path / "g"
+    assert main(["bound", "--road", "iso8608:C", "--speed", "20", "--length", "4", "--laws", "add",
+                 "--out", str(out)]) == 1
+    assert "no bound reported: the grid has not converged" in capsys.readouterr().out
+    rows = {r.split(",")[0]: r.split(",") for r in (out / "bound.csv").read_text().splitlines()[1:]}
+    assert rows["sa-bound"][2] == "" and rows["sa-bound"][-1] == "grid_not_converged" and rows["add"][3] == ""
+    assert not (out / "optimal.csv").exists() and "grid_not_converged" in (out / "run.yaml").read_text()
 
 
 def test_exact_objective_of_a_constant_damper_is_the_engines_passive_ride():

@@ -46,7 +46,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -59,7 +59,7 @@ from saq_sweep.bound.objectives import DEFAULT_OBJECTIVE, OBJECTIVES, Objective
 
 __all__ = ["BoundError", "Objective", "OBJECTIVES", "DEFAULT_OBJECTIVE", "IPOPT_OPTIONS", "BoundProblem", "WarmStart", "Solve", "LawRide", "BoundResult", "IPOPT_TOL",
            "objective_of_ride", "exact_objective", "solve_semi_active", "active_optimum", "passive_optimum",
-           "law_ride", "bounds_on_roads", "solve_start", "check_working_space", "passive_range", "bound_on_road", "PeriodicLimit", "periodic_limit", "PERIODIC_INTERVALS",
+           "law_ride", "bounds_on_roads", "check_grid", "GridCheck", "GRID_TOL", "solve_start", "check_working_space", "passive_range", "bound_on_road", "PeriodicLimit", "periodic_limit", "PERIODIC_INTERVALS",
            "RecedingHorizon", "receding_horizon", "bound_receding"]
 
 #: IPOPT's convergence tolerance (its ``tol``: scaled KKT error).
@@ -208,11 +208,35 @@ class LawRide:
     force_max_N: float = 0.0    # max |F| of the ride
 
 
+#: The grid check's bar: J may change by this much (relative) when the grid is halved.
+GRID_TOL = 0.01
+
+
+@dataclass(frozen=True)
+class GridCheck:
+    """The best schedule re-solved on a grid of half the step (``substeps`` doubled),
+    started from it: the relative change of the exact J, and whether it is within
+    ``GRID_TOL`` (a failed solve is never converged)."""
+
+    substeps: int
+    J_grid: float
+    J_halved: float | None
+    relative_change: float | None
+    status: str
+    iterations: int
+    wall_s: float
+
+    @property
+    def converged(self) -> bool:
+        return self.relative_change is not None and self.relative_change <= GRID_TOL
+
+
 @dataclass(frozen=True)
 class BoundResult:
     """The bracket: ``J_active <= J_bound <= J_passive`` and every in-set law's J.
     ``J_bound`` is what the best schedule achieves, re-simulated exactly: a feasible
-    semi-active ride's own J, not the transcription's estimate of it (``best.J``)."""
+    semi-active ride's own J, not the transcription's estimate of it (``best.J``) --
+    and only when the grid check (``grid``, where run) holds: ``status`` says why not."""
 
     problem: BoundProblem
     active: Solve
@@ -220,8 +244,10 @@ class BoundResult:
     J_passive: float
     laws: tuple[LawRide, ...]
     solves: tuple[Solve, ...]
-    J_bound: float | None         # the best converged solve (None: none converged)
+    J_bound: float | None         # the best converged solve (None: none converged, or the grid check failed)
     best: Solve | None
+    grid: GridCheck | None = None
+    status: str = "converged"     # or "no_solve_converged", "grid_not_converged"
 
     def efficiency(self, J_law: float) -> float | None:
         """(J_passive - J_law) / (J_passive - J_bound): 1 at the bound, 0 at the best passive."""
@@ -447,7 +473,6 @@ def receding_horizon(problem: BoundProblem, window_s: float, preview_s: float, c
     ``c_start_N_s_m``; the kept parts are stitched and the whole schedule re-simulated
     exactly (``exact_objective``).  ``semi_active=False``: the active optimum the same way
     (the force free; ``c_N_s_m`` then holds the force, N)."""
-    from dataclasses import replace
 
     if not (math.isfinite(window_s) and window_s >= problem.sample_s):
         raise BoundError(f"horizon: must be at least one road sample, {problem.sample_s:g} s (got {window_s!r})")
@@ -603,24 +628,25 @@ def law_ride(problem: BoundProblem, choice: Any) -> LawRide:
 
 
 def bound_on_road(problem: BoundProblem, laws: Sequence[Any] = (), *, progress: Any = None,
-                  executor: Any = None) -> BoundResult:
+                  executor: Any = None, grid_check: bool = True) -> BoundResult:
     """The bracket and the bound: the active optimum, the best passive damper, each law's
     ride (``LawChoice``), and the semi-active NLP from the passive optimum and from
     every law's ride; the best converged solve is the bound.  ``executor``
     (``saq_sweep.design.execute.Executor``): where the warm-started solves run, as tasks
-    (default: one after the other, here)."""
+    (default: one after the other, here); ``grid_check``: as ``bounds_on_roads``."""
     say = None if progress is None else (lambda _k, msg: progress(msg))
-    [(_, result)] = list(bounds_on_roads([problem], laws, progress=say, executor=executor))
+    [(_, result)] = list(bounds_on_roads([problem], laws, progress=say, executor=executor, grid_check=grid_check))
     return result
 
 
 def bounds_on_roads(problems: Sequence[BoundProblem], laws: Sequence[Any] = (), *, progress: Any = None,
-                    executor: Any = None) -> Iterator[tuple[int, BoundResult]]:
+                    executor: Any = None, grid_check: bool = True) -> Iterator[tuple[int, BoundResult]]:
     """``(k, bound_on_road(problems[k], laws))`` as each problem's last solve finishes: the
     references and warm starts of every problem first (here), then every warm-started
     solve of every problem as one batch of tasks on ``executor``, so that a cluster
     with more workers than one problem has starts is kept busy.  ``progress`` gets
-    ``(k, message)``."""
+    ``(k, message)``.  ``grid_check``: each bound re-solved on the halved grid
+    (``check_grid``, here); beyond ``GRID_TOL`` no J_bound is reported."""
     say = progress or (lambda _k, _msg: None)
     prepared = []
     for k, problem in enumerate(problems):
@@ -638,7 +664,27 @@ def bounds_on_roads(problems: Sequence[BoundProblem], laws: Sequence[Any] = (), 
                f"J = {s.J if s.J is not None else 'n/a'}")
         if left[k] == 0:
             mine = [solved[j] for j, (kk, _) in enumerate(items) if kk == k]
-            yield k, _assemble(problems[k], prepared[k], mine)
+            result = _assemble(problems[k], prepared[k], mine)
+            if grid_check and result.best is not None:
+                grid = check_grid(problems[k], result.best)
+                say(k, f"grid check ({grid.substeps} intervals per sample): {grid.status}, J changed by "
+                       + ("n/a" if grid.relative_change is None else f"{100 * grid.relative_change:.3g} %"))
+                result = replace(result, grid=grid, **({} if grid.converged else
+                                                       {"J_bound": None, "status": "grid_not_converged"}))
+            yield k, result
+
+
+def check_grid(problem: BoundProblem, best: Solve) -> GridCheck:
+    """``best`` (a converged solve of ``problem``) re-solved with twice the intervals per
+    sample, from its own schedule (each value repeated); the change of the exact J."""
+    fine = replace(problem, substeps=2 * problem.substeps)
+    c = np.repeat(best.c_N_s_m, 2)
+    _, states = exact_objective(fine, c)
+    s = solve_semi_active(fine, WarmStart("halved grid", c, states))
+    J_grid = float(best.J_exact if best.J_exact is not None else exact_objective(problem, best.c_N_s_m)[0])
+    J_fine = exact_objective(fine, s.c_N_s_m)[0] if s.converged else None
+    change = None if J_fine is None else abs(J_fine - J_grid) / J_fine
+    return GridCheck(fine.substeps, J_grid, J_fine, change, s.status, s.iterations, s.wall_s)
 
 
 def solve_start(problems: Sequence[BoundProblem], item: tuple[int, WarmStart]) -> Solve:
@@ -671,13 +717,12 @@ def _assemble(problem: BoundProblem, prepared: tuple[Any, ...], solved: Sequence
     done = [s for s in solves if s.J_exact is not None]
     best = min(done, key=lambda s: s.J_exact) if done else None  # type: ignore[arg-type, return-value]
     return BoundResult(problem, active, c_p, J_p, rides, tuple(solves),
-                       best.J_exact if best is not None else None, best)
+                       best.J_exact if best is not None else None, best,
+                       status="converged" if best is not None else "no_solve_converged")
 
 
 def _with_exact_J(problem: BoundProblem, s: Solve) -> Solve:
     """``s`` with its schedule's exact J, when it converged (a failed solve gets none)."""
-    from dataclasses import replace
-
     if not s.converged:
         return s
     return replace(s, J_exact=exact_objective(problem, s.c_N_s_m)[0])
@@ -787,4 +832,5 @@ def bound_receding(problem: BoundProblem, laws: Sequence[Any], window_s: float, 
     best = _as_solve("receding horizon", receding_horizon(problem, window_s, preview_s, c_p, progress=say),
                      semi_active=True)
     return BoundResult(problem, active, c_p, J_p, tuple(rides), (best,), best.J if best.converged else None,
-                       best if best.converged else None)
+                       best if best.converged else None,
+                       status="converged" if best.converged else "no_solve_converged")

@@ -210,8 +210,7 @@ def _run_cases(args: argparse.Namespace, cases: list[Any], laws: list[Any], exec
         if folder != args.out:
             effs = "".join(f",{_fmt(result.efficiency(r.J))}" for r in result.laws)
             rows[k] = (f"{folder.name},{name},{seed},{_fmt(result.active.J)},{_fmt(result.J_bound)},"
-                       f"{_fmt(result.J_passive)},{result.passive_c_N_s_m!r},"
-                       f"{result.best.status if result.best is not None else 'not_converged'}{effs}")
+                       f"{_fmt(result.J_passive)},{result.passive_c_N_s_m!r},{result.status}{effs}")
             write_atomic(args.out / CASES_CSV, "\n".join([header] + [rows[j] for j in sorted(rows)]) + "\n")
     if len(cases) > 1:
         print(f"saq bound: wrote {args.out}/{CASES_CSV} and one folder per case")
@@ -239,19 +238,19 @@ def _start_case(args: argparse.Namespace, problem: Any, laws: list[Any], executo
 def _finish_case(problem: Any, result: Any, folder: Path, prefix: str, head: dict[str, Any]) -> None:
     """A case's ``bound.csv``, ``optimal.csv``, ``bound.png`` and completed ``run.yaml``."""
     from saq_plant.shared.atomic import write_atomic
-    from saq_sweep.bound.nlp import exact_objective
+    from saq_sweep.bound.nlp import GRID_TOL, exact_objective
     from saq_sweep.io.runyaml import dump_yaml
 
     rows = ["name,kind,J,efficiency,in_set,outside_share,stroke_m,force_max_N,status"]
     rows.append(f"active-optimum,active,{_fmt(result.active.J)},,False,,,,{result.active.status}")
-    best_status = result.best.status if result.best is not None else "not_converged"
-    rows.append(f"sa-bound,bound,{_fmt(result.J_bound)},1.0,True,0.0,,,{best_status}")
+    rows.append(f"sa-bound,bound,{_fmt(result.J_bound)},{'1.0' if result.J_bound is not None else ''},True,0.0,,,"
+                f"{result.status}")
     rows.append(f"passive-optimal,passive,{_fmt(result.J_passive)},0.0,True,0.0,,,ok")
     for r in result.laws:
         rows.append(f"{r.law},law,{_fmt(r.J)},{_fmt(result.efficiency(r.J))},{r.in_set},{r.outside_share!r},"
                     f"{r.stroke_m!r},{r.force_max_N!r},ok")
     files = {BOUND_CSV: "\n".join(rows) + "\n"}
-    if result.best is not None:
+    if result.J_bound is not None:
         import numpy as np
 
         best = result.best
@@ -272,19 +271,33 @@ def _finish_case(problem: Any, result: Any, folder: Path, prefix: str, head: dic
                          "J": result.active.J, "J_resimulated_exact": None if result.active.J is None else
                          exact_objective(problem, 0.0 * result.active.c_N_s_m, force_N=result.active.c_N_s_m)[0]},
               "passive_optimal": {"c_N_s_m": result.passive_c_N_s_m, "J": result.J_passive},
-              "bound": {"J": result.J_bound, "from": result.best.label if result.best else None,
+              "bound": {"status": result.status, "J": result.J_bound,
+                        "from": result.best.label if result.best else None,
                         "J_transcription": result.best.J if result.best else None},
+              "grid_check": None if result.grid is None else {
+                  "substeps": result.grid.substeps, "J_grid": result.grid.J_grid, "J_halved_grid": result.grid.J_halved,
+                  "relative_change": result.grid.relative_change, "tolerance": GRID_TOL,
+                  "converged": result.grid.converged, "status": result.grid.status,
+                  "iterations": result.grid.iterations, "wall_s": round(result.grid.wall_s, 3)},
               "solves": [{"warm_start": s.label, "status": s.status, "converged": s.converged,
                           "iterations": s.iterations, "wall_s": round(s.wall_s, 3), "J_transcription": s.J,
                           "J": s.J_exact}
                          for s in result.solves],
               "solve_wall_s_per_km": sum(s.wall_s for s in result.solves) / (problem.profile.length_m / 1000.0)}
     write_atomic(folder / RUN_YAML, dump_yaml(record), durable=True)
+    if result.status == "grid_not_converged":
+        change = result.grid.relative_change
+        print(f"saq bound: {prefix}no bound reported: the grid has not converged (J changed by "
+              + ("n/a: the halved grid's solve failed" if change is None else f"{100 * change:.3g} %")
+              + f" with {result.grid.substeps} intervals per sample, over {100 * GRID_TOL:g} %); rerun with "
+              f"--substeps {result.grid.substeps}")
+        return
     if result.J_bound is None:
         print(f"saq bound: {prefix}no solve converged: no bound reported (run.yaml has each solve's status)")
         return
     print(f"saq bound: {prefix}J active {result.active.J:.6g} <= bound {result.J_bound:.6g} <= passive-optimal "
-          f"{result.J_passive:.6g} (c = {result.passive_c_N_s_m:.1f} N s/m); the transcription's J {result.best.J:.6g}")
+          f"{result.J_passive:.6g} (c = {result.passive_c_N_s_m:.1f} N s/m); the transcription's J {result.best.J:.6g}"
+          + ("" if result.grid is None else f"; on the halved grid J changes by {100 * result.grid.relative_change:.3g} %"))
     for r in result.laws:
         eff = result.efficiency(r.J)
         print(f"saq bound: {prefix}{r.law:<11} J {r.J:.6g}, efficiency " + ("n/a" if eff is None else f"{eff:.3f}")

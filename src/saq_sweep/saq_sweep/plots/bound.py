@@ -42,7 +42,7 @@ def plot_bound(result: Any, path: Path, *, title: str = "") -> Path:
     top.grid(True, axis="y", alpha=0.3)
     n = int(round(min(SCHEDULE_SPAN_S, problem.duration_s) / problem.h_s))
     t = np.arange(n) * problem.h_s
-    if result.best is not None:
+    if result.J_bound is not None:  # a schedule whose grid has not converged is not drawn
         bottom.step(t, result.best.c_N_s_m[:n], where="post", lw=0.9, color="k", label="bound")
     for r in result.laws:
         if r.law in SCHEDULE_LAWS:
