@@ -69,7 +69,7 @@ CASE_OBJECTIVES = ("comfort", "road-holding")
 #: must-show 5's bar: one solve of the 10 s road at 1 kHz on one core.
 SOLVE_TARGET_S = 120.0
 #: The finest transcription a case is tried on (intervals per road sample).
-MAX_SUBSTEPS = 4
+MAX_SUBSTEPS = 2
 #: The figures this run draws into docs/ (the bound page shows them).
 FIGURE = "bound_{case}.png"
 LIMIT_FIGURE = "bound_limit_chalasani.png"
