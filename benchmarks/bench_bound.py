@@ -53,7 +53,9 @@ DOCS = ROOT / "docs"
 from saq_controller.laws import LAWS, LawChoice  # noqa: E402
 from saq_plant.model.params import preset  # noqa: E402
 from saq_plant.model.road import make_profile, parse_road  # noqa: E402
-from saq_sweep.bound.nlp import BoundProblem, bound_on_road, bound_receding  # noqa: E402
+from saq_sweep.bound.nlp import bound_on_road  # noqa: E402
+from saq_sweep.bound.problem import BoundProblem  # noqa: E402
+from saq_sweep.bound.receding import bound_receding  # noqa: E402
 from saq_sweep.bound.objectives import OBJECTIVES  # noqa: E402
 from saq_sweep.plots.bound import plot_bound  # noqa: E402
 from saq_sweep.cli import main as saq_main  # noqa: E402  (imported before the run: a run uses one version of the code)

@@ -14,8 +14,11 @@ pytest.importorskip("casadi")
 from saq_controller.laws import LAWS, LawChoice  # noqa: E402
 from saq_plant.model.params import preset  # noqa: E402
 from saq_plant.model.road import make_profile, parse_road, ride  # noqa: E402
-from saq_sweep.bound.nlp import (BoundError, BoundProblem, bound_on_road, bounds_on_roads, exact_objective,  # noqa: E402
-                                 objective_of_ride, passive_optimum, periodic_limit, receding_horizon)
+from saq_sweep.bound.nlp import bound_on_road, bounds_on_roads  # noqa: E402
+from saq_sweep.bound.periodic import periodic_limit  # noqa: E402
+from saq_sweep.bound.problem import (BoundError, BoundProblem, exact_objective, objective_of_ride,  # noqa: E402
+                                     passive_optimum)
+from saq_sweep.bound.receding import receding_horizon  # noqa: E402
 from saq_sweep.bound.objectives import OBJECTIVES  # noqa: E402
 
 CAR = preset("chalasani")

@@ -9,13 +9,17 @@ study on a single-corner model", Annu. Rev. Control 36(1):148-160, §4: the "opt
 clairvoyant controller between the passive and the active optimum).
 
 * ``objectives``: the named weightings of J (comfort, road-holding, the LQR laws').
-* ``nlp``: ``BoundProblem`` -- the car (any preset), the road (``saq_plant.model.road``
+* ``problem``: ``BoundProblem`` -- the car (any preset), the road (``saq_plant.model.road``
   profile at a speed: the base linear between samples, as the exact engine's ``ride``),
-  the objective, a working-space limit and the semi-active set (a viscous range ``c(t)``
-  in ``[c_min, c_max]``); the transcription (trapezoidal collocation on the road's samples, ``substeps``
+  the objective, the working-space and force limits and the semi-active set (a viscous
+  range ``c(t)`` in ``[c_min, c_max]``); its exact re-simulation (Van Loan) and the best
+  constant damper.
+* ``periodic``: the periodic semi-active limit under a harmonic base.
+* ``receding``: long roads by receding horizon.
+* ``nlp``: the transcription (trapezoidal collocation on the road's samples, ``substeps``
   intervals each, ``c`` piecewise constant) solved by IPOPT through CasADi; the active
-  optimum (the same problem with the force free: a convex QP); the best constant-``c``
-  passive damper; warm starts from every law's own ride; ``bound_on_road``.
+  optimum (the same problem with the force free: a convex QP); warm starts from every
+  law's own ride; the grid check; ``bound_on_road``, ``bounds_on_roads``.
 
 Plain Python, no rclpy.  CasADi is imported only when a bound is computed.
 """

@@ -127,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
     import contextlib
 
     from saq_plant.model.road import RoadError, make_profile
-    from saq_sweep.bound.nlp import BoundError, BoundProblem, check_working_space, passive_range
+    from saq_sweep.bound.problem import BoundError, BoundProblem, check_working_space, passive_range
     from saq_sweep.design.execute import open_executor, parse_scheduler
 
     check_out(args.out)
@@ -185,7 +185,8 @@ def _run_cases(args: argparse.Namespace, cases: list[Any], laws: list[Any], exec
     last solve finishes, and with several cases ``cases.csv`` gains its row then too.
     By receding horizon (``--horizon``) the cases run one after the other."""
     from saq_plant.shared.atomic import write_atomic
-    from saq_sweep.bound.nlp import bound_receding, bounds_on_roads
+    from saq_sweep.bound.nlp import bounds_on_roads
+    from saq_sweep.bound.receding import bound_receding
 
     args.out.mkdir(parents=True, exist_ok=True)
     header = ("folder,objective,seed,J_active,J_bound,J_passive_optimal,c_passive_optimal_N_s_m,status"
@@ -238,7 +239,8 @@ def _start_case(args: argparse.Namespace, problem: Any, laws: list[Any], executo
 def _finish_case(problem: Any, result: Any, folder: Path, prefix: str, head: dict[str, Any]) -> None:
     """A case's ``bound.csv``, ``optimal.csv``, ``bound.png`` and completed ``run.yaml``."""
     from saq_plant.shared.atomic import write_atomic
-    from saq_sweep.bound.nlp import GRID_TOL, exact_objective
+    from saq_sweep.bound.nlp import GRID_TOL
+    from saq_sweep.bound.problem import exact_objective
     from saq_sweep.io.runyaml import dump_yaml
 
     rows = ["name,kind,J,efficiency,in_set,outside_share,stroke_m,force_max_N,status"]
@@ -311,7 +313,8 @@ def _run_periodic(args: argparse.Namespace, params: Any, laws: list[Any]) -> int
     sweep, ``limit.csv`` rewritten as each frequency is done, ``limit.png``, ``run.yaml``."""
     from saq_plant.model.steady import log_omegas, sweep
     from saq_plant.shared.atomic import write_atomic
-    from saq_sweep.bound.nlp import IPOPT_OPTIONS, PERIODIC_INTERVALS, periodic_limit
+    from saq_sweep.bound.nlp import IPOPT_OPTIONS
+    from saq_sweep.bound.periodic import PERIODIC_INTERVALS, periodic_limit
     from saq_sweep.io.runyaml import dump_yaml
     from saq_sweep.plots.bound import plot_limit
 
