@@ -21,8 +21,8 @@ import numpy as np
 
 from saq_plant.model.params import QuarterCarParams
 from saq_plant.model.road import ride
-from saq_sweep.bound.problem import (BoundError, BoundProblem, exact_objective, objective_of_ride,
-                                     passive_optimum, wk_matrices)
+from saq_sweep.analysis.ride import wk_state_space
+from saq_sweep.bound.problem import BoundError, BoundProblem, exact_objective, objective_of_ride, passive_optimum
 
 __all__ = ["IPOPT_OPTIONS", "IPOPT_TOL", "IPOPT_MAX_ITER", "WarmStart", "Solve", "LawRide", "GridCheck", "GRID_TOL",
            "BoundResult", "car_rate", "solve_nlp", "solve_semi_active", "active_optimum", "law_ride", "bound_on_road",
@@ -172,7 +172,7 @@ def solve_nlp(problem: BoundProblem, warm: WarmStart, *, semi_active: bool, x0: 
         return (-k1 * x[0, :] - f) / m1
 
     if problem.wk:  # the filter's states, driven by x1''; its output a_w is what J weighs
-        Aw, Bw, Cw, _ = (ca.DM(m) for m in wk_matrices())
+        Aw, Bw, Cw, _ = (ca.DM(m) for m in wk_state_space())
 
         def rate(x: Any, f: Any) -> Any:
             return ca.vertcat(car_rate(p, x[:4, :], f, R), Aw @ x[4:, :] + Bw @ body_acceleration(x, f))
@@ -245,14 +245,16 @@ def law_ride(problem: BoundProblem, choice: Any) -> LawRide:
     share = float((outside | stops).sum() / max(1, int(moving.sum())))
     c_in = np.clip(c, problem.c_min_N_s_m, problem.c_max_N_s_m)
     per_sample = 0.5 * (c_in[:-1] + c_in[1:])
-    states = np.column_stack([h.z_m, h.tire_m, h.x1dot_m_s, h.x2dot_m_s])
-    if problem.substeps > 1:  # states at the substep ends: linear between samples (a start, not a solution)
-        t_s = np.arange(len(states)) * problem.sample_s
-        t_i = np.arange(problem.n_intervals + 1) * problem.h_s
-        states = np.column_stack([np.interp(t_i, t_s, states[:, j]) for j in range(4)])
+    schedule = np.repeat(per_sample, problem.substeps)
     if problem.wk:  # the filter's states too: those of the clipped schedule's own ride
-        states = exact_objective(problem, np.repeat(per_sample, problem.substeps))[1]
-    warm = WarmStart(choice.name, np.repeat(per_sample, problem.substeps), states)
+        states = exact_objective(problem, schedule)[1]
+    else:
+        states = np.column_stack([h.z_m, h.tire_m, h.x1dot_m_s, h.x2dot_m_s])
+        if problem.substeps > 1:  # states at the substep ends: linear between samples (a start, not a solution)
+            t_s = np.arange(len(states)) * problem.sample_s
+            t_i = np.arange(problem.n_intervals + 1) * problem.h_s
+            states = np.column_stack([np.interp(t_i, t_s, states[:, j]) for j in range(4)])
+    warm = WarmStart(choice.name, schedule, states)
     stroke = float(np.abs(np.asarray(h.z_m)).max())
     force = float(np.abs(fd).max())
     within = ((problem.z_max_m is None or stroke <= problem.z_max_m)

@@ -45,9 +45,10 @@ import scipy.linalg
 from saq_plant.model.params import QuarterCarParams
 from saq_plant.model.road import RoadProfile
 from saq_plant.shared.errors import SaqError
+from saq_sweep.analysis.ride import wk_state_space
 
 __all__ = ["BoundError", "BoundProblem", "exact_objective", "objective_of_ride", "check_working_space",
-           "passive_range", "passive_optimum", "wk_matrices"]
+           "passive_range", "passive_optimum"]
 
 
 class BoundError(SaqError):
@@ -157,7 +158,7 @@ def _matrices(p: BoundProblem, c: float) -> tuple[np.ndarray, np.ndarray, np.nda
     if not p.wk:
         return A, B, np.vstack([ra * acc, tyre, deflection])
     # the Wk filter's states after the car's, driven by x1''; J weighs its output a_w (D = 0)
-    Aw, Bw, Cw, _ = wk_matrices()
+    Aw, Bw, Cw, _ = wk_state_space()
     nw = Aw.shape[0]
     A_full = np.block([[A, np.zeros((4, nw))], [Bw @ acc[:, :4], Aw]])
     B_full = np.vstack([B, Bw @ acc[:, 4:]])
@@ -168,13 +169,6 @@ def _matrices(p: BoundProblem, c: float) -> tuple[np.ndarray, np.ndarray, np.nda
     C = np.vstack([wide(np.zeros((1, 6)), ra * Cw), wide(tyre, np.zeros((1, nw))),
                    wide(deflection, np.zeros((1, nw)))])
     return A_full, B_full, C
-
-
-def wk_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Wk's (A, B, C, D) (``saq_sweep.analysis.ride.wk_state_space``, imported when used)."""
-    from saq_sweep.analysis.ride import wk_state_space
-
-    return wk_state_space()
 
 
 def _interval_map(p: BoundProblem, c: float, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -211,8 +205,9 @@ def exact_objective(problem: BoundProblem, c_N_s_m: np.ndarray, force_N: np.ndar
     r = problem.base_rate_m_s()
     h = problem.h_s
     cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-    x = np.zeros(problem.n_states)
-    states = np.empty((len(c) + 1, problem.n_states))
+    nx = problem.n_states
+    x = np.zeros(nx)
+    states = np.empty((len(c) + 1, nx))
     states[0] = x
     total = 0.0
     for k, (ck, rk, fk) in enumerate(zip(c, r, f)):
@@ -222,7 +217,7 @@ def exact_objective(problem: BoundProblem, c_N_s_m: np.ndarray, force_N: np.ndar
         Phi, Q = maps
         w = np.array([*x, rk, fk])
         total += float(w @ Q @ w)
-        x = (Phi @ w)[:problem.n_states]
+        x = (Phi @ w)[:nx]
         states[k + 1] = x
     return total / problem.duration_s, states
 
@@ -301,6 +296,8 @@ def passive_range(problem: BoundProblem, xatol_N_s_m: float) -> tuple[float, flo
 
 
 def _keeps_limits(problem: BoundProblem, c: float) -> bool:
+    if problem.z_max_m is None and problem.f_max_N is None:
+        return True  # nothing to keep: no ride needed
     stroke, force = _extremes(problem, c)
     return ((problem.z_max_m is None or stroke <= problem.z_max_m)
             and (problem.f_max_N is None or force <= problem.f_max_N))

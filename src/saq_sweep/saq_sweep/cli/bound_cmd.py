@@ -161,15 +161,13 @@ def run(args: argparse.Namespace) -> int:
             problem = BoundProblem(params, profile, args.speed, params.c_from_zeta(args.zeta_min),
                                    params.c_from_zeta(args.zeta_max), substeps=args.substeps, z_max_m=args.z_max,
                                    f_max_N=args.f_max, wk=o.wk, **weights)
-            try:
+            try:  # a limit no constant damper keeps: refused before anything is written
                 check_working_space(problem)
                 if problem.z_max_m is not None and problem.f_max_N is not None:
-                    passive_range(problem, 1.0)  # the two limits together
+                    passive_range(problem, 1.0)  # the two limits together (each alone: checked above)
             except BoundError as exc:
-                message = str(exc)
-                for field, flag in (("z_max:", "z-max:"), ("f_max:", "f-max:")):
-                    message = message.replace(field, flag, 1) if message.startswith(field) else message
-                raise CliError(message) from None
+                field, _, problem_text = str(exc).partition(":")  # z_max -> z-max: the flag's spelling
+                raise CliError(f"{field.replace('_', '-')}:{problem_text}") from None
             folder = args.out if len(args.objective) * len(args.seed) == 1 else args.out / f"{name}_seed{seed}"
             cases.append((name, seed, problem, folder))
     with contextlib.ExitStack() as stack:
